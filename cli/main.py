@@ -1,0 +1,25 @@
+"""The ``tamp`` command line.  Thin: parse options, call ``tamp`` and ``attachments``, print."""
+
+from __future__ import annotations
+
+import click
+
+from cli.exit_codes import EXIT_CODES_HELP
+from cli.solve_command import solve_command
+
+
+@click.group(context_settings={"help_option_names": ["-h", "--help"], "max_content_width": 100},
+             epilog=EXIT_CODES_HELP)
+@click.version_option(package_name="tamp-planner")
+def main() -> None:
+    """A PDDL planner whose search can ask Python code about geometry.
+
+    Run `tamp COMMAND --help` for the options of each command.
+    """
+
+
+main.add_command(solve_command)
+
+
+if __name__ == "__main__":
+    main()

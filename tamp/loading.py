@@ -1,0 +1,60 @@
+"""Domain and problem files -> a ground ``Task``, timed step by step.
+
+Why the Fast Downward translator and not unified-planning's reader and grounder: on the
+same files it is one to two orders of magnitude faster (figures in the README), and
+``tamp solve`` must start in well under a second.  unified-planning stays the model of
+record for validation, writing PDDL back, and the engine interface (see ``tamp.up_bridge``).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from tamp.sexpr import Block, InputError, parse_file
+
+
+@dataclass
+class LoadTimes:
+    parse: float = 0.0
+    ground: float = 0.0
+
+
+@dataclass
+class LoadedTask:
+    task: "Task"
+    domain: Block
+    problem: Block
+    times: LoadTimes = field(default_factory=LoadTimes)
+
+
+def read_files(domain_path: str | Path, problem_path: str | Path) -> tuple[Block, Block]:
+    domain = parse_file(domain_path)
+    problem = parse_file(problem_path)
+    _expect_define(domain, "domain")
+    _expect_define(problem, "problem")
+    return domain, problem
+
+
+def _expect_define(block: Block, kind: str) -> None:
+    header = block[1] if len(block) > 1 else None
+    if not (block and block[0] == "define" and isinstance(header, list) and header and header[0] == kind):
+        found = "a problem" if kind == "domain" and isinstance(header, list) and header and header[0] == "problem" \
+            else "a domain" if kind == "problem" and isinstance(header, list) and header and header[0] == "domain" \
+            else "something else"
+        raise InputError(f"expected a {kind} file starting '(define ({kind} NAME)', found {found}", block.where)
+
+
+def load(domain_path: str | Path, problem_path: str | Path, keep_no_ops: bool = False) -> LoadedTask:
+    from tamp import grounding, parsing  # imported here: the Fast Downward modules are the slow part of start-up
+    from tamp.task import Task  # noqa: F401 - for the annotation above
+
+    start = time.perf_counter()
+    domain, problem = read_files(domain_path, problem_path)
+    fd_task = parsing.parse_task(domain, problem)
+    parsed = time.perf_counter()
+    grounding.prepare(fd_task)
+    task = grounding.ground(fd_task, keep_no_ops=keep_no_ops)
+    grounded = time.perf_counter()
+    return LoadedTask(task, domain, problem, LoadTimes(parse=parsed - start, ground=grounded - parsed))

@@ -1,0 +1,151 @@
+"""Located PDDL lists -> a Fast Downward ``pddl.Task``, with errors that name file, line and column.
+
+The Fast Downward translator's parser (PyPI ``fast-downward-translate``) is fast and checks
+undefined predicates, objects, types and arities.  We hand it our located lists and give it
+a ``Context`` whose errors remember the offending item, so its messages can point at the
+place in the file.  Requirements are checked here, before it runs.
+"""
+
+from __future__ import annotations
+
+from fast_downward.translate import pddl
+from fast_downward.translate.pddl_parser import parsing_functions
+from fast_downward.translate.pddl_parser.parse_error import ParseError
+
+from tamp.sexpr import Block, InputError, Location, Word, location_of
+
+SUPPORTED_REQUIREMENTS = frozenset({
+    ":strips", ":typing", ":negative-preconditions", ":disjunctive-preconditions",
+    ":equality", ":existential-preconditions", ":universal-preconditions",
+    ":quantified-preconditions", ":conditional-effects", ":adl", ":action-costs",
+})
+
+UNSUPPORTED_REQUIREMENTS = {
+    ":numeric-fluents": "numeric fluents", ":fluents": "numeric fluents",
+    ":object-fluents": "object fluents", ":durative-actions": "durative actions",
+    ":duration-inequalities": "durative actions", ":continuous-effects": "continuous effects",
+    ":timed-initial-literals": "timed initial literals", ":derived-predicates": "derived predicates",
+    ":preferences": "preferences", ":constraints": "trajectory constraints",
+}
+
+
+class LocatedParseError(Exception):
+    def __init__(self, message: str, where: Location | None) -> None:
+        super().__init__(message)
+        self.message = message
+        self.where = where
+
+
+class LocatingContext(parsing_functions.Context):
+    """Fast Downward's parse context, but its errors carry the offending item's position."""
+
+    def error(self, message, item=None, syntax=None):  # noqa: D102 - same contract as the parent
+        text = message if syntax is None else f"{message} (expected {syntax})"
+        if item is not None and not isinstance(item, list):
+            text = f"{text}: {item}"
+        trail = str(self).strip()
+        if trail:
+            text = f"{text}\n  while {trail.replace(chr(10) + chr(9) + '->', chr(10) + '  while ')}"
+        raise LocatedParseError(text, location_of(item) or self.where)
+
+    where: Location | None = None
+
+
+def _section(block: Block, name: str) -> Block | None:
+    for part in block:
+        if isinstance(part, list) and part and part[0] == name:
+            return part
+    return None
+
+
+def check_requirements(block: Block) -> None:
+    section = _section(block, ":requirements")
+    if section is None:
+        return
+    for word in section[1:]:
+        if word in SUPPORTED_REQUIREMENTS:
+            continue
+        what = UNSUPPORTED_REQUIREMENTS.get(str(word))
+        if what is not None:
+            raise InputError(f"unsupported requirement {word} ({what}): this planner handles "
+                             f"classical PDDL with ADL conditions and action costs", location_of(word))
+        raise InputError(f"unknown requirement {word}", location_of(word))
+
+
+def parse_task(domain: Block, problem: Block) -> pddl.Task:
+    """Parse both files; raise ``InputError`` with a location on any mistake."""
+    check_requirements(domain)
+    check_requirements(problem)
+    context = LocatingContext()
+    try:
+        context.where = domain.where
+        (domain_name, domain_requirements, types, type_dict, constants, predicates,
+         predicate_dict, functions, actions, axioms) = parsing_functions.parse_domain_pddl(context, domain)
+        context.where = problem.where
+        (problem_name, problem_domain_name, problem_requirements, objects, init, goal,
+         use_metric) = parsing_functions.parse_problem_pddl(
+            context, problem, type_dict, predicate_dict, {c.name for c in constants})
+    except LocatedParseError as error:
+        raise InputError(error.message, error.where) from None
+    except ParseError as error:  # raised without our context (e.g. by a helper that makes its own)
+        raise InputError(str(error).strip(), context.where) from None
+    _check_declared_types(domain, problem, type_dict)
+    if domain_name != problem_domain_name:
+        raise InputError(f"the problem is for domain '{problem_domain_name}' but the domain file "
+                         f"defines '{domain_name}'", _name_location(problem, ":domain"))
+    if axioms:
+        raise InputError("derived predicates (:derived) are not supported", location_of(_section(domain, ":derived")))
+    requirements = pddl.Requirements(sorted(set(domain_requirements.requirements + problem_requirements.requirements)))
+    all_objects = constants + objects
+    _check_duplicates(problem, [o.name for o in all_objects])
+    init += [pddl.Atom("=", (obj.name, obj.name)) for obj in all_objects]
+    return pddl.Task(domain_name, problem_name, requirements, types, all_objects, predicates,
+                     functions, init, goal, actions, axioms, use_metric)
+
+
+def _name_location(block: Block, section: str) -> Location | None:
+    found = _section(block, section)
+    return location_of(found) if found is not None else block.where
+
+
+def _check_duplicates(problem: Block, names: list[str]) -> None:
+    seen: set[str] = set()
+    for name in names:
+        if name in seen:
+            where = None
+            objects = _section(problem, ":objects")
+            if objects is not None:
+                where = next((w.where for w in objects if isinstance(w, Word) and w == name), None)
+            raise InputError(f"object '{name}' is declared twice", where)
+        seen.add(name)
+
+
+def _check_declared_types(domain: Block, problem: Block, type_dict: dict) -> None:
+    """Fast Downward accepts objects and parameters of undeclared types; we do not."""
+    known = set(type_dict) | {"object"}
+
+    def check_typed_list(items: list) -> None:
+        for position, item in enumerate(items):
+            if item == "-" and position + 1 < len(items):
+                kind = items[position + 1]
+                names = kind[1:] if isinstance(kind, list) and kind and kind[0] == "either" else [kind]
+                for name in names:
+                    if isinstance(name, Word) and name not in known:
+                        raise InputError(f"undefined type '{name}'", name.where)
+
+    def walk(block: list) -> None:
+        for index, part in enumerate(block):
+            if not isinstance(part, list) or not part:
+                continue
+            if index > 0 and block[index - 1] == ":parameters":
+                check_typed_list(part)
+            elif part[0] in ("forall", "exists") and len(part) > 1 and isinstance(part[1], list):
+                check_typed_list(part[1])
+            elif part[0] in (":objects", ":constants"):
+                check_typed_list(part[1:])
+            elif block[0] in (":predicates", ":functions"):
+                check_typed_list(part[1:])
+            walk(part)
+
+    walk(domain)
+    walk(problem)

@@ -1,0 +1,59 @@
+"""Search engines, chosen by name (``--search gbfs``), all over the same ``Space`` interface."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+from tamp.heuristics.base import Heuristic
+from tamp.search.base import Deadline, SearchResult, SearchStatistics, Space
+
+Engine = Callable[[Space, Heuristic, Deadline, SearchStatistics, float], SearchResult]
+
+
+def _gbfs(space: Space, heuristic: Heuristic, deadline: Deadline, stats: SearchStatistics,
+          weight: float) -> SearchResult:
+    from tamp.search import gbfs
+    return gbfs.search(space, heuristic, deadline, stats)
+
+
+def _lazy(space: Space, heuristic: Heuristic, deadline: Deadline, stats: SearchStatistics,
+          weight: float) -> SearchResult:
+    from tamp.search import lazy
+    return lazy.search(space, heuristic, deadline, stats)
+
+
+def _astar(space: Space, heuristic: Heuristic, deadline: Deadline, stats: SearchStatistics,
+          weight: float) -> SearchResult:
+    from tamp.search import astar
+    return astar.search(space, heuristic, deadline, stats, 1.0)
+
+
+def _wastar(space: Space, heuristic: Heuristic, deadline: Deadline, stats: SearchStatistics,
+          weight: float) -> SearchResult:
+    from tamp.search import astar
+    return astar.search(space, heuristic, deadline, stats, weight)
+
+
+def _dfs(space: Space, heuristic: Heuristic, deadline: Deadline, stats: SearchStatistics,
+          weight: float) -> SearchResult:
+    from tamp.search import dfs
+    return dfs.search(space, heuristic, deadline, stats)
+
+
+ENGINES: dict[str, tuple[Engine, str]] = {
+    "lazy-gbfs": (_lazy, "lazy greedy best-first search with preferred operators (LAMA-style)"),
+    "gbfs": (_gbfs, "eager greedy best-first search, preferred operators in a boosted second queue"),
+    "astar": (_astar, "A*: optimal with an admissible heuristic (hmax, blind)"),
+    "wastar": (_wastar, "weighted A*: f = g + w*h (w from --weight)"),
+    "dfs": (_dfs, "depth-first search, successors tried best heuristic value first"),
+}
+
+
+def run_engine(name: str, space: Space, heuristic: Heuristic, deadline: Deadline,
+               stats: SearchStatistics, weight: float = 2.0) -> SearchResult:
+    """Run engine ``name``; ``stats`` is filled in as it goes, so it is valid even after a timeout."""
+    try:
+        engine, _ = ENGINES[name]
+    except KeyError:
+        raise ValueError(f"unknown search '{name}'; choose one of {', '.join(ENGINES)}") from None
+    return engine(space, heuristic, deadline, stats, weight)

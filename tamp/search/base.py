@@ -1,0 +1,117 @@
+"""What the search engines share: the state-space interface, statistics, limits and results.
+
+Engines never look inside a state.  A *space* gives them the initial state, successors,
+the goal test, the symbolic part a heuristic reads, and the key used for duplicate
+detection.  For a classical task a state is its bitset; for a hybrid task it is a
+symbolic bitset plus a geometric state (``tamp.hybrid``) -- the engines are the same.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Hashable, Iterable
+from dataclasses import dataclass, field
+from typing import Any, Protocol
+
+from tamp.task import Operator
+
+SOLVED = "solved"
+UNSOLVABLE = "unsolvable"
+TIMEOUT = "timeout"
+
+
+class Space(Protocol):
+    """A state space seen by the engines.
+
+    Generating a successor has two steps so that costly checks happen only for the
+    successors an engine actually takes: ``candidates`` lists the operators whose symbolic
+    preconditions hold with the symbolic successor (cheap), ``realize`` makes the full
+    successor state, or returns None when it cannot be made (e.g. a geometric
+    precondition fails).
+    """
+
+    def initial(self) -> Any: ...
+
+    def candidates(self, state: Any) -> Iterable[tuple[Operator, int]]: ...
+
+    def realize(self, state: Any, operator: Operator, symbolic: int) -> Any | None: ...
+
+    def is_goal(self, state: Any) -> bool: ...
+
+    def symbolic(self, state: Any) -> int: ...
+
+    def key(self, state: Any) -> Hashable: ...
+
+
+@dataclass
+class SearchStatistics:
+    expansions: int = 0
+    generations: int = 0
+    evaluations: int = 0
+    reopenings: int = 0
+    dead_ends: int = 0
+    unrealized: int = 0  # candidates whose successor could not be made
+    backtracks: int = 0  # symbolic backtracks of depth-first search
+
+
+@dataclass
+class SearchResult:
+    status: str
+    plan: list[Operator] = field(default_factory=list)
+    states: list[Any] = field(default_factory=list)  # the states along the plan, initial state first
+    statistics: SearchStatistics = field(default_factory=SearchStatistics)
+
+    @property
+    def cost(self) -> int:
+        return sum(operator.cost for operator in self.plan)
+
+
+class SearchTimeout(Exception):
+    """Raised inside an engine when its time limit has passed."""
+
+
+class Deadline:
+    """A cheap time-limit check: reads the clock only every ``stride`` calls.
+
+    ``progress``, if given, is called about every ``progress_every`` seconds so that a long
+    run can show that it is alive.
+    """
+
+    def __init__(self, seconds: float | None, stride: int = 32,
+                 progress: "Callable[[float], None] | None" = None, progress_every: float = 5.0) -> None:
+        self.start = time.perf_counter()
+        self.end = None if seconds is None else self.start + seconds
+        self.stride = stride
+        self.count = 0
+        self.progress = progress
+        self.progress_every = progress_every
+        self.next_progress = self.start + progress_every
+
+    def check(self) -> None:
+        self.count += 1
+        if self.count < self.stride:
+            return
+        self.count = 0
+        now = time.perf_counter()
+        if self.end is not None and now > self.end:
+            raise SearchTimeout
+        if self.progress is not None and now >= self.next_progress:
+            self.next_progress = now + self.progress_every
+            self.progress(now - self.start)
+
+
+def trace_back(goal_key: Hashable, parents: dict) -> tuple[list[Operator], list[Any]]:
+    """Follow ``parents[key] = (parent_key, operator, state)`` from the goal to the initial state."""
+    plan: list[Operator] = []
+    path: list[Any] = []
+    key = goal_key
+    while True:
+        parent_key, operator, state = parents[key]
+        path.append(state)
+        if operator is None:
+            break
+        plan.append(operator)
+        key = parent_key
+    plan.reverse()
+    path.reverse()
+    return plan, path

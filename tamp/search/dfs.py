@@ -1,0 +1,63 @@
+"""Depth-first search: always extend the newest partial plan, best heuristic value first.
+
+This is the progressive, JSHOP2-like behaviour of the seed paper: the planner commits to a
+sequence and backtracks (symbolically) only when the newest state has no untried
+successor.  States seen before anywhere are not entered again, so the search ends on a
+finite space; the number of symbolic backtracks is counted.
+"""
+
+from __future__ import annotations
+
+import math
+
+from tamp.heuristics.base import Heuristic
+from tamp.search.base import (SOLVED, UNSOLVABLE, Deadline, SearchResult, SearchStatistics, Space,
+                              trace_back)
+
+
+def search(space: Space, heuristic: Heuristic, deadline: Deadline, stats: SearchStatistics) -> SearchResult:
+    initial = space.initial()
+    start_key = space.key(initial)
+    parents = {start_key: (None, None, initial)}
+    if space.is_goal(initial):
+        return SearchResult(SOLVED, [], [initial], stats)
+    # Each frame: (key, state, iterator over its ordered successors).
+    stack = [(start_key, initial, iter(_ordered(space, heuristic, initial, stats)))]
+    while stack:
+        deadline.check()
+        key, state, successors = stack[-1]
+        for operator, symbolic in successors:
+            child = space.realize(state, operator, symbolic)
+            if child is None:
+                stats.unrealized += 1
+                continue
+            stats.generations += 1
+            child_key = space.key(child)
+            if child_key in parents:
+                continue
+            parents[child_key] = (key, operator, child)
+            if space.is_goal(child):
+                plan, path = trace_back(child_key, parents)
+                return SearchResult(SOLVED, plan, path, stats)
+            stack.append((child_key, child, iter(_ordered(space, heuristic, child, stats))))
+            break
+        else:
+            stack.pop()
+            if stack:
+                stats.backtracks += 1
+    return SearchResult(UNSOLVABLE, statistics=stats)
+
+
+def _ordered(space: Space, heuristic: Heuristic, state, stats: SearchStatistics) -> list:
+    """The candidate successors of ``state``, lowest heuristic value first, dead ends dropped."""
+    stats.expansions += 1
+    ranked = []
+    for position, (operator, symbolic) in enumerate(space.candidates(state)):
+        h, _ = heuristic(symbolic)
+        stats.evaluations += 1
+        if h == math.inf:
+            stats.dead_ends += 1
+            continue
+        ranked.append((h, position, operator, symbolic))
+    ranked.sort(key=lambda item: (item[0], item[1]))
+    return [(operator, symbolic) for _, _, operator, symbolic in ranked]

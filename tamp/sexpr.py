@@ -1,0 +1,145 @@
+"""PDDL text as nested lists of located words.
+
+Every word remembers the file, line and column it came from, so that an error found
+anywhere later (by our checks or by the Fast Downward parser we hand the lists to) can
+point at the place in the file.  Words are ``str`` subclasses: code written for plain
+nested lists of strings, such as the Fast Downward parser, takes them unchanged.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+
+class InputError(Exception):
+    """A problem with the user's input: reported as one message, never a traceback."""
+
+    def __init__(self, message: str, where: "Location | None" = None) -> None:
+        self.message = message
+        self.where = where
+        super().__init__(str(self))
+
+    def __str__(self) -> str:
+        return f"{self.where}: {self.message}" if self.where else self.message
+
+
+@dataclass(frozen=True)
+class Location:
+    file: str
+    line: int
+    column: int
+
+    def __str__(self) -> str:
+        return f"{self.file}:{self.line}:{self.column}"
+
+
+class Word(str):
+    """A lower-cased PDDL word that knows where it was written."""
+
+    where: Location
+
+    def __new__(cls, text: str, where: Location) -> "Word":
+        word = super().__new__(cls, text)
+        word.where = where
+        return word
+
+
+class Block(list):
+    """A parenthesised PDDL block; ``where`` is the position of its '('."""
+
+    where: Location
+
+    def __init__(self, where: Location) -> None:
+        super().__init__()
+        self.where = where
+
+
+SExpr = Word | Block
+
+
+def location_of(item: object) -> Location | None:
+    """The position of a word, or of the first located thing inside a block."""
+    where = getattr(item, "where", None)
+    if where is not None:
+        return where
+    if isinstance(item, list):
+        for part in item:
+            found = location_of(part)
+            if found is not None:
+                return found
+    return None
+
+
+def parse_text(text: str, file: str) -> Block:
+    """Read one top-level block.  Comments (';' to end of line) are skipped.
+
+    A '?' always starts a new word, as in Fast Downward's reader, so that IPC files
+    written like ``(aircraft?a)`` still load.
+    """
+    stack: list[Block] = []
+    top: Block | None = None
+    line_number = 0
+    for line_number, line in enumerate(text.splitlines(), start=1):
+        line = line.split(";", 1)[0]
+        column = 0
+        length = len(line)
+        while column < length:
+            char = line[column]
+            if char.isspace():
+                column += 1
+                continue
+            where = Location(file, line_number, column + 1)
+            if char == "(":
+                block = Block(where)
+                if stack:
+                    stack[-1].append(block)
+                elif top is not None:
+                    raise InputError("text after the end of the top-level block", where)
+                else:
+                    top = block
+                stack.append(block)
+                column += 1
+            elif char == ")":
+                if not stack:
+                    raise InputError("unbalanced ')'", where)
+                stack.pop()
+                column += 1
+            else:
+                end = column + 1
+                while end < length and not line[end].isspace() and line[end] not in "()?;":
+                    end += 1
+                text_word = line[column:end]
+                if not text_word.isascii():
+                    raise InputError(f"non-ASCII character in {text_word!r}", where)
+                if not stack:
+                    raise InputError(f"expected '(' but found {text_word!r}", where)
+                stack[-1].append(Word(text_word.lower(), where))
+                column = end
+    if stack:
+        raise InputError(f"missing ')': the block opened here is never closed", stack[-1].where)
+    if top is None:
+        raise InputError("the file holds no PDDL block", Location(file, max(line_number, 1), 1))
+    return top
+
+
+def parse_file(path: str | Path) -> Block:
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="latin-1")
+    except OSError as error:
+        raise InputError(f"cannot read {path}: {error.strerror}") from None
+    return parse_text(text, str(path))
+
+
+def to_text(item: object, indent: int = 0) -> str:
+    """Write a nested list back as PDDL (one block per line below the top level)."""
+    if not isinstance(item, list):
+        return str(item)
+    if not item:
+        return "()"
+    flat = "(" + " ".join(to_text(part) for part in item) + ")"
+    if len(flat) + indent <= 100 or indent > 0:
+        return flat
+    inner = "\n".join("  " + to_text(part, indent + 2) for part in item[1:])
+    return f"({to_text(item[0])}\n{inner})"
