@@ -1,0 +1,300 @@
+"""Arm motions: OMPL RRT-Connect between two configurations, and straight
+TCP lines through IK.
+
+Both produce joint-space waypoint lists whose consecutive entries are joined
+by straight joint-space segments, and every such segment is collision-checked
+at `MotionSettings.check_resolution`: intermediate configurations are tested
+so densely that no point of the arm (or of the held object) moves more than
+that distance between two tested configurations. The bound uses each joint's
+lever arm (distance from the joint to the farthest point it carries), so it
+holds for any configuration.
+
+Determinism: OMPL draws its random numbers from a process-wide generator
+whose seed `seed_ompl` fixes, before the first planner exists. For a given
+seed the same sequence of queries in a process gives the same paths.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+import ompl.base as ob
+import ompl.geometric as og
+import ompl.util as ou
+import pybullet
+
+from attachments.robot.collision import ArmCollisionContext
+from attachments.robot.pose import Pose, interpolate_pose
+from attachments.robot.scene import ARM_DOF
+from attachments.robot.world import Configuration, IkCounter, RobotWorld
+
+# A Cartesian step whose IK answer jumps more than this in any joint is a
+# reconfiguration, not a small motion along the line: the line fails.
+MAX_JOINT_STEP_ON_LINE = 0.35  # radians
+
+_ompl_seed: int | None = None
+
+
+def seed_ompl(seed: int) -> None:
+    """Seed OMPL's process-wide generator (once; OMPL ignores later seeds).
+
+    OMPL derives every sampler's and simplifier's seed from one generator that
+    is seeded when the first OMPL random number generator is created; setting
+    the seed after that has no effect, so a second, different seed raises.
+    """
+    global _ompl_seed
+    if _ompl_seed is None:
+        ou.setLogLevel(ou.LOG_ERROR)
+        ou.RNG.setSeed(max(1, int(seed)))  # OMPL rejects 0
+        _ompl_seed = max(1, int(seed))
+    elif _ompl_seed != max(1, int(seed)):
+        raise RuntimeError(f"OMPL was already seeded with {_ompl_seed} in this process; cannot reseed with {seed}")
+
+
+@dataclass(frozen=True)
+class MotionSettings:
+    """Knobs of arm motion planning (defaults follow the paper where it says)."""
+
+    max_nodes: int = 500  # RRT-Connect tree size limit per query (paper: 500)
+    # Extension attempts (valid or not) per query: in a cluttered space most
+    # attempts fail without adding a node, so the node limit alone can let a
+    # hopeless query run for seconds.
+    max_extensions: int = 1500
+    time_limit: float = 10.0  # seconds; a safety net behind the node limit
+    rrt_range: float = 0.6  # longest tree edge, joint-space L2 (radians)
+    check_resolution: float = 0.01  # metres, see module docstring
+    simplify: bool = True
+
+
+@dataclass(frozen=True)
+class ArmPath:
+    """A collision-free joint-space path and what it cost to find."""
+
+    waypoints: tuple[Configuration, ...]
+    tree_nodes: int  # vertices in both RRT-Connect trees (2 for a direct line)
+    planning_time: float
+
+
+class SegmentChecker:
+    """Tests straight joint-space segments for one collision context."""
+
+    def __init__(self, world: RobotWorld, context: ArmCollisionContext, resolution: float) -> None:
+        self.context = context
+        self.resolution = resolution
+        self.lever_arms = lever_arms(world, context.hand, held_extent(context))
+        self.valid_segments = 0
+        self.states_checked = 0
+
+    def steps(self, a: Configuration, b: Configuration) -> int:
+        sweep = sum(r * abs(y - x) for r, x, y in zip(self.lever_arms, a, b))
+        return max(1, math.ceil(sweep / self.resolution))
+
+    def state_free(self, q: Configuration) -> bool:
+        self.states_checked += 1
+        return not self.context.in_collision(q)
+
+    def segment_free(self, a: Configuration, b: Configuration, check_ends: bool = False) -> bool:
+        """Whether the straight segment a-b is collision-free (the end points
+        only if `check_ends`: planners have already tested them)."""
+        n = self.steps(a, b)
+        if check_ends and not (self.state_free(a) and self.state_free(b)):
+            return False
+        for k in bisection_order(n):
+            t = k / n
+            if not self.state_free(tuple(x + t * (y - x) for x, y in zip(a, b))):
+                return False
+        self.valid_segments += 1
+        return True
+
+
+def bisection_order(n: int) -> list[int]:
+    """Interior indices 1..n-1, coarse to fine (midpoint first), so that a
+    blocked segment is usually found after a few checks."""
+    order: list[int] = []
+    seen = {0, n}
+    intervals = [(0, n)]
+    while intervals:
+        next_intervals = []
+        for lo, hi in intervals:
+            if hi - lo < 2:
+                continue
+            mid = (lo + hi) // 2
+            if mid not in seen:
+                seen.add(mid)
+                order.append(mid)
+            next_intervals.extend(((lo, mid), (mid, hi)))
+        intervals = next_intervals
+    return order
+
+
+def held_extent(context: ArmCollisionContext) -> float:
+    """How far the held object (if any) reaches from the TCP."""
+    if context.held is None:
+        return 0.0
+    name, placement, _ = context.held
+    obj = context.checker.world.scene.object(name)
+    offset = math.dist(placement.tcp_in_object.position, (0.0, 0.0, obj.height / 2.0))
+    return offset + math.hypot(obj.radius, obj.height / 2.0)
+
+
+def lever_arms(world: RobotWorld, hand: str, held_reach: float) -> tuple[float, ...]:
+    """For each arm joint, an upper bound on the distance from its axis to any
+    point it moves: the summed lengths of the joint offsets out to the TCP,
+    plus the hand's own size around the TCP, plus the held object."""
+    arm = world.arms[hand]
+    c = world.client
+    offsets = {}
+    parents = {}
+    for index in range(len(arm.link_names)):
+        info = pybullet.getJointInfo(arm.body, index, physicsClientId=c)
+        offsets[index] = math.hypot(*info[14])
+        parents[index] = info[16]
+    chain = []  # joints from the TCP back to the base
+    link = arm.tcp_link
+    while link != -1:
+        chain.append(link)
+        link = parents[link]
+    hand_size = 0.12  # the Panda hand and fingers lie within 0.12 m of the TCP
+    arms = []
+    for joint in arm.arm_joints:
+        distal = chain[: chain.index(joint)]
+        arms.append(sum(offsets[j] for j in distal) + hand_size + held_reach)
+    return tuple(arms)
+
+
+class _CountingMotionValidator(ob.MotionValidator):
+    """OMPL motion validator that delegates to a `SegmentChecker`.
+
+    RRT-Connect adds exactly one tree vertex per valid motion it checks, so
+    counting valid motions counts the tree's growth; the termination
+    condition reads that count to enforce the node limit.
+    """
+
+    def __init__(self, si: ob.SpaceInformation, segments: SegmentChecker) -> None:
+        super().__init__(si)
+        self.segments = segments
+        self.valid_motions = 0
+        self.checked_motions = 0
+
+    def checkMotion(self, s1: ob.State, s2: ob.State) -> bool:  # noqa: N802 (OMPL's name)
+        self.checked_motions += 1
+        a = tuple(s1[i] for i in range(ARM_DOF))
+        b = tuple(s2[i] for i in range(ARM_DOF))
+        ok = self.segments.segment_free(a, b) and self.segments.state_free(b)
+        if ok:
+            self.valid_motions += 1
+        return ok
+
+
+def plan_arm_path(
+    world: RobotWorld,
+    segments: SegmentChecker,
+    q_start: Configuration,
+    q_goal: Configuration,
+    settings: MotionSettings,
+) -> ArmPath | None:
+    """RRT-Connect for the arm `segments` checks, from q_start to q_goal.
+
+    Cheap checks first: both ends must be collision-free, and a direct
+    segment is tried before any tree is grown. The tree is limited to
+    `settings.max_nodes` vertices (both trees together), with
+    `settings.time_limit` as a safety net.
+    """
+    started = time.perf_counter()
+    hand = segments.context.hand
+    if not (world.within_limits(hand, q_goal) and segments.state_free(q_start) and segments.state_free(q_goal)):
+        return None
+    if segments.segment_free(q_start, q_goal):
+        return ArmPath((tuple(q_start), tuple(q_goal)), 2, time.perf_counter() - started)
+
+    lower, upper = world.joint_limits(hand)
+    space = ob.RealVectorStateSpace(ARM_DOF)
+    bounds = ob.RealVectorBounds(ARM_DOF)
+    for i in range(ARM_DOF):
+        # The start may sit a hair outside a limit after IK round-off.
+        bounds.setLow(i, min(lower[i], q_start[i]))
+        bounds.setHigh(i, max(upper[i], q_start[i]))
+    space.setBounds(bounds)
+    si = ob.SpaceInformation(space)
+    si.setStateValidityChecker(lambda s: segments.state_free(tuple(s[i] for i in range(ARM_DOF))))
+    validator = _CountingMotionValidator(si, segments)
+    si.setMotionValidator(validator)
+    si.setup()
+
+    start = si.allocState()
+    goal = si.allocState()
+    for i in range(ARM_DOF):
+        start[i] = q_start[i]
+        goal[i] = q_goal[i]
+    problem = ob.ProblemDefinition(si)
+    problem.setStartAndGoalStates(start, goal)
+    planner = og.RRTConnect(si)
+    planner.setRange(settings.rrt_range)
+    planner.setProblemDefinition(problem)
+    planner.setup()
+
+    deadline = started + settings.time_limit
+    node_budget = settings.max_nodes - 2  # the start and goal vertices
+
+    def out_of_budget() -> bool:
+        return (
+            validator.valid_motions >= node_budget
+            or validator.checked_motions >= settings.max_extensions
+            or time.perf_counter() > deadline
+        )
+
+    planner.solve(ob.PlannerTerminationCondition(out_of_budget))
+    tree_nodes = validator.valid_motions + 2
+    if not problem.hasExactSolution():
+        return None
+    path = problem.getSolutionPath()
+    if settings.simplify:
+        simplifier = og.PathSimplifier(si)
+        simplifier.reduceVertices(path)
+        simplifier.ropeShortcutPath(path)
+    waypoints = tuple(
+        tuple(path.getState(k)[i] for i in range(ARM_DOF)) for k in range(path.getStateCount())
+    )
+    return ArmPath(waypoints, tree_nodes, time.perf_counter() - started)
+
+
+def interpolate_cartesian(
+    world: RobotWorld,
+    hand: str,
+    q_start: Configuration,
+    pose_goal: Pose,
+    steps: int,
+    segments: SegmentChecker,
+    ik_counter: IkCounter | None = None,
+) -> tuple[Configuration, ...] | None:
+    """Move the TCP on a straight line (slerped orientation) to `pose_goal`.
+
+    The line is cut into `steps` poses; each is solved by IK seeded with the
+    previous configuration (no random restarts, so the arm does not jump to
+    another IK branch), must not move any joint by more than
+    MAX_JOINT_STEP_ON_LINE, and every configuration and every segment between
+    consecutive ones is collision-checked. Returns the configurations from
+    q_start to the one at `pose_goal`, or None.
+    """
+    rng = np.random.default_rng(0)  # unused: one attempt, seeded from q
+    start_pose = world.tcp_pose(hand, q_start)
+    path = [tuple(q_start)]
+    for k in range(1, steps + 1):
+        target = interpolate_pose(start_pose, pose_goal, k / steps)
+        q = world.solve_ik(hand, target, path[-1], restarts=1, rng=rng, counter=ik_counter)
+        if q is None:
+            return None
+        if max(abs(a - b) for a, b in zip(q, path[-1])) > MAX_JOINT_STEP_ON_LINE:
+            return None
+        if not (segments.state_free(q) and segments.segment_free(path[-1], q)):
+            return None
+        path.append(q)
+    return tuple(path)
+
+
+def path_is_collision_free(segments: SegmentChecker, waypoints: tuple[Configuration, ...]) -> bool:
+    """Re-verify a whole waypoint path at the checker's resolution."""
+    return all(segments.segment_free(a, b, check_ends=True) for a, b in zip(waypoints, waypoints[1:]))

@@ -1,0 +1,48 @@
+"""Where an object may be put down: cheap 2-D tests done before any IK.
+
+A placement is sampled in a region as (x, y) from u in [0, 1]^2, mapped
+onto the rectangle of centres whose footprint disc fits inside the region
+(so every sample is a candidate, even on a tray that just fits the objects;
+the planner's backtracking then spreads the samples). Before the expensive
+steps, the footprint must lie inside the region and must not overlap any
+other resting object.
+"""
+
+from __future__ import annotations
+
+import math
+
+from attachments.robot.pose import UprightPose
+from attachments.robot.scene import RESTING_CLEARANCE, ObjectSpec, RegionSpec, Scene
+from attachments.robot.state import GeometricState
+
+# Two objects standing closer than this (gap between footprints) count as
+# overlapping: the fingers need a little room and meshes are not exact.
+MIN_FOOTPRINT_GAP = 0.002
+
+
+def pose_in_region(region: RegionSpec, obj: ObjectSpec, u_x: float, u_y: float, yaw: float) -> UprightPose | None:
+    """The sampled pose, or None if the region is too small for the object."""
+    (x_lo, x_hi), (y_lo, y_hi) = region.x_range, region.y_range
+    x_lo, x_hi = x_lo + obj.radius, x_hi - obj.radius
+    y_lo, y_hi = y_lo + obj.radius, y_hi - obj.radius
+    if x_lo > x_hi or y_lo > y_hi:
+        return None
+    x = x_lo + min(max(u_x, 0.0), 1.0) * (x_hi - x_lo)
+    y = y_lo + min(max(u_y, 0.0), 1.0) * (y_hi - y_lo)
+    return UprightPose(x, y, region.z + RESTING_CLEARANCE, yaw)
+
+
+def overlapping_object(scene: Scene, state: GeometricState, obj: ObjectSpec, pose: UprightPose) -> str | None:
+    """The first resting object whose footprint overlaps `pose`'s, if any."""
+    for name, other_pose in state.resting_objects():
+        if name == obj.name:
+            continue
+        other = scene.object(name)
+        vertical_overlap = pose.z < other_pose.z + other.height and other_pose.z < pose.z + obj.height
+        if not vertical_overlap:
+            continue
+        gap = math.hypot(pose.x - other_pose.x, pose.y - other_pose.y) - obj.radius - other.radius
+        if gap < MIN_FOOTPRINT_GAP:
+            return name
+    return None

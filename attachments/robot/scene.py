@@ -1,0 +1,416 @@
+"""Scene files: the robot, the static world, the movable objects, the regions
+and the grasp sets, read from TOML into frozen dataclasses.
+
+A scene is the part of a planning problem that never changes during search:
+the shapes and where the fixed things are. Where the movable objects are at
+any moment belongs to the geometric state (`state.py`); the scene only gives
+their initial poses. Errors name the file and the entry so that a person
+editing a scene by hand can find the mistake (`SceneError`).
+
+Format (all lengths in metres, angles in radians; see scenes/demo1.toml)::
+
+    name = "demo1"
+
+    [robot]
+    urdf = "franka_panda/panda.urdf"   # absolute, relative to the scene
+                                       # file, or inside pybullet_data
+    tcp_link = "panda_grasptarget"     # link whose frame is the TCP
+    finger_open = 0.04                 # finger joint value when open
+
+    [robot.arms.left]                  # one table per arm, named by hand
+    base_position = [0.0, 0.3, 0.75]
+    base_rpy = [0.0, 0.0, 0.0]
+    home = [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785]
+
+    [tables.table]                     # boxes objects may stand on
+    center = [0.6, 0.0, 0.35]
+    size = [0.8, 1.5, 0.7]
+
+    [obstacles.torso]                  # other static boxes (same fields)
+
+    [objects.cup1]
+    kind = "cup"                       # selects the grasp set
+    radius = 0.035
+    height = 0.10
+    position = [0.62, -0.05]           # x, y of the base centre
+    yaw = 0.0                          # optional
+    on = "table"                       # table/obstacle whose top it is on
+
+    [regions.red-left]                 # axis-aligned rectangle on a surface
+    x = [0.35, 0.60]
+    y = [0.40, 0.65]
+    z = 0.70                           # height of the supporting surface
+
+    [grasps.cup.top]                   # grasp "top" for objects of kind cup
+    tcp_offset = [0.0, 0.0, 0.075]     # TCP in the object frame (base centre)
+    approach_distance = 0.10           # approach pose this far above
+    finger_width = 0.07                # gap between the fingers when closed
+"""
+
+from __future__ import annotations
+
+import math
+import re
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, NoReturn
+
+import pybullet_data
+
+from attachments.robot.pose import Pose, UprightPose, Vector3
+
+ARM_DOF = 7
+
+# Objects rest this far above their support. A held object that touched the
+# table at lift-off would count as colliding with it; 2 mm of air avoids that
+# without a special case in the collision checker.
+RESTING_CLEARANCE = 0.002
+
+
+class SceneError(ValueError):
+    """A scene file cannot be used; the message names the file and entry."""
+
+
+@dataclass(frozen=True)
+class ArmSpec:
+    """One arm: which hand it is, where its base is, its home configuration."""
+
+    hand: str
+    base: Pose
+    home: tuple[float, ...]
+
+
+@dataclass(frozen=True)
+class RobotSpec:
+    urdf_path: Path
+    tcp_link: str
+    finger_open: float
+    arms: tuple[ArmSpec, ...]
+
+    @property
+    def hands(self) -> tuple[str, ...]:
+        return tuple(arm.hand for arm in self.arms)
+
+    def arm(self, hand: str) -> ArmSpec:
+        for arm in self.arms:
+            if arm.hand == hand:
+                return arm
+        raise KeyError(f"no arm for hand {hand!r}; hands are {self.hands}")
+
+
+@dataclass(frozen=True)
+class BoxSpec:
+    """An axis-aligned static box (a table or an obstacle)."""
+
+    name: str
+    center: Vector3
+    size: Vector3
+
+    @property
+    def top_z(self) -> float:
+        return self.center[2] + self.size[2] / 2.0
+
+    @property
+    def half_extents(self) -> Vector3:
+        return (self.size[0] / 2.0, self.size[1] / 2.0, self.size[2] / 2.0)
+
+
+@dataclass(frozen=True)
+class ObjectSpec:
+    """A movable upright cylinder (a cup or a can)."""
+
+    name: str
+    kind: str
+    radius: float
+    height: float
+    initial_pose: UprightPose
+
+
+@dataclass(frozen=True)
+class RegionSpec:
+    """An axis-aligned rectangle on a horizontal surface at height z."""
+
+    name: str
+    x_range: tuple[float, float]
+    y_range: tuple[float, float]
+    z: float
+
+    def contains_disc(self, x: float, y: float, radius: float) -> bool:
+        """Whether a footprint of this radius centred at (x, y) lies inside."""
+        eps = 1e-9
+        return (
+            self.x_range[0] + radius - eps <= x <= self.x_range[1] - radius + eps
+            and self.y_range[0] + radius - eps <= y <= self.y_range[1] - radius + eps
+        )
+
+
+@dataclass(frozen=True)
+class GraspSpec:
+    """A stored grasp for objects of one kind; its yaw is sampled later.
+
+    `tcp_offset` is the TCP position in the object frame (origin at the base
+    centre, z up); the TCP z axis points down, so the hand comes from above.
+    """
+
+    name: str
+    kind: str
+    tcp_offset: Vector3
+    approach_distance: float
+    finger_width: float
+
+
+@dataclass(frozen=True)
+class Scene:
+    name: str
+    path: Path
+    robot: RobotSpec
+    tables: tuple[BoxSpec, ...]
+    obstacles: tuple[BoxSpec, ...]
+    objects: tuple[ObjectSpec, ...]
+    regions: tuple[RegionSpec, ...]
+    grasps: tuple[GraspSpec, ...]
+
+    @property
+    def static_boxes(self) -> tuple[BoxSpec, ...]:
+        return self.tables + self.obstacles
+
+    def object(self, name: str) -> ObjectSpec:
+        for spec in self.objects:
+            if spec.name == name:
+                return spec
+        raise KeyError(f"{self.path}: no object {name!r}")
+
+    def region(self, name: str) -> RegionSpec:
+        for spec in self.regions:
+            if spec.name == name:
+                return spec
+        raise KeyError(f"{self.path}: no region {name!r}")
+
+    def grasp(self, kind: str, name: str) -> GraspSpec:
+        for spec in self.grasps:
+            if spec.kind == kind and spec.name == name:
+                return spec
+        raise KeyError(f"{self.path}: no grasp {name!r} for kind {kind!r}")
+
+    def grasps_for(self, kind: str) -> tuple[GraspSpec, ...]:
+        return tuple(spec for spec in self.grasps if spec.kind == kind)
+
+
+class _Entry:
+    """A TOML table plus the file and dotted entry name it came from."""
+
+    def __init__(self, path: str, entry: str, data: Any) -> None:
+        self.path = path
+        self.entry = entry
+        if not isinstance(data, dict):
+            self.fail(f"expected a table, got {type(data).__name__}")
+        self.data: dict[str, Any] = data
+
+    def fail(self, problem: str) -> NoReturn:
+        raise SceneError(f"{self.path}: {self.entry}: {problem}")
+
+    def child(self, key: str, required: bool = True) -> _Entry | None:
+        if key not in self.data:
+            if required:
+                self.fail(f"missing table '{key}'")
+            return None
+        return _Entry(self.path, f"{self.entry}.{key}" if self.entry else key, self.data[key])
+
+    def children(self, key: str) -> list[_Entry]:
+        table = self.child(key, required=False)
+        if table is None:
+            return []
+        return [table.child(name) for name in table.data]
+
+    @property
+    def name(self) -> str:
+        return self.entry.rsplit(".", 1)[-1]
+
+    def _raw(self, key: str) -> Any:
+        if key not in self.data:
+            self.fail(f"missing field '{key}'")
+        return self.data[key]
+
+    def number(self, key: str, default: float | None = None, positive: bool = False) -> float:
+        if default is not None and key not in self.data:
+            return default
+        value = self._raw(key)
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+            self.fail(f"field '{key}' must be a number, got {value!r}")
+        if positive and value <= 0:
+            self.fail(f"field '{key}' must be positive, got {value!r}")
+        return float(value)
+
+    def vector(self, key: str, length: int, default: tuple[float, ...] | None = None) -> tuple[float, ...]:
+        if default is not None and key not in self.data:
+            return default
+        value = self._raw(key)
+        if (
+            not isinstance(value, list)
+            or len(value) != length
+            or not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value)
+        ):
+            self.fail(f"field '{key}' must be a list of {length} numbers, got {value!r}")
+        return tuple(float(v) for v in value)
+
+    def interval(self, key: str) -> tuple[float, float]:
+        low, high = self.vector(key, 2)
+        if not low < high:
+            self.fail(f"field '{key}' must be [low, high] with low < high, got {[low, high]}")
+        return (low, high)
+
+    def string(self, key: str, default: str | None = None) -> str:
+        if default is not None and key not in self.data:
+            return default
+        value = self._raw(key)
+        if not isinstance(value, str) or not value:
+            self.fail(f"field '{key}' must be a non-empty string, got {value!r}")
+        return value
+
+
+def load_scene(path: str | Path) -> Scene:
+    """Read and validate a scene file; raise `SceneError` naming file+entry."""
+    shown = str(path)
+    file_path = Path(path)
+    try:
+        text = file_path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise SceneError(f"{shown}: file not found") from None
+    except OSError as error:
+        raise SceneError(f"{shown}: cannot read: {error.strerror}") from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as error:
+        raise SceneError(f"{shown}: malformed TOML: {error}") from None
+    root = _Entry(shown, "", data)
+    return _read_scene(root, file_path)
+
+
+def _read_scene(root: _Entry, file_path: Path) -> Scene:
+    name = root.string("name", default=file_path.stem)
+    robot = _read_robot(root.child("robot"), file_path)
+    tables = tuple(_read_box(entry) for entry in root.children("tables"))
+    obstacles = tuple(_read_box(entry) for entry in root.children("obstacles"))
+    if not tables:
+        root.fail("missing table 'tables' (at least one table is needed)")
+    _check_unique_names(root, [box.name for box in tables + obstacles], "tables/obstacles")
+    surfaces = {box.name: box for box in tables + obstacles}
+    grasps = tuple(
+        _read_grasp(grasp_entry, kind_entry.name)
+        for kind_entry in root.children("grasps")
+        for grasp_entry in [kind_entry.child(key) for key in kind_entry.data]
+    )
+    objects = tuple(_read_object(entry, surfaces, grasps) for entry in root.children("objects"))
+    regions = tuple(_read_region(entry) for entry in root.children("regions"))
+    return Scene(
+        name=name,
+        path=file_path,
+        robot=robot,
+        tables=tables,
+        obstacles=obstacles,
+        objects=objects,
+        regions=regions,
+        grasps=grasps,
+    )
+
+
+def _check_unique_names(root: _Entry, names: list[str], what: str) -> None:
+    seen: set[str] = set()
+    for name in names:
+        if name in seen:
+            root.fail(f"name {name!r} is used twice among {what}")
+        seen.add(name)
+
+
+def _read_robot(entry: _Entry, file_path: Path) -> RobotSpec:
+    urdf_name = entry.string("urdf")
+    urdf_path = _resolve_urdf(entry, urdf_name, file_path)
+    _check_urdf_meshes(entry, urdf_path)
+    tcp_link = entry.string("tcp_link", default="panda_grasptarget")
+    finger_open = entry.number("finger_open", default=0.04, positive=True)
+    arms = []
+    for arm_entry in entry.children("arms"):
+        base = Pose.from_xyz_rpy(
+            arm_entry.vector("base_position", 3),
+            arm_entry.vector("base_rpy", 3, default=(0.0, 0.0, 0.0)),
+        )
+        home = arm_entry.vector("home", ARM_DOF)
+        arms.append(ArmSpec(hand=arm_entry.name, base=base, home=home))
+    if not arms:
+        entry.fail("missing table 'arms' (at least one arm is needed)")
+    return RobotSpec(urdf_path=urdf_path, tcp_link=tcp_link, finger_open=finger_open, arms=tuple(arms))
+
+
+def _resolve_urdf(entry: _Entry, urdf_name: str, file_path: Path) -> Path:
+    candidates = [Path(urdf_name)] if Path(urdf_name).is_absolute() else [
+        file_path.parent / urdf_name,
+        Path(pybullet_data.getDataPath()) / urdf_name,
+    ]
+    for candidate in candidates:
+        if candidate.is_file():
+            return candidate.resolve()
+    entry.fail(f"URDF '{urdf_name}' not found (looked in: {', '.join(str(c) for c in candidates)})")
+
+
+_MESH_FILENAME = re.compile(r'<mesh\s+filename="([^"]+)"')
+
+
+def _check_urdf_meshes(entry: _Entry, urdf_path: Path) -> None:
+    """Every mesh the URDF names must exist, or loading fails much later."""
+    text = urdf_path.read_text(encoding="utf-8")
+    for filename in _MESH_FILENAME.findall(text):
+        mesh_path = resolve_urdf_mesh(urdf_path, filename)
+        if not mesh_path.is_file():
+            entry.fail(f"URDF {urdf_path.name}: mesh '{filename}' not found at {mesh_path}")
+
+
+def resolve_urdf_mesh(urdf_path: Path, filename: str) -> Path:
+    """Map a URDF mesh filename (plain or package://) to a file path.
+
+    pybullet_data's URDFs use `package://meshes/...` relative to the URDF's
+    own folder, which is how PyBullet resolves them too.
+    """
+    if filename.startswith("package://"):
+        filename = filename[len("package://"):]
+    mesh_path = Path(filename)
+    return mesh_path if mesh_path.is_absolute() else urdf_path.parent / mesh_path
+
+
+def _read_box(entry: _Entry) -> BoxSpec:
+    center = entry.vector("center", 3)
+    size = entry.vector("size", 3)
+    if min(size) <= 0:
+        entry.fail(f"field 'size' must be positive, got {list(size)}")
+    return BoxSpec(name=entry.name, center=center, size=size)
+
+
+def _read_object(entry: _Entry, surfaces: dict[str, BoxSpec], grasps: tuple[GraspSpec, ...]) -> ObjectSpec:
+    kind = entry.string("kind")
+    radius = entry.number("radius", positive=True)
+    height = entry.number("height", positive=True)
+    x, y = entry.vector("position", 2)
+    yaw = entry.number("yaw", default=0.0)
+    surface_name = entry.string("on")
+    if surface_name not in surfaces:
+        entry.fail(f"field 'on' names {surface_name!r}, which is no table or obstacle")
+    if not any(grasp.kind == kind for grasp in grasps):
+        entry.fail(f"no grasp set for kind {kind!r} (add a [grasps.{kind}.<name>] table)")
+    z = surfaces[surface_name].top_z + RESTING_CLEARANCE
+    return ObjectSpec(
+        name=entry.name, kind=kind, radius=radius, height=height, initial_pose=UprightPose(x, y, z, yaw)
+    )
+
+
+def _read_region(entry: _Entry) -> RegionSpec:
+    return RegionSpec(name=entry.name, x_range=entry.interval("x"), y_range=entry.interval("y"), z=entry.number("z"))
+
+
+def _read_grasp(entry: _Entry, kind: str) -> GraspSpec:
+    return GraspSpec(
+        name=entry.name,
+        kind=kind,
+        tcp_offset=entry.vector("tcp_offset", 3),
+        approach_distance=entry.number("approach_distance", positive=True),
+        finger_width=entry.number("finger_width", positive=True),
+    )

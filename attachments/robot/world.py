@@ -1,0 +1,373 @@
+"""The kinematic world: one private PyBullet DIRECT client holding the two
+arms, the static boxes and a body per movable object.
+
+PyBullet is used here as a kinematics library (forward kinematics and the
+damped-least-squares IK solver) and as an independent contact oracle for
+tests; nothing is simulated dynamically. Every call passes the client id
+explicitly, so several worlds can live in one process, and the bodies are a
+scratch model: methods set the joints they need before they read anything.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+from typing import Callable
+
+import numpy as np
+import pybullet
+
+from attachments.robot.pose import Pose, UprightPose, quaternion_angle
+from attachments.robot.scene import ARM_DOF, ArmSpec, BoxSpec, ObjectSpec, Scene
+
+Configuration = tuple[float, ...]
+
+# An IK answer counts only if forward kinematics puts the TCP this close.
+IK_POSITION_TOLERANCE = 1e-3  # metres
+IK_ORIENTATION_TOLERANCE = 1e-2  # radians
+# Each restart feeds PyBullet's answer back as its start this many times:
+# calculateInverseKinematics stops short of the target on far-away starts.
+IK_REFINEMENTS = 5
+IK_ITERATIONS_PER_CALL = 60
+
+
+@dataclass(frozen=True)
+class ArmModel:
+    """Where one arm lives in the PyBullet client and its joint structure."""
+
+    hand: str
+    body: int
+    arm_joints: tuple[int, ...]
+    finger_joints: tuple[int, ...]
+    tcp_link: int
+    link_names: tuple[str, ...]  # index i is PyBullet link i; base is "base"
+    lower: Configuration
+    upper: Configuration
+    home: Configuration
+    base: Pose
+    reach: ReachModel | None = None
+
+
+@dataclass(frozen=True)
+class ReachModel:
+    """A necessary condition for a TCP pose to be reachable at all.
+
+    The shoulder point (origin of the second joint) is fixed for an arm
+    whose second joint sits on the first joint's axis, as on the Panda; the
+    wrist (origin of the last joint) is rigidly attached to the TCP; and the
+    wrist can be no farther from the shoulder than the summed lengths of the
+    links between them. Poses failing this are rejected without IK.
+    """
+
+    shoulder: tuple[float, float, float]
+    wrist_in_tcp: Pose
+    wrist_reach: float
+
+    def may_reach(self, tcp: Pose) -> bool:
+        wrist = (tcp * self.wrist_in_tcp).position
+        return math.dist(self.shoulder, wrist) <= self.wrist_reach + 1e-3
+
+
+@dataclass
+class IkCounter:
+    """Mutable tally a caller may pass to `solve_ik` to count work done."""
+
+    queries: int = 0
+    restarts: int = 0
+    solver_calls: int = 0
+
+
+class RobotWorld:
+    """Owns one PyBullet DIRECT client with the scene's arms and boxes."""
+
+    def __init__(self, scene: Scene) -> None:
+        self.scene = scene
+        self.client = pybullet.connect(pybullet.DIRECT)
+        self.arms: dict[str, ArmModel] = {}
+        for arm_spec in scene.robot.arms:
+            arm = self._load_arm(arm_spec)
+            self.arms[arm.hand] = arm  # _reach_model moves this arm by name
+            self.arms[arm.hand] = replace(arm, reach=self._reach_model(arm))
+        self.box_bodies: dict[str, int] = {box.name: self._load_box(box) for box in scene.static_boxes}
+        self.object_bodies: dict[str, int] = {}
+        for obj in scene.objects:
+            self.object_bodies[obj.name] = self._load_object(obj)
+            self.set_object_pose(obj.name, obj.initial_pose.to_pose())
+
+    # -- lifetime -------------------------------------------------------------
+
+    def close(self) -> None:
+        if self.client >= 0 and pybullet.isConnected(physicsClientId=self.client):
+            pybullet.disconnect(physicsClientId=self.client)
+        self.client = -1
+
+    def __enter__(self) -> RobotWorld:
+        return self
+
+    def __exit__(self, *exc_info: object) -> None:
+        self.close()
+
+    # -- loading --------------------------------------------------------------
+
+    def _load_arm(self, spec: ArmSpec) -> ArmModel:
+        c = self.client
+        body = pybullet.loadURDF(
+            str(self.scene.robot.urdf_path),
+            basePosition=spec.base.position,
+            baseOrientation=spec.base.orientation,
+            useFixedBase=True,
+            physicsClientId=c,
+        )
+        arm_joints: list[int] = []
+        finger_joints: list[int] = []
+        link_names: list[str] = []
+        lower: list[float] = []
+        upper: list[float] = []
+        tcp_link = -1
+        for j in range(pybullet.getNumJoints(body, physicsClientId=c)):
+            info = pybullet.getJointInfo(body, j, physicsClientId=c)
+            joint_type, link_name = info[2], info[12].decode()
+            link_names.append(link_name)
+            if link_name == self.scene.robot.tcp_link:
+                tcp_link = j
+            if joint_type == pybullet.JOINT_REVOLUTE and len(arm_joints) < ARM_DOF:
+                arm_joints.append(j)
+                lower.append(float(info[8]))
+                upper.append(float(info[9]))
+            elif joint_type == pybullet.JOINT_PRISMATIC:
+                finger_joints.append(j)
+        if len(arm_joints) != ARM_DOF or tcp_link < 0:
+            raise ValueError(
+                f"{self.scene.path}: robot: URDF {self.scene.robot.urdf_path.name} needs {ARM_DOF} revolute "
+                f"joints and a link {self.scene.robot.tcp_link!r}"
+            )
+        return ArmModel(
+            hand=spec.hand,
+            body=body,
+            arm_joints=tuple(arm_joints),
+            finger_joints=tuple(finger_joints),
+            tcp_link=tcp_link,
+            link_names=tuple(link_names),
+            lower=tuple(lower),
+            upper=tuple(upper),
+            home=spec.home,
+            base=spec.base,
+        )
+
+    def _load_box(self, box: BoxSpec) -> int:
+        c = self.client
+        shape = pybullet.createCollisionShape(pybullet.GEOM_BOX, halfExtents=box.half_extents, physicsClientId=c)
+        return pybullet.createMultiBody(0.0, shape, basePosition=box.center, physicsClientId=c)
+
+    def _load_object(self, obj: ObjectSpec) -> int:
+        c = self.client
+        shape = pybullet.createCollisionShape(
+            pybullet.GEOM_CYLINDER, radius=obj.radius, height=obj.height, physicsClientId=c
+        )
+        return pybullet.createMultiBody(0.0, shape, physicsClientId=c)
+
+    def _reach_model(self, arm: ArmModel) -> ReachModel | None:
+        c = self.client
+        shoulder_link = arm.arm_joints[1]
+        wrist_link = arm.arm_joints[-1]
+        samples = [arm.home, tuple(0.5 * (lo + hi) for lo, hi in zip(arm.lower, arm.upper))]
+        shoulders = []
+        for q in samples:
+            self.set_arm(arm.hand, q)
+            state = pybullet.getLinkState(arm.body, shoulder_link, computeForwardKinematics=True, physicsClientId=c)
+            shoulders.append(tuple(state[4]))
+        if math.dist(shoulders[0], shoulders[1]) > 1e-6:
+            return None  # not a Panda-like shoulder: skip the shortcut
+        wrist_reach = 0.0
+        for joint in arm.arm_joints[2:]:
+            wrist_reach += math.hypot(*pybullet.getJointInfo(arm.body, joint, physicsClientId=c)[14])
+        self.set_arm(arm.hand, arm.home)
+        wrist_state = pybullet.getLinkState(arm.body, wrist_link, computeForwardKinematics=True, physicsClientId=c)
+        tcp_state = pybullet.getLinkState(arm.body, arm.tcp_link, computeForwardKinematics=True, physicsClientId=c)
+        wrist = Pose(tuple(wrist_state[4]), tuple(wrist_state[5]))
+        tcp = Pose(tuple(tcp_state[4]), tuple(tcp_state[5]))
+        return ReachModel(shoulders[0], tcp.inverse() * wrist, wrist_reach)
+
+    def may_reach(self, hand: str, tcp: Pose) -> bool:
+        """False only if no configuration can put the TCP at `tcp`."""
+        reach = self.arms[hand].reach
+        return reach is None or reach.may_reach(tcp)
+
+    # -- joint structure ------------------------------------------------------
+
+    @property
+    def hands(self) -> tuple[str, ...]:
+        return tuple(self.arms)
+
+    def other_hand(self, hand: str) -> str:
+        others = [h for h in self.arms if h != hand]
+        if len(others) != 1:
+            raise ValueError(f"the scene has no unique other hand than {hand!r}")
+        return others[0]
+
+    def joint_limits(self, hand: str) -> tuple[Configuration, Configuration]:
+        arm = self.arms[hand]
+        return arm.lower, arm.upper
+
+    def home(self, hand: str) -> Configuration:
+        return self.arms[hand].home
+
+    def within_limits(self, hand: str, q: Configuration) -> bool:
+        arm = self.arms[hand]
+        return all(lo <= v <= hi for lo, v, hi in zip(arm.lower, q, arm.upper))
+
+    @property
+    def finger_open(self) -> float:
+        return self.scene.robot.finger_open
+
+    # -- setting the scratch model --------------------------------------------
+
+    def set_arm(self, hand: str, q: Configuration, finger_opening: float | None = None) -> None:
+        """Put an arm (and optionally its fingers) at a configuration."""
+        arm = self.arms[hand]
+        joints = list(arm.arm_joints)
+        values = [[value] for value in q]
+        if finger_opening is not None:
+            joints.extend(arm.finger_joints)
+            values.extend([finger_opening] for _ in arm.finger_joints)
+        # One call for all joints: per-joint resets cost 5x more, and this
+        # runs for every collision check.
+        pybullet.resetJointStatesMultiDof(arm.body, joints, values, physicsClientId=self.client)
+
+    def set_fingers(self, hand: str, opening: float) -> None:
+        """Finger joint value per finger (0 = closed, finger_open = open)."""
+        arm = self.arms[hand]
+        for joint in arm.finger_joints:
+            pybullet.resetJointState(arm.body, joint, opening, physicsClientId=self.client)
+
+    def set_object_pose(self, name: str, pose: Pose) -> None:
+        """Move an object's PyBullet body; `pose` is its base-centre frame."""
+        obj = self.scene.object(name)
+        centre = pose * Pose((0.0, 0.0, obj.height / 2.0))
+        body = self.object_bodies.get(name)
+        if body is not None:
+            pybullet.resetBasePositionAndOrientation(body, centre.position, centre.orientation, physicsClientId=self.client)
+
+    def set_object_upright(self, name: str, pose: UprightPose) -> None:
+        self.set_object_pose(name, pose.to_pose())
+
+    # -- kinematics -----------------------------------------------------------
+
+    def tcp_pose(self, hand: str, q: Configuration) -> Pose:
+        """Forward kinematics: the TCP frame for arm configuration q."""
+        self.set_arm(hand, q)
+        return self._current_tcp(hand)
+
+    def _current_tcp(self, hand: str) -> Pose:
+        arm = self.arms[hand]
+        state = pybullet.getLinkState(arm.body, arm.tcp_link, computeForwardKinematics=True, physicsClientId=self.client)
+        return Pose(tuple(state[4]), tuple(state[5]))
+
+    def link_frames(self, hand: str, q: Configuration, finger_opening: float) -> list[Pose]:
+        """URDF link frames (index = PyBullet link index) at configuration q."""
+        arm = self.arms[hand]
+        self.set_arm(hand, q, finger_opening)
+        states = pybullet.getLinkStates(
+            arm.body, list(range(len(arm.link_names))), computeForwardKinematics=True, physicsClientId=self.client
+        )
+        return [Pose(tuple(s[4]), tuple(s[5])) for s in states]
+
+    def random_configuration(self, hand: str, rng: np.random.Generator) -> Configuration:
+        arm = self.arms[hand]
+        return tuple(float(v) for v in rng.uniform(arm.lower, arm.upper))
+
+    def solve_ik(
+        self,
+        hand: str,
+        target: Pose,
+        seed: Configuration,
+        restarts: int,
+        rng: np.random.Generator,
+        accept: Callable[[Configuration], bool] | None = None,
+        counter: IkCounter | None = None,
+    ) -> Configuration | None:
+        """An arm configuration whose TCP is at `target`, or None.
+
+        The first attempt starts from `seed` (so answers stay close to where
+        the arm is); the others start from random configurations. Each answer
+        is verified by forward kinematics within IK_POSITION_TOLERANCE /
+        IK_ORIENTATION_TOLERANCE and must lie within the joint limits; if
+        `accept` is given (typically "collision-free") it must also pass.
+        """
+        if counter is not None:
+            counter.queries += 1
+        for attempt in range(max(1, restarts)):
+            start = self._restart_configuration(hand, seed, attempt, rng)
+            if counter is not None:
+                counter.restarts += 1
+            q = self._solve_from(hand, target, start, counter)
+            if q is not None and (accept is None or accept(q)):
+                return q
+        return None
+
+    def _restart_configuration(
+        self, hand: str, seed: Configuration, attempt: int, rng: np.random.Generator
+    ) -> Configuration:
+        """Where IK attempt number `attempt` starts.
+
+        First the seed, then the home configuration, then ever wider random
+        perturbations of the seed, then anywhere within the limits. Starting
+        near familiar postures keeps answers in the arm's usual IK branch;
+        uniformly random starts find far-fetched branches (the arm wrapped
+        around itself) that motion planning then struggles to reach.
+        """
+        arm = self.arms[hand]
+        if attempt == 0:
+            return tuple(seed)
+        if attempt == 1:
+            return arm.home
+        if attempt <= 4:
+            noise = rng.normal(0.0, 0.35 * (attempt - 1), ARM_DOF)
+            return tuple(float(v) for v in np.clip(np.array(seed) + noise, arm.lower, arm.upper))
+        return self.random_configuration(hand, rng)
+
+    def _solve_from(
+        self, hand: str, target: Pose, start: Configuration, counter: IkCounter | None
+    ) -> Configuration | None:
+        arm = self.arms[hand]
+        c = self.client
+        q = start
+        for _ in range(IK_REFINEMENTS):
+            self.set_arm(hand, q)
+            if counter is not None:
+                counter.solver_calls += 1
+            solution = pybullet.calculateInverseKinematics(
+                arm.body,
+                arm.tcp_link,
+                target.position,
+                target.orientation,
+                maxNumIterations=IK_ITERATIONS_PER_CALL,
+                residualThreshold=1e-6,
+                physicsClientId=c,
+            )
+            q = self._into_limits(hand, tuple(float(v) for v in solution[:ARM_DOF]))
+            reached = self.tcp_pose(hand, q)
+            if (
+                math.dist(reached.position, target.position) <= IK_POSITION_TOLERANCE
+                and quaternion_angle(reached.orientation, target.orientation) <= IK_ORIENTATION_TOLERANCE
+            ):
+                return q if self.within_limits(hand, q) else None
+        return None
+
+    def _into_limits(self, hand: str, q: Configuration) -> Configuration:
+        """Wrap revolute joints by 2*pi into range, else clip to the limits.
+
+        The DLS solver ignores limits; a clipped answer is only a new start
+        for the next refinement and is re-verified there.
+        """
+        arm = self.arms[hand]
+        out = []
+        for lo, v, hi in zip(arm.lower, q, arm.upper):
+            for candidate in (v, v - 2 * math.pi, v + 2 * math.pi):
+                if lo <= candidate <= hi:
+                    v = candidate
+                    break
+            else:
+                v = min(max(v, lo), hi)
+            out.append(v)
+        return tuple(out)
