@@ -5,6 +5,7 @@ from __future__ import annotations
 import click
 
 from cli.exit_codes import EXIT_CODES_HELP
+from cli.attachments_command import attachments_command
 from cli.solve_command import solve_command
 
 
@@ -19,6 +20,7 @@ def main() -> None:
 
 
 main.add_command(solve_command)
+main.add_command(attachments_command)
 
 
 if __name__ == "__main__":

@@ -11,7 +11,8 @@ import click
 from cli import exit_codes
 from cli.errors import reported_errors
 from tamp.heuristics import HEURISTICS
-from tamp.planner import DEFAULT_HEURISTIC, DEFAULT_SEARCH, PlanResult, solve
+from tamp.planner import DEFAULT_HEURISTIC, DEFAULT_SEARCH, HYBRID_SEARCH, PlanResult, solve
+from tamp.sexpr import InputError
 from tamp.search import ENGINES
 
 
@@ -22,8 +23,9 @@ def _choices_help(table: dict) -> str:
 @click.command("solve", epilog=exit_codes.EXIT_CODES_HELP)
 @click.argument("domain", type=click.Path(dir_okay=False, path_type=Path))
 @click.argument("problem", type=click.Path(dir_okay=False, path_type=Path))
-@click.option("--search", "search", default=DEFAULT_SEARCH, show_default=True,
-              type=click.Choice(list(ENGINES)), help="Search engine. " + _choices_help(ENGINES))
+@click.option("--search", "search", default=None, type=click.Choice(list(ENGINES)),
+              help=f"Search engine [default: {DEFAULT_SEARCH}; {HYBRID_SEARCH} for domains with attachments]. "
+                   + _choices_help(ENGINES))
 @click.option("--heuristic", default=DEFAULT_HEURISTIC, show_default=True,
               type=click.Choice(list(HEURISTICS)), help="Heuristic. " + _choices_help(HEURISTICS))
 @click.option("--weight", default=2.0, show_default=True, type=click.FloatRange(min=1.0),
@@ -37,10 +39,22 @@ def _choices_help(table: dict) -> str:
 @click.option("--validate", is_flag=True,
               help="Check the plan with unified-planning's plan validator and report the verdict.")
 @click.option("--quiet", "-q", is_flag=True, help="Print only the plan and the verdict, no statistics.")
+@click.option("--attachments", "attachment_sources", multiple=True, metavar="FILE_OR_MODULE",
+              help="Load attachment packages from a Python file or module (repeatable); installed "
+                   "packages of the 'tamp.attachments' entry-point group are always available.")
+@click.option("--resolution", "resolution_text", default="", metavar="PRED=N,...",
+              help="Samples per action for each condition checker, e.g. can-move-pick=6,can-move-place=60 "
+                   "(the seed paper's '6 x 60'); others keep their attachment's default.")
+@click.option("--no-geometric-backtracking", is_flag=True,
+              help="Give an action up as soon as its own samples fail (the seed paper's ablation).")
+@click.option("--scene", type=click.Path(dir_okay=False, path_type=Path), default=None,
+              help="Geometric scene file for the attachments (default: the problem's own, if any).")
+@click.option("--trace", is_flag=True, help="Record every checker attempt (step, cursor index, outcome) in --json.")
 @click.option("--debug", is_flag=True, help="Show a traceback for errors.")
-def solve_command(domain: Path, problem: Path, search: str, heuristic: str, weight: float,
+def solve_command(domain: Path, problem: Path, search: str | None, heuristic: str, weight: float,
                   time_limit: float | None, plan_file: Path | None, as_json: bool, validate: bool,
-                  quiet: bool, debug: bool) -> None:
+                  quiet: bool, attachment_sources: tuple[str, ...], resolution_text: str,
+                  no_geometric_backtracking: bool, scene: Path | None, trace: bool, debug: bool) -> None:
     """Solve the PDDL problem PROBLEM of the domain DOMAIN.
 
     The default search is lazy greedy best-first search with the FF heuristic and
@@ -49,8 +63,11 @@ def solve_command(domain: Path, problem: Path, search: str, heuristic: str, weig
     """
     with reported_errors(debug):
         progress = None if as_json or quiet else _progress_printer()
+        options = {"scene": str(scene)} if scene is not None else {}
         result = solve(domain, problem, search=search, heuristic=heuristic, time_limit=time_limit,
-                       weight=weight, progress=progress)
+                       weight=weight, progress=progress, attachments=attachment_sources,
+                       resolutions=parse_resolutions(resolution_text),
+                       geometric_backtracking=not no_geometric_backtracking, options=options, trace=trace)
         verdict = None
         if validate and result.status == "solved":
             from tamp.validation import validate_plan
@@ -67,6 +84,17 @@ def solve_command(domain: Path, problem: Path, search: str, heuristic: str, weig
         if verdict is not None and not verdict.valid:
             code = exit_codes.INTERNAL_ERROR
     sys.exit(code)
+
+
+def parse_resolutions(text: str) -> dict[str, int]:
+    """``can-move-pick=6,can-move-place=60`` -> {"can-move-pick": 6, "can-move-place": 60}."""
+    resolutions: dict[str, int] = {}
+    for item in filter(None, (part.strip() for part in text.split(","))):
+        name, _, value = item.partition("=")
+        if not value.strip().isdigit() or int(value) < 1:
+            raise InputError(f"--resolution: expected PREDICATE=N with N >= 1, got '{item}'")
+        resolutions[name.strip().lower()] = int(value)
+    return resolutions
 
 
 def _progress_printer():
@@ -112,5 +140,16 @@ def statistics_block(stats: dict) -> str:
     if stats.get("plan_length") is not None:
         lines.append(f"Plan length: {stats['plan_length']} step(s).")
         lines.append(f"Plan cost: {stats['plan_cost']}")
+    geometry = stats.get("geometry")
+    if geometry:
+        lines += [
+            "Geometry (columns of the seed paper's Table 1):",
+            f"  time {geometry['time']:.4f}s, time in attachments {geometry['attachment_time']:.4f}s",
+            f"  #plans {geometry['plans']}, #sym bt {geometry['sym_bt']}, #acts {geometry['acts']}",
+            f"  #conf {geometry['conf']}, #fail conf {geometry['fail_conf']}, #conf bt {geometry['conf_bt']}, "
+            f"#fail c bt {geometry['fail_conf_bt']}",
+            f"  resolution {geometry['resolution']}, geometric backtracking "
+            f"{'on' if geometry['geometric_backtracking'] else 'off'} ({geometry['geometric_backtracks']} episodes)",
+        ]
     lines.append(f"Total time: {stats['total_time']:.4f}s")
     return "\n".join(lines)

@@ -11,8 +11,13 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from tamp.sexpr import Block, InputError, parse_file
+
+if TYPE_CHECKING:
+    from tamp.binding import Bindings
+    from tamp.task import Task
 
 
 @dataclass
@@ -24,9 +29,12 @@ class LoadTimes:
 @dataclass
 class LoadedTask:
     task: "Task"
-    domain: Block
+    domain: Block  # without its (:modules ...) section
     problem: Block
     times: LoadTimes = field(default_factory=LoadTimes)
+    bindings: "Bindings | None" = None  # set when the domain declares external predicates
+    objects: dict[str, str] = field(default_factory=dict)  # object name -> type name
+    init_atoms: frozenset[tuple[str, ...]] = frozenset()
 
 
 def read_files(domain_path: str | Path, problem_path: str | Path) -> tuple[Block, Block]:
@@ -46,15 +54,27 @@ def _expect_define(block: Block, kind: str) -> None:
         raise InputError(f"expected a {kind} file starting '(define ({kind} NAME)', found {found}", block.where)
 
 
-def load(domain_path: str | Path, problem_path: str | Path, keep_no_ops: bool = False) -> LoadedTask:
+def load(domain_path: str | Path, problem_path: str | Path, attachment_sources: tuple[str, ...] = ()) -> LoadedTask:
+    """Read, bind external predicates (if the domain declares any) and ground."""
     from tamp import grounding, parsing  # imported here: the Fast Downward modules are the slow part of start-up
-    from tamp.task import Task  # noqa: F401 - for the annotation above
+    from tamp.modules import split_modules
 
     start = time.perf_counter()
     domain, problem = read_files(domain_path, problem_path)
+    domain, declarations = split_modules(domain)
     fd_task = parsing.parse_task(domain, problem)
+    objects = {obj.name: str(obj.type_name) for obj in fd_task.objects}
+    init_atoms = frozenset((atom.predicate, *atom.args) for atom in fd_task.init
+                           if hasattr(atom, "predicate") and atom.predicate != "=")
+    bindings = None
+    if declarations:
+        from tamp.binding import bind
+        from tamp.registry import discover
+        bindings = bind(fd_task, declarations, discover(attachment_sources), domain, problem)
     parsed = time.perf_counter()
     grounding.prepare(fd_task)
-    task = grounding.ground(fd_task, keep_no_ops=keep_no_ops)
+    # Actions whose only effects are external must survive grounding; Fast Downward drops no-ops.
+    task = grounding.ground(fd_task, keep_no_ops=bindings is not None)
     grounded = time.perf_counter()
-    return LoadedTask(task, domain, problem, LoadTimes(parse=parsed - start, ground=grounded - parsed))
+    return LoadedTask(task, domain, problem, LoadTimes(parse=parsed - start, ground=grounded - parsed),
+                      bindings, objects, init_atoms)

@@ -16,6 +16,7 @@ from tamp.search.base import (SOLVED, TIMEOUT, UNSOLVABLE, Deadline, SearchResul
                               SearchTimeout)
 
 DEFAULT_SEARCH = "lazy-gbfs"
+HYBRID_SEARCH = "dfs"
 DEFAULT_HEURISTIC = "hff"
 
 __all__ = ["PlanResult", "solve", "SOLVED", "UNSOLVABLE", "TIMEOUT", "DEFAULT_SEARCH", "DEFAULT_HEURISTIC"]
@@ -28,41 +29,58 @@ class PlanResult:
     cost: int | None = None
     statistics: dict[str, Any] = field(default_factory=dict)
     search_result: SearchResult | None = None
+    details: list[dict[str, Any]] = field(default_factory=list)  # per step: cursor index and witness (hybrid)
 
     def plan_lines(self) -> list[str]:
         return ["(" + " ".join(step) + ")" for step in self.plan]
 
     def ipc_text(self) -> str:
         lines = self.plan_lines()
-        unit = all(True for _ in lines) and self.statistics.get("unit_cost", True)
+        unit = self.statistics.get("unit_cost", True)
         lines.append(f"; cost = {self.cost} ({'unit cost' if unit else 'general cost'})")
         return "\n".join(lines) + "\n"
 
     def to_json(self) -> dict[str, Any]:
-        return {"status": self.status, "plan": self.plan_lines(), "cost": self.cost,
-                "statistics": self.statistics}
+        result = {"status": self.status, "plan": self.plan_lines(), "cost": self.cost,
+                  "statistics": self.statistics}
+        if self.details:
+            result["steps"] = self.details
+        return result
 
 
-def solve(domain: str | Path, problem: str | Path, search: str = DEFAULT_SEARCH,
+def solve(domain: str | Path, problem: str | Path, search: str | None = None,
           heuristic: str = DEFAULT_HEURISTIC, time_limit: float | None = None,
-          weight: float = 2.0, progress: "Callable[[str], None] | None" = None) -> PlanResult:
-    """Load, ground and search.  Raises ``tamp.sexpr.InputError`` on bad input or options."""
-    from tamp.classical import ClassicalSpace
+          weight: float = 2.0, progress: "Callable[[str], None] | None" = None,
+          attachments: tuple[str, ...] = (), resolutions: dict[str, int] | None = None,
+          geometric_backtracking: bool = True, options: dict[str, str] | None = None,
+          trace: bool = False) -> PlanResult:
+    """Load, ground and search.  Raises ``tamp.sexpr.InputError`` on bad input or options.
+
+    ``search`` None picks the default: lazy GBFS for classical tasks, depth-first search
+    (the seed paper's progressive search) for tasks with attachments.
+    """
     from tamp.grounding import GOAL_ACTION
     from tamp.heuristics import HEURISTICS, make_heuristic
     from tamp.loading import load
     from tamp.search import ENGINES, run_engine
     from tamp.sexpr import InputError
 
-    if search not in ENGINES:
+    if search is not None and search not in ENGINES:
         raise InputError(f"unknown search '{search}'; choose one of {', '.join(ENGINES)}")
     if heuristic not in HEURISTICS:
         raise InputError(f"unknown heuristic '{heuristic}'; choose one of {', '.join(HEURISTICS)}")
     start = time.perf_counter()
-    loaded = load(domain, problem)
+    loaded = load(domain, problem, attachments)
     task = loaded.task
+    hybrid = loaded.bindings is not None
+    search = search or (HYBRID_SEARCH if hybrid else DEFAULT_SEARCH)
     search_start = time.perf_counter()
-    space = ClassicalSpace(task)
+    if hybrid:
+        space = _hybrid_space(loaded, Path(domain), Path(problem), resolutions or {}, geometric_backtracking,
+                              options or {}, trace)
+    else:
+        from tamp.classical import ClassicalSpace
+        space = ClassicalSpace(task)
     estimator = make_heuristic(heuristic, task)
     remaining = None if time_limit is None else max(0.0, time_limit - (search_start - start))
     stats = SearchStatistics()
@@ -76,16 +94,88 @@ def solve(domain: str | Path, problem: str | Path, search: str = DEFAULT_SEARCH,
     except SearchTimeout:
         result = SearchResult(TIMEOUT, statistics=stats)
     end = time.perf_counter()
-    steps = [(op.schema, *op.args) for op in result.plan if op.schema != GOAL_ACTION]
+    kept = [(k, op) for k, op in enumerate(result.plan) if op.schema != GOAL_ACTION]
+    steps = [(op.schema, *op.args) for _, op in kept]
+    solved = result.status == SOLVED
     statistics: dict[str, Any] = {
         "search": search, "heuristic": heuristic,
         "parse_time": round(loaded.times.parse, 6), "ground_time": round(loaded.times.ground, 6),
         "search_time": round(end - search_start, 6), "total_time": round(end - start, 6),
         "facts": len(task.facts), "operators": len(task.operators),
         **asdict(stats),
-        "plan_length": len(steps) if result.status == SOLVED else None,
-        "plan_cost": result.cost if result.status == SOLVED else None,
+        "plan_length": len(steps) if solved else None,
+        "plan_cost": result.cost if solved else None,
         "unit_cost": not task.has_action_costs,
     }
-    return PlanResult(result.status, steps, result.cost if result.status == SOLVED else None,
-                      statistics, result)
+    details: list[dict[str, Any]] = []
+    if hybrid:
+        statistics["geometry"] = _table1_columns(space, stats, statistics, len(steps) if solved else None)
+        if solved:
+            for k, op in kept:
+                state = result.states[k + 1]
+                details.append({"action": "(" + " ".join((op.schema, *op.args)) + ")",
+                                "cursor_index": state.index if state.index >= 0 else None,
+                                "witness": to_jsonable(state.witness)})
+        if trace:
+            statistics["trace"] = [asdict(event) for event in space.trace or []]
+    return PlanResult(result.status, steps, result.cost if solved else None, statistics, result, details)
+
+
+def _hybrid_space(loaded, domain: Path, problem: Path, resolutions: dict[str, int], backtracking: bool,
+                  options: dict[str, str], trace: bool):
+    from tamp.attachment import ProblemContext
+    from tamp.hybrid import HybridSpace
+    from tamp.sexpr import InputError
+
+    bindings = loaded.bindings
+    unknown = sorted(set(resolutions) - {p for p, a in bindings.attachments.items() if a.kind == "checker"})
+    if unknown:
+        raise InputError(f"--resolution names {', '.join(unknown)}, which is not a condition checker of this "
+                         f"domain (checkers: {', '.join(sorted(_checker_predicates(bindings))) or 'none'})")
+    context = ProblemContext(domain, problem, loaded.objects, loaded.init_atoms, options)
+    geometry = None
+    for package in bindings.packages:
+        if package.initial_state_builder is not None:
+            try:
+                geometry = package.initial_state_builder(context)
+            except InputError:
+                raise
+            except Exception as error:
+                raise InputError(f"attachment package {package.name} could not build the initial geometric "
+                                 f"state: {type(error).__name__}: {error}") from error
+            break
+    return HybridSpace(loaded.task, bindings, geometry, resolutions, backtracking, trace)
+
+
+def _checker_predicates(bindings) -> list[str]:
+    return [p for p, a in bindings.attachments.items() if a.kind == "checker"]
+
+
+def _table1_columns(space, stats: SearchStatistics, statistics: dict[str, Any], acts: int | None) -> dict[str, Any]:
+    geo = space.statistics
+    resolution = " x ".join(str(space._resolution(space.bindings.attachments[p], p))
+                            for p in _checker_predicates(space.bindings))
+    return {
+        "time": statistics["total_time"], "plans": geo.partial_plans, "sym_bt": stats.backtracks,
+        "acts": acts, "attachment_time": round(geo.attachment_time, 6), "conf": geo.configurations,
+        "fail_conf": geo.failed_configurations, "conf_bt": geo.backtrack_configurations,
+        "fail_conf_bt": geo.backtrack_failures, "geometric_backtracks": geo.geometric_backtracks,
+        "resolution": resolution, "geometric_backtracking": space.backtracking,
+    }
+
+
+def to_jsonable(value: Any) -> Any:
+    """Witnesses as JSON: dataclasses, tuples, numpy arrays and mappings become plain data."""
+    import dataclasses
+
+    if value is None or isinstance(value, bool | int | float | str):
+        return value
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):
+        return {f.name: to_jsonable(getattr(value, f.name)) for f in dataclasses.fields(value)}
+    if isinstance(value, dict):
+        return {str(k): to_jsonable(v) for k, v in value.items()}
+    if isinstance(value, list | tuple | set | frozenset):
+        return [to_jsonable(v) for v in value]
+    if hasattr(value, "tolist"):
+        return value.tolist()
+    return repr(value)

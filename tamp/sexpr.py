@@ -35,13 +35,15 @@ class Location:
 
 
 class Word(str):
-    """A lower-cased PDDL word that knows where it was written."""
+    """A lower-cased PDDL word that knows where it was written; ``raw`` keeps its case."""
 
     where: Location
+    raw: str
 
-    def __new__(cls, text: str, where: Location) -> "Word":
+    def __new__(cls, text: str, where: Location, raw: str | None = None) -> "Word":
         word = super().__new__(cls, text)
         word.where = where
+        word.raw = text if raw is None else raw
         return word
 
 
@@ -114,7 +116,7 @@ def parse_text(text: str, file: str) -> Block:
                     raise InputError(f"non-ASCII character in {text_word!r}", where)
                 if not stack:
                     raise InputError(f"expected '(' but found {text_word!r}", where)
-                stack[-1].append(Word(text_word.lower(), where))
+                stack[-1].append(Word(text_word.lower(), where, text_word))
                 column = end
     if stack:
         raise InputError(f"missing ')': the block opened here is never closed", stack[-1].where)

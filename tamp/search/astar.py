@@ -37,7 +37,7 @@ def search(space: Space, heuristic: Heuristic, deadline: Deadline, stats: Search
             continue
         state = parents[key][2]
         if space.is_goal(state):
-            plan, path = trace_back(key, parents)
+            plan, path = trace_back(key, parents, space)
             return SearchResult(SOLVED, plan, path, stats)
         if key in expanded_g:
             stats.reopenings += 1

@@ -100,8 +100,16 @@ class Deadline:
             self.progress(now - self.start)
 
 
-def trace_back(goal_key: Hashable, parents: dict) -> tuple[list[Operator], list[Any]]:
-    """Follow ``parents[key] = (parent_key, operator, state)`` from the goal to the initial state."""
+def trace_back(goal_key: Hashable, parents: dict, space: Space) -> tuple[list[Operator], list[Any]]:
+    """The plan to the goal and its states, initial state first.
+
+    Follows ``parents[key] = (parent_key, operator, state)``, unless the space's states know
+    their own history (``space.plan_of``): hybrid states do, because geometric backtracking
+    can give a state a new chain of ancestors that the engine never saw.
+    """
+    plan_of = getattr(space, "plan_of", None)
+    if plan_of is not None:
+        return plan_of(parents[goal_key][2])
     plan: list[Operator] = []
     path: list[Any] = []
     key = goal_key

@@ -23,10 +23,18 @@ def search(space: Space, heuristic: Heuristic, deadline: Deadline, stats: Search
         return SearchResult(SOLVED, [], [initial], stats)
     # Each frame: (key, state, iterator over its ordered successors).
     stack = [(start_key, initial, iter(_ordered(space, heuristic, initial, stats)))]
+    # Symbolic states on the current path: a hybrid state may differ from one of them only in
+    # geometry, and going round such a cycle never helps (geometric backtracking revisits
+    # geometric choices along the path instead).
+    track_path = not getattr(space, "key_is_symbolic", False)  # classical: the closed set suffices
+    on_path = {space.symbolic(initial)}
+    path_symbolic = [space.symbolic(initial)]
     while stack:
         deadline.check()
         key, state, successors = stack[-1]
         for operator, symbolic in successors:
+            if track_path and symbolic in on_path:
+                continue
             child = space.realize(state, operator, symbolic)
             if child is None:
                 stats.unrealized += 1
@@ -37,12 +45,17 @@ def search(space: Space, heuristic: Heuristic, deadline: Deadline, stats: Search
                 continue
             parents[child_key] = (key, operator, child)
             if space.is_goal(child):
-                plan, path = trace_back(child_key, parents)
+                plan, path = trace_back(child_key, parents, space)
                 return SearchResult(SOLVED, plan, path, stats)
             stack.append((child_key, child, iter(_ordered(space, heuristic, child, stats))))
+            if track_path:
+                on_path.add(symbolic)
+                path_symbolic.append(symbolic)
             break
         else:
             stack.pop()
+            if track_path:
+                on_path.discard(path_symbolic.pop())
             if stack:
                 stats.backtracks += 1
     return SearchResult(UNSOLVABLE, statistics=stats)

@@ -50,7 +50,7 @@ def search(space: Space, heuristic: Heuristic, deadline: Deadline, stats: Search
         closed.add(key)
         state = parents[key][2]
         if space.is_goal(state):
-            plan, path = trace_back(key, parents)
+            plan, path = trace_back(key, parents, space)
             return SearchResult(SOLVED, plan, path, stats)
         stats.expansions += 1
         preferred_set = {op.index for op in preferred_ops} if preferred_ops else ()
@@ -70,7 +70,7 @@ def search(space: Space, heuristic: Heuristic, deadline: Deadline, stats: Search
                 stats.dead_ends += 1
                 continue
             if space.is_goal(child):
-                plan, path = trace_back(child_key, parents)
+                plan, path = trace_back(child_key, parents, space)
                 return SearchResult(SOLVED, plan, path, stats)
             entry = (child_h, next(tiebreak), child_key, child_preferred)
             push(regular, entry)

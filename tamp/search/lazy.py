@@ -60,7 +60,7 @@ def search(space: Space, heuristic: Heuristic, deadline: Deadline, stats: Search
             closed_symbolic.add(space.symbolic(state))
         parents[key] = (parent_key, operator, state)
         if space.is_goal(state):
-            plan, path = trace_back(key, parents)
+            plan, path = trace_back(key, parents, space)
             return SearchResult(SOLVED, plan, path, stats)
         h, preferred_ops = heuristic(space.symbolic(state))
         stats.evaluations += 1

@@ -1,0 +1,41 @@
+"""``tamp attachments``: what attachment packages are registered, and what they offer."""
+
+from __future__ import annotations
+
+import json
+
+import click
+
+from cli.errors import reported_errors
+
+
+@click.command("attachments")
+@click.option("--attachments", "attachment_sources", multiple=True, metavar="FILE_OR_MODULE",
+              help="Also load packages from these Python files or modules.")
+@click.option("--json", "as_json", is_flag=True, help="Print a JSON list instead of a table.")
+@click.option("--debug", is_flag=True, help="Show a traceback for errors.")
+def attachments_command(attachment_sources: tuple[str, ...], as_json: bool, debug: bool) -> None:
+    """List registered attachments: name, kind, arity, origin and first docstring line.
+
+    Packages register through the 'tamp.attachments' entry-point group; a domain names an
+    attachment in its (:modules ...) section by the NAME shown here.
+    """
+    from tamp.registry import discover
+
+    with reported_errors(debug):
+        registry = discover(attachment_sources)
+        rows = [{"name": a.name, "kind": a.kind, "arity": a.arity, "origin": a.origin, "summary": a.summary}
+                for a in sorted(registry.attachments.values(), key=lambda a: a.name)]
+        if as_json:
+            click.echo(json.dumps(rows, indent=2))
+            return
+        if not rows:
+            click.echo("No attachments registered.")
+            return
+        headers = ("NAME", "KIND", "ARITY", "ORIGIN", "DESCRIPTION")
+        table = [(r["name"], r["kind"], "?" if r["arity"] is None else str(r["arity"]), r["origin"], r["summary"])
+                 for r in rows]
+        widths = [max(len(h), *(len(row[i]) for row in table)) for i, h in enumerate(headers[:-1])]
+        click.echo("  ".join(h.ljust(w) for h, w in zip(headers, widths)) + "  " + headers[-1])
+        for row in table:
+            click.echo("  ".join(c.ljust(w) for c, w in zip(row, widths)) + "  " + row[-1])

@@ -1,0 +1,103 @@
+"""The semantic-attachment API: how Python code decides external predicates.
+
+An *attachment package* is a module holding an ``AttachmentPackage``.  It declares
+
+* condition checkers, ``checker(state, args, cursor) -> witness | None``: decide an
+  external precondition (or goal) atom in a geometric state.  ``args`` are the ground
+  arguments of the atom (lower-case object names); ``cursor`` says which sample of the
+  predicate's low-discrepancy sequence to use (``cursor.sample()`` in [0, 1)^dimensions).
+  Return a witness -- whatever the action's effects need (a pose, a grasp, a path) -- or
+  ``None`` when the atom is false for this sample;
+* effect appliers, ``effect(state, args, witness) -> new state``: update the geometric
+  state for an external effect atom of the same action instance, given the checker's
+  witness (``None`` when the action has no checker; a dict by checker name when it has
+  several);
+* optionally ``initial_state(context) -> state``: the geometric state at the start.
+
+Geometric states are immutable, hashable values (a frozen dataclass, a tuple): search
+nodes share them freely and use them for duplicate detection.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+CHECKER = "checker"
+EFFECT = "effect"
+
+Checker = Callable[[Any, tuple[str, ...], Any], Any]
+EffectApplier = Callable[[Any, tuple[str, ...], Any], Any]
+
+
+@dataclass(frozen=True)
+class Attachment:
+    name: str  # "<package>.<predicate>", the name a domain's (:modules ...) uses
+    kind: str  # CHECKER or EFFECT
+    function: Callable[..., Any]
+    arity: int | None = None  # number of ground arguments, None when unknown
+    dimensions: int = 1  # of the cursor's samples (checkers)
+    resolution: int = 10  # default number of samples per action (checkers)
+    origin: str = ""  # where it came from: entry point, file or module
+    package: "AttachmentPackage | None" = field(default=None, compare=False, repr=False)
+
+    @property
+    def summary(self) -> str:
+        doc = (self.function.__doc__ or "").strip()
+        return doc.splitlines()[0] if doc else ""
+
+
+@dataclass(frozen=True)
+class ProblemContext:
+    """What a package sees when it builds the initial geometric state."""
+
+    domain_path: Path
+    problem_path: Path
+    objects: dict[str, str]  # object name -> type name
+    init: frozenset[tuple[str, ...]]  # symbolic initial atoms as (predicate, arg, ...)
+    options: dict[str, str]  # e.g. {"scene": "scenes/p1.toml"} from the command line
+
+
+class AttachmentPackage:
+    """A named group of attachments, with an optional initial-state builder.
+
+    ``attachments = AttachmentPackage("trays")`` then decorate functions with
+    ``@attachments.checker("can-place", arity=2)`` and ``@attachments.effect("is-placed", arity=2)``.
+    """
+
+    def __init__(self, name: str, initial_state: Callable[[ProblemContext], Any] | None = None,
+                 description: str = "") -> None:
+        self.name = name
+        self.description = description
+        self.initial_state_builder = initial_state
+        self.attachments: dict[str, Attachment] = {}
+        self.origin = ""
+
+    def checker(self, predicate: str, arity: int | None = None, dimensions: int = 1,
+                resolution: int = 10) -> Callable[[Checker], Checker]:
+        def register(function: Checker) -> Checker:
+            self._add(Attachment(f"{self.name}.{predicate}", CHECKER, function, arity, dimensions,
+                                 resolution, package=self))
+            return function
+        return register
+
+    def effect(self, predicate: str, arity: int | None = None) -> Callable[[EffectApplier], EffectApplier]:
+        def register(function: EffectApplier) -> EffectApplier:
+            self._add(Attachment(f"{self.name}.{predicate}", EFFECT, function, arity, package=self))
+            return function
+        return register
+
+    def initial_state(self, function: Callable[[ProblemContext], Any]) -> Callable[[ProblemContext], Any]:
+        self.initial_state_builder = function
+        return function
+
+    def _add(self, attachment: Attachment) -> None:
+        if attachment.name in self.attachments:
+            raise ValueError(f"attachment {attachment.name} is declared twice")
+        self.attachments[attachment.name] = attachment
+        try:  # lets a domain name the function by its Python path and still find its metadata
+            attachment.function.tamp_attachment = attachment  # type: ignore[attr-defined]
+        except AttributeError:
+            pass

@@ -1,0 +1,115 @@
+"""Finding attachment packages: the ``tamp.attachments`` entry-point group, files and modules.
+
+A distribution registers a package with an entry point whose value is a module (or a
+``module:object``) holding an ``AttachmentPackage``; the built-in packages register the
+same way in this project's pyproject.toml.  A user can also name a Python file or module
+on the command line (``--attachments``), which needs no installation.
+"""
+
+from __future__ import annotations
+
+import importlib
+import importlib.util
+import sys
+from dataclasses import dataclass, field
+from importlib.metadata import entry_points
+from pathlib import Path
+from types import ModuleType
+from typing import Any
+
+from tamp.attachment import Attachment, AttachmentPackage
+from tamp.sexpr import InputError
+
+ENTRY_POINT_GROUP = "tamp.attachments"
+
+
+@dataclass
+class Registry:
+    packages: dict[str, AttachmentPackage] = field(default_factory=dict)
+    attachments: dict[str, Attachment] = field(default_factory=dict)
+
+    def add_package(self, package: AttachmentPackage, origin: str) -> None:
+        if package.name in self.packages and self.packages[package.name] is not package:
+            raise InputError(f"two attachment packages are named '{package.name}' "
+                             f"({self.packages[package.name].origin} and {origin})")
+        package.origin = package.origin or origin
+        self.packages[package.name] = package
+        for name, attachment in package.attachments.items():
+            self.attachments[name] = Attachment(**{**attachment.__dict__, "origin": package.origin})
+
+    def add_source(self, source: str) -> None:
+        """Load a ``--attachments`` argument: a path to a .py file or an importable module name."""
+        module = _load_source(source)
+        packages = _packages_in(module)
+        if not packages:
+            raise InputError(f"--attachments {source}: no AttachmentPackage found in it "
+                             f"(define one with tamp.attachment.AttachmentPackage)")
+        for package in packages:
+            self.add_package(package, source)
+
+
+def _load_source(source: str) -> ModuleType:
+    path = Path(source)
+    if source.endswith(".py") or path.exists():
+        if not path.is_file():
+            raise InputError(f"--attachments {source}: no such file")
+        name = f"tamp_user_attachments_{abs(hash(path.resolve()))}"
+        spec = importlib.util.spec_from_file_location(name, path)
+        if spec is None or spec.loader is None:
+            raise InputError(f"--attachments {source}: cannot be loaded as Python")
+        module = importlib.util.module_from_spec(spec)
+        sys.modules[name] = module
+        try:
+            spec.loader.exec_module(module)
+        except Exception as error:
+            raise InputError(f"--attachments {source}: loading it raised {type(error).__name__}: {error}") from error
+        return module
+    try:
+        return importlib.import_module(source)
+    except ImportError as error:
+        raise InputError(f"--attachments {source}: not a file and not an importable module ({error})") from None
+
+
+def _packages_in(obj: Any) -> list[AttachmentPackage]:
+    if isinstance(obj, AttachmentPackage):
+        return [obj]
+    if isinstance(obj, ModuleType):
+        return [value for value in vars(obj).values() if isinstance(value, AttachmentPackage)]
+    return []
+
+
+def discover(sources: tuple[str, ...] = ()) -> Registry:
+    """Every package of the entry-point group, then those named by ``sources``."""
+    registry = Registry()
+    for entry in sorted(entry_points(group=ENTRY_POINT_GROUP), key=lambda e: e.name):
+        origin = f"entry point '{entry.name}'" + (f" of {entry.dist.name}" if entry.dist else "")
+        try:
+            loaded = entry.load()
+        except Exception as error:
+            raise InputError(f"attachment package {origin} ({entry.value}) failed to load: "
+                             f"{type(error).__name__}: {error}") from error
+        packages = _packages_in(loaded)
+        if not packages:
+            raise InputError(f"attachment package {origin} ({entry.value}) holds no AttachmentPackage")
+        for package in packages:
+            registry.add_package(package, origin)
+    for source in sources:
+        registry.add_source(source)
+    return registry
+
+
+def resolve_python_path(path: str) -> tuple[Any, str]:
+    """``package.module:callable`` -> (the callable, its origin)."""
+    module_name, _, attribute = path.partition(":")
+    try:
+        module = importlib.import_module(module_name)
+    except ImportError as error:
+        raise InputError(f"attachment {path}: cannot import module '{module_name}' ({error})") from None
+    target: Any = module
+    for part in attribute.split("."):
+        target = getattr(target, part, None)
+        if target is None:
+            raise InputError(f"attachment {path}: module '{module_name}' has no '{attribute}'")
+    if not callable(target):
+        raise InputError(f"attachment {path}: '{attribute}' is not callable")
+    return target, f"module {module_name}"
