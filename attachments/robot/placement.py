@@ -2,10 +2,10 @@
 
 A placement is sampled in a region as (x, y) from u in [0, 1]^2, mapped
 onto the rectangle of centres whose footprint disc fits inside the region
-(so every sample is a candidate, even on a tray that just fits the objects;
-the planner's backtracking then spreads the samples). Before the expensive
-steps, the footprint must lie inside the region and must not overlap any
-other resting object.
+(less a small margin), so every sample is a candidate, even on a tray that
+just fits the objects; the planner's backtracking then spreads the samples.
+Before the expensive steps, the footprint must lie inside the region and
+must not overlap any other resting object.
 """
 
 from __future__ import annotations
@@ -19,13 +19,17 @@ from attachments.robot.state import GeometricState
 # Two objects standing closer than this (gap between footprints) count as
 # overlapping: the fingers need a little room and meshes are not exact.
 MIN_FOOTPRINT_GAP = 0.002
+# Sampled footprints keep this far inside the region's border, so that an
+# object put down against a tray's rim does not touch it.
+REGION_BORDER_MARGIN = 0.003
 
 
 def pose_in_region(region: RegionSpec, obj: ObjectSpec, u_x: float, u_y: float, yaw: float) -> UprightPose | None:
     """The sampled pose, or None if the region is too small for the object."""
     (x_lo, x_hi), (y_lo, y_hi) = region.x_range, region.y_range
-    x_lo, x_hi = x_lo + obj.radius, x_hi - obj.radius
-    y_lo, y_hi = y_lo + obj.radius, y_hi - obj.radius
+    keep_off = obj.radius + REGION_BORDER_MARGIN
+    x_lo, x_hi = x_lo + keep_off, x_hi - keep_off
+    y_lo, y_hi = y_lo + keep_off, y_hi - keep_off
     if x_lo > x_hi or y_lo > y_hi:
         return None
     x = x_lo + min(max(u_x, 0.0), 1.0) * (x_hi - x_lo)
