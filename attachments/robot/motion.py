@@ -17,6 +17,7 @@ seed the same sequence of queries in a process gives the same paths.
 from __future__ import annotations
 
 import math
+import sys
 import time
 from dataclasses import dataclass
 
@@ -65,7 +66,10 @@ class MotionSettings:
     max_extensions: int = 1500
     time_limit: float = 10.0  # seconds; a safety net behind the node limit
     rrt_range: float = 0.6  # longest tree edge, joint-space L2 (radians)
-    check_resolution: float = 0.01  # metres, see module docstring
+    # Metres, see the module docstring. 2 cm cannot tunnel: the thinnest
+    # things that meet are a finger (2 cm) and a tray rim (1 cm), and the
+    # bound is conservative (true displacements are usually about half).
+    check_resolution: float = 0.02
     simplify: bool = True
 
 
@@ -173,13 +177,18 @@ class _CountingMotionValidator(ob.MotionValidator):
     condition reads that count to enforce the node limit.
     """
 
-    def __init__(self, si: ob.SpaceInformation, segments: SegmentChecker) -> None:
+    def __init__(self, si: ob.SpaceInformation, segments: SegmentChecker, max_valid_motions: int) -> None:
         super().__init__(si)
         self.segments = segments
+        self.max_valid_motions = max_valid_motions
         self.valid_motions = 0
         self.checked_motions = 0
 
     def checkMotion(self, s1: ob.State, s2: ob.State) -> bool:  # noqa: N802 (OMPL's name)
+        if self.valid_motions >= self.max_valid_motions:
+            # The tree is full: refusing further motions makes the node limit
+            # exact even inside RRT-Connect's inner "connect" loop.
+            return False
         self.checked_motions += 1
         a = tuple(s1[i] for i in range(ARM_DOF))
         b = tuple(s2[i] for i in range(ARM_DOF))
@@ -189,6 +198,16 @@ class _CountingMotionValidator(ob.MotionValidator):
         return ok
 
 
+@dataclass(frozen=True)
+class RrtOutcome:
+    """One RRT-Connect query: the path if found, and its cost either way."""
+
+    path: ArmPath | None
+    tree_nodes: int
+    seconds: float
+    raw_waypoints: int = 0  # before simplification
+
+
 def plan_arm_path(
     world: RobotWorld,
     segments: SegmentChecker,
@@ -196,19 +215,33 @@ def plan_arm_path(
     q_goal: Configuration,
     settings: MotionSettings,
 ) -> ArmPath | None:
+    """A collision-free path from q_start to q_goal (see run_rrt_connect)."""
+    return run_rrt_connect(world, segments, q_start, q_goal, settings).path
+
+
+def run_rrt_connect(
+    world: RobotWorld,
+    segments: SegmentChecker,
+    q_start: Configuration,
+    q_goal: Configuration,
+    settings: MotionSettings,
+) -> RrtOutcome:
     """RRT-Connect for the arm `segments` checks, from q_start to q_goal.
 
     Cheap checks first: both ends must be collision-free, and a direct
-    segment is tried before any tree is grown. The tree is limited to
-    `settings.max_nodes` vertices (both trees together), with
-    `settings.time_limit` as a safety net.
+    segment is tried before any tree is grown. The two trees together hold
+    at most `settings.max_nodes` vertices; `settings.max_extensions` and
+    `settings.time_limit` bound the effort when the trees cannot grow. The
+    found path is shortened by OMPL's PathSimplifier (vertex reduction and
+    rope shortcutting), whose every new segment is checked the same way.
     """
     started = time.perf_counter()
     hand = segments.context.hand
     if not (world.within_limits(hand, q_goal) and segments.state_free(q_start) and segments.state_free(q_goal)):
-        return None
+        return RrtOutcome(None, 0, time.perf_counter() - started)
     if segments.segment_free(q_start, q_goal):
-        return ArmPath((tuple(q_start), tuple(q_goal)), 2, time.perf_counter() - started)
+        seconds = time.perf_counter() - started
+        return RrtOutcome(ArmPath((tuple(q_start), tuple(q_goal)), 2, seconds), 2, seconds, 2)
 
     lower, upper = world.joint_limits(hand)
     space = ob.RealVectorStateSpace(ARM_DOF)
@@ -220,7 +253,7 @@ def plan_arm_path(
     space.setBounds(bounds)
     si = ob.SpaceInformation(space)
     si.setStateValidityChecker(lambda s: segments.state_free(tuple(s[i] for i in range(ARM_DOF))))
-    validator = _CountingMotionValidator(si, segments)
+    validator = _CountingMotionValidator(si, segments, settings.max_nodes - 2)  # + start and goal
     si.setMotionValidator(validator)
     si.setup()
 
@@ -237,11 +270,10 @@ def plan_arm_path(
     planner.setup()
 
     deadline = started + settings.time_limit
-    node_budget = settings.max_nodes - 2  # the start and goal vertices
 
     def out_of_budget() -> bool:
         return (
-            validator.valid_motions >= node_budget
+            validator.valid_motions >= validator.max_valid_motions
             or validator.checked_motions >= settings.max_extensions
             or time.perf_counter() > deadline
         )
@@ -249,16 +281,17 @@ def plan_arm_path(
     planner.solve(ob.PlannerTerminationCondition(out_of_budget))
     tree_nodes = validator.valid_motions + 2
     if not problem.hasExactSolution():
-        return None
+        return RrtOutcome(None, tree_nodes, time.perf_counter() - started)
     path = problem.getSolutionPath()
+    raw_waypoints = path.getStateCount()
     if settings.simplify:
+        validator.max_valid_motions = sys.maxsize  # the limit is for the trees only
         simplifier = og.PathSimplifier(si)
         simplifier.reduceVertices(path)
         simplifier.ropeShortcutPath(path)
-    waypoints = tuple(
-        tuple(path.getState(k)[i] for i in range(ARM_DOF)) for k in range(path.getStateCount())
-    )
-    return ArmPath(waypoints, tree_nodes, time.perf_counter() - started)
+        simplifier.reduceVertices(path)
+    waypoints = tuple(tuple(path.getState(k)[i] for i in range(ARM_DOF)) for k in range(path.getStateCount()))
+    return RrtOutcome(ArmPath(waypoints, tree_nodes, time.perf_counter() - started), tree_nodes, time.perf_counter() - started, raw_waypoints)
 
 
 def interpolate_cartesian(

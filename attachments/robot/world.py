@@ -345,21 +345,20 @@ class RobotWorld:
                 residualThreshold=1e-6,
                 physicsClientId=c,
             )
+            # Wrapped or clipped into the limits; a clipped answer may miss
+            # the target and is then just the next refinement's start.
             q = self._into_limits(hand, tuple(float(v) for v in solution[:ARM_DOF]))
             reached = self.tcp_pose(hand, q)
             if (
                 math.dist(reached.position, target.position) <= IK_POSITION_TOLERANCE
                 and quaternion_angle(reached.orientation, target.orientation) <= IK_ORIENTATION_TOLERANCE
             ):
-                return q if self.within_limits(hand, q) else None
+                return q
         return None
 
     def _into_limits(self, hand: str, q: Configuration) -> Configuration:
-        """Wrap revolute joints by 2*pi into range, else clip to the limits.
-
-        The DLS solver ignores limits; a clipped answer is only a new start
-        for the next refinement and is re-verified there.
-        """
+        """Wrap revolute joints by 2*pi into range, else clip to the limits
+        (PyBullet's DLS solver ignores limits)."""
         arm = self.arms[hand]
         out = []
         for lo, v, hi in zip(arm.lower, q, arm.upper):

@@ -1,0 +1,103 @@
+"""Forward and inverse kinematics of the PyBullet world."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pybullet
+import pytest
+
+from attachments.robot.pose import Pose, quaternion_angle, quaternion_from_rpy
+from attachments.robot.world import IK_ORIENTATION_TOLERANCE, IK_POSITION_TOLERANCE, IkCounter, RobotWorld
+from attachments.robot.workcell import Workcell
+
+
+def test_joint_limits_come_from_the_urdf(demo_cell: Workcell) -> None:
+    lower, upper = demo_cell.world.joint_limits("left")
+    assert len(lower) == len(upper) == 7
+    assert lower[3] == pytest.approx(-3.0718, abs=0.1) and upper[3] == pytest.approx(0.0, abs=0.1)
+    assert all(lo < hi for lo, hi in zip(lower, upper))
+
+
+def test_each_world_has_its_own_client(demo_cell: Workcell) -> None:
+    with RobotWorld(demo_cell.scene) as other:
+        assert other.client != demo_cell.world.client
+        other.set_arm("left", (0.5,) * 7)
+        # Moving the other world's arm does not move ours.
+        assert demo_cell.world.tcp_pose("left", demo_cell.world.home("left")) == demo_cell.world.tcp_pose(
+            "left", demo_cell.world.home("left")
+        )
+    assert not pybullet.isConnected(physicsClientId=other.client) or other.client == -1
+
+
+def test_home_tcp_points_down_in_front_of_the_arm(demo_cell: Workcell) -> None:
+    world = demo_cell.world
+    for hand in world.hands:
+        tcp = world.tcp_pose(hand, world.home(hand))
+        base = world.arms[hand].base
+        assert tcp.position[0] > base.position[0] + 0.2
+        down = tcp.rotation_matrix()[:, 2]
+        assert down[2] == pytest.approx(-1.0, abs=1e-3)
+
+
+def test_ik_answers_are_verified_by_fk(demo_cell: Workcell) -> None:
+    world = demo_cell.world
+    rng = np.random.default_rng(11)
+    solved = 0
+    for _ in range(30):
+        # Reachable by construction: the TCP pose of a random configuration.
+        target = world.tcp_pose("right", world.random_configuration("right", rng))
+        q = world.solve_ik("right", target, world.home("right"), restarts=8, rng=rng)
+        if q is None:
+            continue
+        solved += 1
+        reached = world.tcp_pose("right", q)
+        assert math.dist(reached.position, target.position) <= IK_POSITION_TOLERANCE
+        assert quaternion_angle(reached.orientation, target.orientation) <= IK_ORIENTATION_TOLERANCE
+        assert world.within_limits("right", q)
+    # Random configurations include awkward poses near singularities and
+    # limits; most are found, and every answer returned was verified above.
+    assert solved >= 20
+
+
+def test_ik_for_top_down_grasps_on_the_table(demo_cell: Workcell) -> None:
+    world = demo_cell.world
+    rng = np.random.default_rng(5)
+    counter = IkCounter()
+    for x, y in [(0.45, 0.3), (0.6, 0.1), (0.5, 0.5)]:
+        target = Pose((x, y, 0.78), quaternion_from_rpy(math.pi, 0.0, 0.4))
+        q = world.solve_ik("left", target, world.home("left"), restarts=6, rng=rng, counter=counter)
+        assert q is not None
+        assert math.dist(world.tcp_pose("left", q).position, target.position) <= IK_POSITION_TOLERANCE
+    assert counter.queries == 3 and counter.restarts >= 3
+
+
+def test_unreachable_pose_gives_none(demo_cell: Workcell) -> None:
+    world = demo_cell.world
+    far = Pose((2.0, 0.3, 0.8), quaternion_from_rpy(math.pi, 0.0, 0.0))
+    assert not world.may_reach("left", far)
+    assert world.solve_ik("left", far, world.home("left"), restarts=3, rng=np.random.default_rng(0)) is None
+
+
+def test_reach_bound_never_rejects_a_reachable_pose(demo_cell: Workcell) -> None:
+    world = demo_cell.world
+    rng = np.random.default_rng(2)
+    for _ in range(200):
+        assert world.may_reach("left", world.tcp_pose("left", world.random_configuration("left", rng)))
+
+
+def test_accept_filter_rejects_answers(demo_cell: Workcell) -> None:
+    world = demo_cell.world
+    target = world.tcp_pose("left", world.home("left"))
+    q = world.solve_ik("left", target, world.home("left"), 3, np.random.default_rng(0), accept=lambda q: False)
+    assert q is None
+
+
+def test_ik_is_deterministic_for_a_seeded_generator(demo_cell: Workcell) -> None:
+    world = demo_cell.world
+    target = Pose((0.55, -0.2, 0.8), quaternion_from_rpy(math.pi, 0.0, 1.0))
+    start = (1.0, 0.5, -1.0, -1.0, 0.0, 1.0, 0.0)
+    a = world.solve_ik("right", target, start, 5, np.random.default_rng(9))
+    b = world.solve_ik("right", target, start, 5, np.random.default_rng(9))
+    assert a is not None and a == b
