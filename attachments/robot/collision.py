@@ -56,8 +56,12 @@ class LinkShape:
 
     link_index: int  # PyBullet link index (BASE_LINK for the base)
     link_name: str
+    hull: ConvexHullMesh  # vertices in the link frame
     geometry: fcl.Convex
-    bounding_radius: float
+
+    @property
+    def bounding_radius(self) -> float:
+        return self.hull.bounding_radius
 
 
 def _first_contact_callback(o1: fcl.CollisionObject, o2: fcl.CollisionObject, data: fcl.CollisionData) -> bool:
@@ -81,7 +85,7 @@ class CollisionChecker:
         first_arm = next(iter(world.arms.values()))
         root_link = _root_link_name(scene.robot.urdf_path)
         self.link_shapes: tuple[LinkShape, ...] = tuple(
-            LinkShape(index, name, _convex_geometry(hull), hull.bounding_radius)
+            LinkShape(index, name, hull, _convex_geometry(hull))
             for index, name in [(BASE_LINK, root_link)] + list(enumerate(first_arm.link_names))
             if name in hulls
             for hull in hulls[name].hulls

@@ -28,7 +28,7 @@ class ConvexHullMesh:
     vertices: np.ndarray
     triangles: np.ndarray
 
-    @property
+    @functools.cached_property
     def bounding_radius(self) -> float:
         """Radius of a sphere about the link origin that holds the hull."""
         return float(np.max(np.linalg.norm(self.vertices, axis=1)))
