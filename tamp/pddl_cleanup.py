@@ -1,0 +1,60 @@
+"""Parsed PDDL -> text that unified-planning 1.3's ``PDDLReader`` accepts.
+
+Fast Downward, pyperplan and our own reader load files that UP's stricter grammar
+rejects; validation and the UP engine still need UP to read them.  The differences met
+so far, each handled here:
+
+* words glued to a variable, ``(aircraft?a)``: ``tamp.sexpr`` already splits them and we
+  write every word separated by a space;
+* a predicate or function declaration that repeats a parameter name, as logistics00's
+  ``(in ?obj ?obj)``: UP keeps one parameter per distinct name and then reports an arity
+  mismatch, so repeated names are renamed (``?obj``, ``?obj2``); a declaration's parameter
+  names mean nothing outside it, so this changes nothing else;
+* our ``(:modules ...)`` domain section (semantic attachments), which is no PDDL and which
+  UP does not know: dropped, since validation only needs the symbolic model.
+"""
+
+from __future__ import annotations
+
+from tamp.sexpr import Block, to_text
+
+DROPPED_DOMAIN_SECTIONS = frozenset({":modules"})
+DECLARATION_SECTIONS = frozenset({":predicates", ":functions"})
+
+
+def up_readable_text(block: Block | list) -> str:
+    """The domain or problem ``block`` (from ``tamp.sexpr.parse_file``) as UP-readable PDDL."""
+    cleaned: list = []
+    for part in block:
+        if _is_section(part, DROPPED_DOMAIN_SECTIONS):
+            continue
+        if _is_section(part, DECLARATION_SECTIONS):
+            part = [part[0], *(_distinct_parameters(item) for item in part[1:])]
+        cleaned.append(part)
+    return to_text(cleaned) + "\n"
+
+
+def _is_section(part: object, names: frozenset[str]) -> bool:
+    return isinstance(part, list) and bool(part) and isinstance(part[0], str) and part[0] in names
+
+
+def _distinct_parameters(declaration: object) -> object:
+    """``(in ?obj ?obj - thing)`` -> ``(in ?obj ?obj2 - thing)``; anything else unchanged."""
+    if not isinstance(declaration, list):
+        return declaration  # e.g. the '-' 'number' after a function declaration
+    seen: set[str] = {str(word) for word in declaration if isinstance(word, str) and word.startswith("?")}
+    used: set[str] = set()
+    renamed: list = []
+    for word in declaration:
+        if isinstance(word, str) and word.startswith("?"):
+            name = str(word)
+            if name in used:
+                number = 2
+                while f"{name}{number}" in seen or f"{name}{number}" in used:
+                    number += 1
+                name = f"{name}{number}"
+            used.add(name)
+            renamed.append(name)
+        else:
+            renamed.append(word)
+    return renamed

@@ -1,0 +1,154 @@
+"""Check a plan with unified-planning's validator, independently of our own grounding.
+
+The point of validating is a second opinion: our planner grounds with Fast Downward's
+translator, so the check must not.  unified-planning reads the files with its own parser
+(after ``tamp.pddl_cleanup`` smooths over the IPC quirks its grammar rejects) and replays
+the plan with its own simulator.
+
+unified-planning is imported inside the functions: importing it costs ~0.7 s and
+``tamp solve`` without ``--validate`` must not pay that.
+"""
+
+from __future__ import annotations
+
+import functools
+import warnings
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from tamp.pddl_cleanup import up_readable_text
+from tamp.sexpr import InputError, parse_file
+
+if TYPE_CHECKING:
+    from unified_planning.model import Problem
+    from unified_planning.plans import SequentialPlan
+
+
+@dataclass(frozen=True)
+class Verdict:
+    valid: bool
+    reason: str
+    cost: float | None = None  # plan cost by the problem's metric (plan length without one), if valid
+
+
+def validate_plan(domain_path: str | Path, problem_path: str | Path,
+                  plan: list[tuple[str, ...]]) -> Verdict:
+    """Replay ``plan`` (steps ``("action", "arg", ...)``, any case) in unified-planning.
+
+    Raises ``tamp.sexpr.InputError`` when the files cannot be read at all; a task that
+    unified-planning itself rejects gives an invalid verdict saying so, since then the
+    plan could not be checked.
+    """
+    try:
+        problem = read_up_problem(domain_path, problem_path)
+    except InputError:
+        raise
+    except Exception as error:  # UP's parser raises many types (SyntaxError, UPException, ...)
+        return Verdict(False, f"unified-planning cannot read the task: {type(error).__name__}: {error}")
+    mapped = to_up_plan(problem, plan)
+    if isinstance(mapped, str):
+        return Verdict(False, mapped)
+    return _replay(problem, mapped)
+
+
+def read_up_problem(domain_path: str | Path, problem_path: str | Path) -> "Problem":
+    """The task as a UP ``Problem``, in this module's own environment.
+
+    Cached per file version, because ``tamp compare`` validates several planners' plans
+    for the same problem and UP's parser needs seconds on the larger ones.
+    """
+    return _read_cached(_file_key(domain_path), _file_key(problem_path))
+
+
+def _file_key(path: str | Path) -> tuple[str, int, int]:
+    resolved = Path(path).resolve()
+    try:
+        status = resolved.stat()
+    except OSError:
+        return str(resolved), 0, 0  # parse_file reports the missing file as an InputError
+    return str(resolved), status.st_mtime_ns, status.st_size
+
+
+@functools.lru_cache(maxsize=8)
+def _read_cached(domain_key: tuple[str, int, int], problem_key: tuple[str, int, int]) -> "Problem":
+    """Read in UP's global environment, allowing one name for different kinds of element.
+
+    IPC domains often name a type and a predicate alike (``(truck ?t - truck)``); UP's
+    default flag rejects that, PDDL does not.  The flag is only consulted while names are
+    added, so it is lowered for the reading alone and then restored.  A private
+    environment would be cleaner, but UP 1.3's validator grounds actions in the global
+    environment whatever the problem's (``create_action_with_given_subs``) and then fails.
+    """
+    from unified_planning.environment import get_environment
+    from unified_planning.io import PDDLReader
+
+    domain_text = up_readable_text(parse_file(domain_key[0]))
+    problem_text = up_readable_text(parse_file(problem_key[0]))
+    environment = get_environment()
+    strict = environment.error_used_name
+    environment.error_used_name = False
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # the "name already defined" warnings
+            return PDDLReader(environment=environment).parse_problem_string(domain_text, problem_text)
+    finally:
+        environment.error_used_name = strict
+
+
+def to_up_plan(problem: "Problem", plan: list[tuple[str, ...]]) -> "SequentialPlan | str":
+    """Plan steps -> a UP ``SequentialPlan``, or a message naming the first step that does not fit.
+
+    UP's reader lower-cases every name and keeps it otherwise, so a step maps by its
+    lower-cased name; plans from other planners may be upper-case.
+    """
+    from unified_planning.exceptions import UPTypeError, UPValueError
+    from unified_planning.plans import ActionInstance, SequentialPlan
+
+    instances = []
+    for number, step in enumerate(plan, start=1):
+        if not step:
+            return f"step {number} is empty"
+        name, *arguments = (str(word).lower() for word in step)
+        text = "(" + " ".join(step) + ")"
+        if not problem.has_action(name):
+            return f"step {number} {text}: no action named '{name}'"
+        action = problem.action(name)
+        if len(arguments) != len(action.parameters):
+            return (f"step {number} {text}: action '{name}' takes {len(action.parameters)} "
+                    f"argument(s), the plan gives {len(arguments)}")
+        objects = []
+        for argument in arguments:
+            if not problem.has_object(argument):
+                return f"step {number} {text}: no object named '{argument}'"
+            objects.append(problem.object(argument))
+        try:
+            instances.append(ActionInstance(action, objects))
+        except (UPTypeError, UPValueError) as error:
+            return f"step {number} {text}: {error}"
+    return SequentialPlan(instances, environment=problem.environment)
+
+
+def _replay(problem: "Problem", plan: "SequentialPlan") -> Verdict:
+    from unified_planning.engines import SequentialPlanValidator, ValidationResultStatus
+
+    validator = SequentialPlanValidator(environment=problem.environment)
+    result = validator.validate(problem, plan)
+    if result.status != ValidationResultStatus.VALID:
+        messages = "; ".join(log.message for log in result.log_messages) or str(result.reason)
+        return Verdict(False, _shortened(messages))
+    cost = _cost(result.metric_evaluations, len(plan.actions))
+    return Verdict(True, f"valid: the {len(plan.actions)} step(s) reach the goal", cost)
+
+
+def _shortened(text: str, limit: int = 400) -> str:
+    """UP prints an unmet goal as the whole goal conjunction: keep reasons to a readable size."""
+    return text if len(text) <= limit else text[:limit - 5] + " ..."
+
+
+def _cost(evaluations: "dict[Any, Any] | None", length: int) -> float:
+    if not evaluations:
+        return float(length)
+    value = next(iter(evaluations.values()))
+    number = float(value.constant_value()) if hasattr(value, "constant_value") else float(value)
+    return number
