@@ -58,9 +58,11 @@ def bind(task: pddl.Task, declarations: list[ModuleDeclaration], registry: Regis
                              f"from its attachment, never from the initial state",
                              _find_word(problem, ":init", atom.predicate))
     for action in task.actions:
-        where = lambda name, a=action: _find_word(domain, a.name, name)  # noqa: E731
+        # Each part is searched on its own, so that a predicate used in both points at the right one.
+        where_pre = lambda name, a=action: _find_word(domain, a.name, name, ":precondition")  # noqa: E731
+        where = lambda name, a=action: _find_word(domain, a.name, name, ":effect")  # noqa: E731
         parameters = [p.name for p in action.parameters]
-        calls, action.precondition = _take_checkers(action.precondition, external, parameters, where,
+        calls, action.precondition = _take_checkers(action.precondition, external, parameters, where_pre,
                                                     f"the precondition of action '{action.name}'")
         if calls:
             bindings.checkers[action.name] = calls
@@ -174,17 +176,25 @@ def _template(args, parameters: list[str], where: Location | None) -> tuple[int 
     return tuple(template)
 
 
-def _find_word(block: Block, section: str, word: str) -> Location | None:
-    """The first occurrence of ``word`` inside the block that starts with ``section`` (or its name)."""
+def _find_word(block: Block, section: str, word: str, part: str | None = None) -> Location | None:
+    """The first occurrence of ``word`` inside the block that starts with ``section`` (or its name).
+
+    With ``part`` (e.g. ``":effect"``) only the item after that keyword of an action is searched;
+    when it holds no such word, the whole action is.
+    """
     def search(item: object, inside: bool) -> Location | None:
         if isinstance(item, Word):
             return item.where if inside and item == word else None
         if not isinstance(item, list):
             return None
-        here = inside or (len(item) > 0 and item[0] == section) or (
-            len(item) > 1 and item[0] == ":action" and item[1] == section)
-        for part in item:
-            found = search(part, here)
+        is_action = len(item) > 1 and item[0] == ":action" and item[1] == section
+        if is_action and part is not None and part in item[:-1]:
+            found = search(item[item.index(part) + 1], True)
+            if found is not None:
+                return found
+        here = inside or (len(item) > 0 and item[0] == section) or is_action
+        for element in item:
+            found = search(element, here)
             if found is not None:
                 return found
         return None
