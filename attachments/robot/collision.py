@@ -23,7 +23,6 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import fcl
-import pybullet
 
 from attachments.robot.link_geometry import ConvexHullMesh, link_collision_geometry
 from attachments.robot.pose import Pose
@@ -104,15 +103,19 @@ class CollisionChecker:
         touch (as MoveIt's setup assistant does); every other pair is tested.
         """
         first_arm = next(iter(self.world.arms.values()))
-        shaped = {shape.link_index for shape in self.link_shapes}
-        parent = _shaped_parents(self.world, first_arm, shaped)
-        frames = self._frames(first_arm.hand, first_arm.home, self.world.finger_open)
+        parent = _shaped_parents(first_arm, {shape.link_index for shape in self.link_shapes})
+        frames = self.link_frames(first_arm.hand, first_arm.home, self.world.finger_open)
         objects = [fcl.CollisionObject(shape.geometry, _fcl_transform(frames[shape.link_index])) for shape in self.link_shapes]
         pairs = []
         for i, a in enumerate(self.link_shapes):
             for j in range(i + 1, len(self.link_shapes)):
                 b = self.link_shapes[j]
-                if a.link_index == b.link_index or parent.get(a.link_index) == b.link_index or parent.get(b.link_index) == a.link_index:
+                same_or_adjacent = (
+                    a.link_index == b.link_index
+                    or parent.get(a.link_index) == b.link_index
+                    or parent.get(b.link_index) == a.link_index
+                )
+                if same_or_adjacent:
                     continue
                 result = fcl.CollisionResult()
                 fcl.collide(objects[i], objects[j], fcl.CollisionRequest(), result)
@@ -120,7 +123,8 @@ class CollisionChecker:
                     pairs.append((i, j))
         return tuple(pairs)
 
-    def _frames(self, hand: str, q: Configuration, finger_opening: float) -> dict[int, Pose]:
+    def link_frames(self, hand: str, q: Configuration, finger_opening: float) -> dict[int, Pose]:
+        """Frames of every link with geometry, keyed by PyBullet link index."""
         frames = dict(enumerate(self.world.link_frames(hand, q, finger_opening)))
         frames[BASE_LINK] = self.world.arms[hand].base
         return frames
@@ -205,7 +209,7 @@ class ArmCollisionContext:
 
     def _add_other_arm(self, state: GeometricState, other: str) -> None:
         checker = self.checker
-        frames = checker._frames(other, state.arm(other), checker.finger_opening(state, other))
+        frames = checker.link_frames(other, state.arm(other), checker.finger_opening(state, other))
         for shape in checker.link_shapes:
             self._add_fixed(f"{other}/{shape.link_name}", shape.geometry, frames[shape.link_index])
         held_name = state.held_object(other)
@@ -218,8 +222,9 @@ class ArmCollisionContext:
 
     # -- queries --------------------------------------------------------------
 
-    def _place_moving(self, q: Configuration) -> dict[int, Pose]:
-        frames = self.checker._frames(self.hand, q, self.finger_opening)
+    def place_moving(self, q: Configuration) -> dict[int, Pose]:
+        """Move the arm's FCL bodies (and the held object) to configuration q."""
+        frames = self.checker.link_frames(self.hand, q, self.finger_opening)
         for shape, obj in zip(self.checker.link_shapes, self.link_objects):
             obj.setTransform(_fcl_transform(frames[shape.link_index]))
         if self.held is not None:
@@ -230,7 +235,7 @@ class ArmCollisionContext:
         return frames
 
     def in_collision(self, q: Configuration) -> bool:
-        frames = self._place_moving(q)
+        frames = self.place_moving(q)
         data = fcl.CollisionData(self._request, fcl.CollisionResult())
         self.fixed_manager.collide(self.moving_manager, data, _first_contact_callback)
         if data.result.is_collision:
@@ -266,7 +271,7 @@ class ArmCollisionContext:
         return found
 
     def colliding_pairs(self, q: Configuration) -> list[tuple[str, str]]:
-        frames = self._place_moving(q)
+        frames = self.place_moving(q)
         moving = list(zip(self.link_names, self.link_objects))
         if self.held is not None:
             moving.append((self.held[0], self.held[2]))
@@ -290,17 +295,13 @@ def _root_link_name(urdf_path: Path) -> str:
     raise ValueError(f"{urdf_path}: no root link")
 
 
-def _shaped_parents(world: RobotWorld, arm: ArmModel, shaped: set[int]) -> dict[int, int]:
+def _shaped_parents(arm: ArmModel, shaped: set[int]) -> dict[int, int]:
     """Each link's nearest ancestor that has collision geometry, skipping
     geometry-free fixed links (the Panda's link8 between link7 and hand)."""
-    parent = {
-        index: pybullet.getJointInfo(arm.body, index, physicsClientId=world.client)[16]
-        for index in range(len(arm.link_names))
-    }
     shaped_parent = {}
-    for index in parent:
-        p = parent[index]
+    for index in range(len(arm.link_names)):
+        p = arm.parent_links[index]
         while p != BASE_LINK and p not in shaped:
-            p = parent[p]
+            p = arm.parent_links[p]
         shaped_parent[index] = p
     return shaped_parent

@@ -25,7 +25,6 @@ import numpy as np
 import ompl.base as ob
 import ompl.geometric as og
 import ompl.util as ou
-import pybullet
 
 from attachments.robot.collision import ArmCollisionContext
 from attachments.robot.pose import Pose, interpolate_pose
@@ -88,7 +87,7 @@ class SegmentChecker:
     def __init__(self, world: RobotWorld, context: ArmCollisionContext, resolution: float) -> None:
         self.context = context
         self.resolution = resolution
-        self.lever_arms = lever_arms(world, context.hand, held_extent(context))
+        self.lever_arms = lever_arms(world, context)
         self.valid_segments = 0
         self.states_checked = 0
 
@@ -144,29 +143,26 @@ def held_extent(context: ArmCollisionContext) -> float:
     return offset + math.hypot(obj.radius, obj.height / 2.0)
 
 
-def lever_arms(world: RobotWorld, hand: str, held_reach: float) -> tuple[float, ...]:
+def lever_arms(world: RobotWorld, context: ArmCollisionContext) -> tuple[float, ...]:
     """For each arm joint, an upper bound on the distance from its axis to any
-    point it moves: the summed lengths of the joint offsets out to the TCP,
-    plus the hand's own size around the TCP, plus the held object."""
-    arm = world.arms[hand]
-    c = world.client
-    offsets = {}
-    parents = {}
-    for index in range(len(arm.link_names)):
-        info = pybullet.getJointInfo(arm.body, index, physicsClientId=c)
-        offsets[index] = math.hypot(*info[14])
-        parents[index] = info[16]
-    chain = []  # joints from the TCP back to the base
-    link = arm.tcp_link
-    while link != -1:
-        chain.append(link)
-        link = parents[link]
-    hand_size = 0.12  # the Panda hand and fingers lie within 0.12 m of the TCP
-    arms = []
-    for joint in arm.arm_joints:
-        distal = chain[: chain.index(joint)]
-        arms.append(sum(offsets[j] for j in distal) + hand_size + held_reach)
-    return tuple(arms)
+    point it moves.
+
+    A point of link L lies within L's hull radius of L's origin, which lies
+    within the summed origin offsets of the chain from the joint out to L;
+    the held object lies within its extent of the TCP. A rotation by d
+    radians moves a point at distance r from the axis by at most r*d, so the
+    sum of r_i * |dq_i| bounds every point's displacement along a segment.
+    """
+    arm = world.arms[context.hand]
+    reach = [0.0] * len(arm.arm_joints)
+    held = held_extent(context)
+    for i, joint in enumerate(arm.arm_joints):
+        for shape in context.checker.link_shapes:
+            if shape.link_index != -1 and arm.descends_from(shape.link_index, joint):
+                reach[i] = max(reach[i], arm.chain_length(joint, shape.link_index) + shape.bounding_radius)
+        if held > 0.0:
+            reach[i] = max(reach[i], arm.chain_length(joint, arm.tcp_link) + held)
+    return tuple(reach)
 
 
 class _CountingMotionValidator(ob.MotionValidator):

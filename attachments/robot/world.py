@@ -40,12 +40,35 @@ class ArmModel:
     arm_joints: tuple[int, ...]
     finger_joints: tuple[int, ...]
     tcp_link: int
-    link_names: tuple[str, ...]  # index i is PyBullet link i; base is "base"
+    link_names: tuple[str, ...]  # index i is PyBullet link i (the base is not listed)
     lower: Configuration
     upper: Configuration
     home: Configuration
     base: Pose
+    # Per link: its parent link (-1 = base) and the distance between the two
+    # link-frame origins, which no revolute joint changes (measured with the
+    # fingers fully open, their farthest).
+    parent_links: tuple[int, ...] = ()
+    origin_offsets: tuple[float, ...] = ()
     reach: ReachModel | None = None
+
+    def chain_length(self, ancestor: int, link: int) -> float:
+        """Summed origin offsets from link `ancestor` out to `link` (an upper
+        bound on their distance); raises if `link` does not descend from it."""
+        total = 0.0
+        while link != ancestor:
+            if link == -1:
+                raise ValueError(f"link {ancestor} is not an ancestor")
+            total += self.origin_offsets[link]
+            link = self.parent_links[link]
+        return total
+
+    def descends_from(self, link: int, ancestor: int) -> bool:
+        while link != -1:
+            if link == ancestor:
+                return True
+            link = self.parent_links[link]
+        return ancestor == -1
 
 
 @dataclass(frozen=True)
@@ -86,7 +109,8 @@ class RobotWorld:
         self.arms: dict[str, ArmModel] = {}
         for arm_spec in scene.robot.arms:
             arm = self._load_arm(arm_spec)
-            self.arms[arm.hand] = arm  # _reach_model moves this arm by name
+            self.arms[arm.hand] = arm  # the measurements below move it by name
+            arm = replace(arm, **self._measure_links(arm))
             self.arms[arm.hand] = replace(arm, reach=self._reach_model(arm))
         self.box_bodies: dict[str, int] = {box.name: self._load_box(box) for box in scene.static_boxes}
         self.object_bodies: dict[str, int] = {}
@@ -166,6 +190,18 @@ class RobotWorld:
         )
         return pybullet.createMultiBody(0.0, shape, physicsClientId=c)
 
+    def _measure_links(self, arm: ArmModel) -> dict[str, tuple]:
+        c = self.client
+        parents = tuple(
+            int(pybullet.getJointInfo(arm.body, index, physicsClientId=c)[16]) for index in range(len(arm.link_names))
+        )
+        frames = self.link_frames(arm.hand, arm.home, self.finger_open)
+        offsets = tuple(
+            math.dist(arm.base.position if parent == -1 else frames[parent].position, frames[index].position)
+            for index, parent in enumerate(parents)
+        )
+        return {"parent_links": parents, "origin_offsets": offsets}
+
     def _reach_model(self, arm: ArmModel) -> ReachModel | None:
         c = self.client
         shoulder_link = arm.arm_joints[1]
@@ -178,9 +214,7 @@ class RobotWorld:
             shoulders.append(tuple(state[4]))
         if math.dist(shoulders[0], shoulders[1]) > 1e-6:
             return None  # not a Panda-like shoulder: skip the shortcut
-        wrist_reach = 0.0
-        for joint in arm.arm_joints[2:]:
-            wrist_reach += math.hypot(*pybullet.getJointInfo(arm.body, joint, physicsClientId=c)[14])
+        wrist_reach = arm.chain_length(shoulder_link, wrist_link)
         self.set_arm(arm.hand, arm.home)
         wrist_state = pybullet.getLinkState(arm.body, wrist_link, computeForwardKinematics=True, physicsClientId=c)
         tcp_state = pybullet.getLinkState(arm.body, arm.tcp_link, computeForwardKinematics=True, physicsClientId=c)

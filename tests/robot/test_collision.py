@@ -67,7 +67,7 @@ def pybullet_in_collision(cell: Workcell, context: ArmCollisionContext, q: tuple
 
 def fcl_min_distance(context: ArmCollisionContext, q: tuple[float, ...]) -> float:
     """Smallest FCL distance over the checked pairs (for near-contact cases)."""
-    context._place_moving(q)
+    context.place_moving(q)
     moving = list(context.link_objects) + ([context.held[2]] if context.held else [])
     pairs = [(a, b) for a in moving for b in context.fixed_objects]
     pairs += [(context.link_objects[i], context.link_objects[j]) for i, j in context.checker.self_collision_pairs]

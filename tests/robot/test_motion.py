@@ -85,7 +85,7 @@ def test_resolution_bounds_the_displacement_of_every_hull_point(demo_cell: Workc
     rng = np.random.default_rng(8)
 
     def hull_points(q: Configuration) -> np.ndarray:
-        frames = checker._frames("left", q, world.finger_open)
+        frames = checker.link_frames("left", q, world.finger_open)
         return np.vstack([
             shape.hull.vertices @ frames[shape.link_index].rotation_matrix().T + frames[shape.link_index].position
             for shape in checker.link_shapes

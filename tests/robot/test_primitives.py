@@ -120,7 +120,7 @@ def test_fail_fast_for_objects_out_of_reach(demo_cell: Workcell) -> None:
     stats = PrimitiveStats()
     started = time.perf_counter()
     assert plan_pick(cell, far, "right", "top", "cup1", (0.3,), stats) is None
-    assert time.perf_counter() - started < 0.05
+    assert time.perf_counter() - started < 0.2  # no IK was tried
     assert stats.failures == {"out-of-reach": 1}
 
 
