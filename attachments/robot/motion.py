@@ -21,7 +21,6 @@ import sys
 import time
 from dataclasses import dataclass
 
-import numpy as np
 import ompl.base as ob
 import ompl.geometric as og
 import ompl.util as ou
@@ -48,9 +47,9 @@ def seed_ompl(seed: int) -> None:
     global _ompl_seed
     if _ompl_seed is None:
         ou.setLogLevel(ou.LOG_ERROR)
-        ou.RNG.setSeed(max(1, int(seed)))  # OMPL rejects 0
-        _ompl_seed = max(1, int(seed))
-    elif _ompl_seed != max(1, int(seed)):
+        ou.RNG.setSeed(int(seed) + 1)  # OMPL ignores a seed of 0
+        _ompl_seed = int(seed)
+    elif _ompl_seed != int(seed):
         raise RuntimeError(f"OMPL was already seeded with {_ompl_seed} in this process; cannot reseed with {seed}")
 
 
@@ -308,12 +307,11 @@ def interpolate_cartesian(
     consecutive ones is collision-checked. Returns the configurations from
     q_start to the one at `pose_goal`, or None.
     """
-    rng = np.random.default_rng(0)  # unused: one attempt, seeded from q
     start_pose = world.tcp_pose(hand, q_start)
     path = [tuple(q_start)]
     for k in range(1, steps + 1):
         target = interpolate_pose(start_pose, pose_goal, k / steps)
-        q = world.solve_ik(hand, target, path[-1], restarts=1, rng=rng, counter=ik_counter)
+        q = world.solve_ik(hand, target, path[-1], restarts=1, counter=ik_counter)
         if q is None:
             return None
         if max(abs(a - b) for a, b in zip(q, path[-1])) > MAX_JOINT_STEP_ON_LINE:

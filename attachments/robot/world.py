@@ -316,7 +316,7 @@ class RobotWorld:
         target: Pose,
         seed: Configuration,
         restarts: int,
-        rng: np.random.Generator,
+        rng: np.random.Generator | None = None,
         accept: Callable[[Configuration], bool] | None = None,
         counter: IkCounter | None = None,
     ) -> Configuration | None:
@@ -327,6 +327,7 @@ class RobotWorld:
         is verified by forward kinematics within IK_POSITION_TOLERANCE /
         IK_ORIENTATION_TOLERANCE and must lie within the joint limits; if
         `accept` is given (typically "collision-free") it must also pass.
+        `rng` drives the restarts and is needed when restarts > 2.
         """
         if counter is not None:
             counter.queries += 1
@@ -340,7 +341,7 @@ class RobotWorld:
         return None
 
     def _restart_configuration(
-        self, hand: str, seed: Configuration, attempt: int, rng: np.random.Generator
+        self, hand: str, seed: Configuration, attempt: int, rng: np.random.Generator | None
     ) -> Configuration:
         """Where IK attempt number `attempt` starts.
 
@@ -355,6 +356,8 @@ class RobotWorld:
             return tuple(seed)
         if attempt == 1:
             return arm.home
+        if rng is None:
+            raise ValueError("solve_ik needs an rng for more than two restarts")
         if attempt <= 4:
             noise = rng.normal(0.0, 0.35 * (attempt - 1), ARM_DOF)
             return tuple(float(v) for v in np.clip(np.array(seed) + noise, arm.lower, arm.upper))
