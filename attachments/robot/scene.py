@@ -218,10 +218,14 @@ class _Entry:
         return _Entry(self.path, f"{self.entry}.{key}" if self.entry else key, self.data[key])
 
     def children(self, key: str) -> list[_Entry]:
+        """The sub-tables of table `key` (none if it is absent)."""
         table = self.child(key, required=False)
         if table is None:
             return []
-        return [table.child(name) for name in table.data]
+        return table.children_tables()
+
+    def children_tables(self) -> list[_Entry]:
+        return [self.child(name) for name in self.data]
 
     @property
     def name(self) -> str:
@@ -296,13 +300,15 @@ def _read_scene(root: _Entry, file_path: Path) -> Scene:
         root.fail("missing table 'tables' (at least one table is needed)")
     _check_unique_names(root, [box.name for box in tables + obstacles], "tables/obstacles")
     surfaces = {box.name: box for box in tables + obstacles}
-    grasps = tuple(
-        _read_grasp(grasp_entry, kind_entry.name)
-        for kind_entry in root.children("grasps")
-        for grasp_entry in [kind_entry.child(key) for key in kind_entry.data]
-    )
+    grasps = tuple(_read_grasp(grasp_entry, grasp_entry.entry.split(".")[1]) for grasp_entry in _grasp_entries(root))
+    for grasp_entry, grasp in zip(_grasp_entries(root), grasps):
+        if grasp.finger_width > 2 * robot.finger_open + 1e-9:
+            grasp_entry.fail(
+                f"finger_width {grasp.finger_width} is wider than the open hand ({2 * robot.finger_open})"
+            )
     objects = tuple(_read_object(entry, surfaces, grasps) for entry in root.children("objects"))
-    regions = tuple(_read_region(entry) for entry in root.children("regions"))
+    _check_unique_names(root, [obj.name for obj in objects], "objects")
+    regions = tuple(_read_region(entry, surfaces) for entry in root.children("regions"))
     return Scene(
         name=name,
         path=file_path,
@@ -313,6 +319,28 @@ def _read_scene(root: _Entry, file_path: Path) -> Scene:
         regions=regions,
         grasps=grasps,
     )
+
+
+def _grasp_entries(root: _Entry) -> list[_Entry]:
+    """The [grasps.<kind>.<name>] tables, in file order."""
+    return [grasp for kind in root.children("grasps") for grasp in kind.children_tables()]
+
+
+def _surface_under(
+    surfaces: dict[str, BoxSpec], x_range: tuple[float, float], y_range: tuple[float, float], z: float
+) -> BoxSpec | None:
+    """A table or obstacle whose top is at height z and covers the rectangle."""
+    for box in surfaces.values():
+        (cx, cy, _), (hx, hy, _) = box.center, box.half_extents
+        if (
+            abs(box.top_z - z) <= 1e-3
+            and cx - hx - 1e-6 <= x_range[0]
+            and x_range[1] <= cx + hx + 1e-6
+            and cy - hy - 1e-6 <= y_range[0]
+            and y_range[1] <= cy + hy + 1e-6
+        ):
+            return box
+    return None
 
 
 def _check_unique_names(root: _Entry, names: list[str], what: str) -> None:
@@ -396,14 +424,22 @@ def _read_object(entry: _Entry, surfaces: dict[str, BoxSpec], grasps: tuple[Gras
         entry.fail(f"field 'on' names {surface_name!r}, which is no table or obstacle")
     if not any(grasp.kind == kind for grasp in grasps):
         entry.fail(f"no grasp set for kind {kind!r} (add a [grasps.{kind}.<name>] table)")
-    z = surfaces[surface_name].top_z + RESTING_CLEARANCE
+    surface = surfaces[surface_name]
+    if _surface_under({surface.name: surface}, (x - radius, x + radius), (y - radius, y + radius), surface.top_z) is None:
+        entry.fail(f"footprint at ({x}, {y}) with radius {radius} is not on top of {surface_name!r}")
+    z = surface.top_z + RESTING_CLEARANCE
     return ObjectSpec(
         name=entry.name, kind=kind, radius=radius, height=height, initial_pose=UprightPose(x, y, z, yaw)
     )
 
 
-def _read_region(entry: _Entry) -> RegionSpec:
-    return RegionSpec(name=entry.name, x_range=entry.interval("x"), y_range=entry.interval("y"), z=entry.number("z"))
+def _read_region(entry: _Entry, surfaces: dict[str, BoxSpec]) -> RegionSpec:
+    region = RegionSpec(name=entry.name, x_range=entry.interval("x"), y_range=entry.interval("y"), z=entry.number("z"))
+    if _surface_under(surfaces, region.x_range, region.y_range, region.z) is None:
+        entry.fail(
+            f"no table or obstacle top at z = {region.z} covers x = {list(region.x_range)}, y = {list(region.y_range)}"
+        )
+    return region
 
 
 def _read_grasp(entry: _Entry, kind: str) -> GraspSpec:

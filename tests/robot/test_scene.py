@@ -112,6 +112,30 @@ def test_object_kind_without_grasps(tmp_path: Path) -> None:
         load_scene(path)
 
 
+def test_region_must_lie_on_a_surface(tmp_path: Path) -> None:
+    path = _write_variant(tmp_path, "z = 0.70", "z = 0.75")
+    with pytest.raises(SceneError, match=r"regions\.red-left: no table or obstacle top at z = 0\.75"):
+        load_scene(path)
+
+
+def test_object_must_stand_on_its_support(tmp_path: Path) -> None:
+    path = _write_variant(tmp_path, "position = [0.60, -0.06]", "position = [0.60, -0.80]")
+    with pytest.raises(SceneError, match=r"objects\.cup1: footprint at \(0\.6, -0\.8\) .* is not on top of 'table'"):
+        load_scene(path)
+
+
+def test_grasp_wider_than_the_open_hand(tmp_path: Path) -> None:
+    path = _write_variant(tmp_path, "finger_width = 0.07", "finger_width = 0.09")
+    with pytest.raises(SceneError, match=r"grasps\.cup\.top: finger_width 0\.09 is wider than the open hand"):
+        load_scene(path)
+
+
+def test_duplicate_names(tmp_path: Path) -> None:
+    path = _write_variant(tmp_path, "[obstacles.torso]", "[obstacles.table]")
+    with pytest.raises(SceneError, match="name 'table' is used twice"):
+        load_scene(path)
+
+
 def test_missing_urdf(tmp_path: Path) -> None:
     path = _write_variant(tmp_path, 'urdf = "franka_panda/panda.urdf"', 'urdf = "franka_panda/nope.urdf"')
     with pytest.raises(SceneError, match=f"^{path}: robot: URDF 'franka_panda/nope.urdf' not found"):
