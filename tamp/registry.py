@@ -68,6 +68,8 @@ def _load_source(source: str) -> ModuleType:
         return importlib.import_module(source)
     except ImportError as error:
         raise InputError(f"--attachments {source}: not a file and not an importable module ({error})") from None
+    except Exception as error:  # the user's module failed while importing: their input, not our bug
+        raise InputError(f"--attachments {source}: importing it raised {type(error).__name__}: {error}") from error
 
 
 def _packages_in(obj: Any) -> list[AttachmentPackage]:
@@ -105,6 +107,9 @@ def resolve_python_path(path: str) -> tuple[Any, str]:
         module = importlib.import_module(module_name)
     except ImportError as error:
         raise InputError(f"attachment {path}: cannot import module '{module_name}' ({error})") from None
+    except Exception as error:
+        raise InputError(f"attachment {path}: importing module '{module_name}' raised "
+                         f"{type(error).__name__}: {error}") from error
     target: Any = module
     for part in attribute.split("."):
         target = getattr(target, part, None)
