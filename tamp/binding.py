@@ -18,6 +18,7 @@ from tamp.registry import Registry, resolve_python_path
 from tamp.sexpr import Block, InputError, Location, Word
 
 KIND_WORD = {CHECKER: "condition checker", EFFECT: "effect applier"}
+A_KIND = {CHECKER: "a condition checker", EFFECT: "an effect applier"}
 
 
 @dataclass(frozen=True)
@@ -75,7 +76,7 @@ def bind(task: pddl.Task, declarations: list[ModuleDeclaration], registry: Regis
                 continue
             attachment = external[name]
             if attachment.kind != EFFECT:
-                raise InputError(f"'{name}' is bound to a {KIND_WORD[attachment.kind]} ({attachment.name}) "
+                raise InputError(f"'{name}' is bound to {A_KIND[attachment.kind]} ({attachment.name}) "
                                  f"but appears in the effect of action '{action.name}'; only effect "
                                  f"appliers may appear in effects", where(name))
             if effect.literal.negated or effect.parameters or not isinstance(effect.condition, pddl.Truth):
@@ -107,7 +108,10 @@ def _resolve(declaration: ModuleDeclaration, registry: Registry, predicates: dic
                          f"{' '.join(declared_types)}", declaration.where)
     name = declaration.implementation
     if ":" in name:
-        function, origin = resolve_python_path(name)
+        try:
+            function, origin = resolve_python_path(name)
+        except InputError as error:  # say which module entry named it
+            raise InputError(error.message, declaration.where) from error.__cause__
         known = getattr(function, "tamp_attachment", None)
         if isinstance(known, Attachment):
             attachment = known
@@ -121,8 +125,8 @@ def _resolve(declaration: ModuleDeclaration, registry: Registry, predicates: dic
                              f"or give a Python path module:callable, or load a file with --attachments)",
                              declaration.where)
     if attachment.kind != declaration.kind:
-        raise InputError(f"'{declaration.predicate}' is declared as a {KIND_WORD[declaration.kind]} but "
-                         f"{attachment.name} is a {KIND_WORD[attachment.kind]}", declaration.where)
+        raise InputError(f"'{declaration.predicate}' is declared as {A_KIND[declaration.kind]} but "
+                         f"{attachment.name} is {A_KIND[attachment.kind]}", declaration.where)
     if attachment.arity is not None and attachment.arity != len(declared_types):
         raise InputError(f"{attachment.name} takes {attachment.arity} arguments but '{declaration.predicate}' "
                          f"has {len(declared_types)}", declaration.where)
