@@ -56,6 +56,9 @@ def _declaration(entry: object) -> ModuleDeclaration:
     if not isinstance(entry, list) or len(entry) < 3 or not all(isinstance(w, Word) for w in entry):
         raise InputError(f"a (:modules ...) entry must look like {syntax}", location_of(entry))
     predicate, *middle, kind, implementation = entry
+    if implementation in KINDS:
+        raise InputError(f"the module entry for '{predicate}' ends with '{implementation}': the implementation "
+                         f"(a registered name or module:callable) is missing after it", implementation.where)
     if kind not in KINDS:
         raise InputError(f"expected 'conditionchecker' or 'effect' before '{implementation.raw}' "
                          f"in the module entry for '{predicate}', found '{kind}'", kind.where)
