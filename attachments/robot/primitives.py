@@ -24,10 +24,10 @@ from typing import Callable, TypeVar
 import numpy as np
 
 from attachments.robot.grasping import approach_pose, finger_opening_for, tcp_in_object, yaw_from_unit
-from attachments.robot.motion import SegmentChecker, interpolate_cartesian, plan_arm_path
+from attachments.robot.motion import ArmPath, SegmentChecker, interpolate_cartesian, run_rrt_connect
 from attachments.robot.placement import overlapping_object, pose_in_region
 from attachments.robot.pose import Pose, UprightPose
-from attachments.robot.state import GeometricState, HeldPlacement
+from attachments.robot.state import Configuration, GeometricState, HeldPlacement
 from attachments.robot.witnesses import MoveAwayWitness, PickWitness, PlaceWitness, PrimitiveStats, QueryCounters
 from attachments.robot.workcell import Workcell
 from attachments.robot.world import IkCounter
@@ -41,22 +41,9 @@ def query_rng(seed: int, key: tuple[object, ...]) -> np.random.Generator:
     return np.random.default_rng([seed, zlib.crc32(repr(key).encode())])
 
 
-def _evaluate(stats: PrimitiveStats | None, plan: Callable[[], W | str]) -> W | None:
-    """Run a plan step list; a str result is the reason it failed."""
-    started = time.perf_counter()
-    outcome = plan()
-    if stats is not None:
-        stats.calls += 1
-        stats.seconds += time.perf_counter() - started
-        if isinstance(outcome, str):
-            stats.failures[outcome] += 1
-        else:
-            stats.successes += 1
-    return None if isinstance(outcome, str) else outcome
-
-
 class _Tally:
-    """Counters of one query, frozen into the witness at the end."""
+    """Counters of one query: frozen into the witness on success, added to
+    the caller's PrimitiveStats either way."""
 
     def __init__(self) -> None:
         self.started = time.perf_counter()
@@ -69,6 +56,14 @@ class _Tally:
         self.segment_checkers.append(checker)
         return checker
 
+    def path(
+        self, cell: Workcell, segments: SegmentChecker, q_start: Configuration, q_goal: Configuration
+    ) -> ArmPath | None:
+        """RRT-Connect, counting its tree whether it succeeds or not."""
+        outcome = run_rrt_connect(cell.world, segments, q_start, q_goal, cell.settings.motion)
+        self.rrt_nodes += outcome.tree_nodes
+        return outcome.path
+
     def freeze(self) -> QueryCounters:
         return QueryCounters(
             ik_queries=self.ik.queries,
@@ -77,6 +72,24 @@ class _Tally:
             collision_checks=sum(s.states_checked for s in self.segment_checkers),
             seconds=time.perf_counter() - self.started,
         )
+
+
+def _evaluate(stats: PrimitiveStats | None, plan: Callable[[_Tally], W | str]) -> W | None:
+    """Run one predicate; a str result is the reason it failed."""
+    tally = _Tally()
+    outcome = plan(tally)
+    if stats is not None:
+        counters = tally.freeze()
+        stats.calls += 1
+        stats.seconds += counters.seconds
+        stats.ik_queries += counters.ik_queries
+        stats.rrt_nodes += counters.rrt_nodes
+        stats.collision_checks += counters.collision_checks
+        if isinstance(outcome, str):
+            stats.failures[outcome] += 1
+        else:
+            stats.successes += 1
+    return None if isinstance(outcome, str) else outcome
 
 
 def _line_steps(cell: Workcell, a: Pose, b: Pose) -> int:
@@ -96,11 +109,11 @@ def plan_pick(
     stats: PrimitiveStats | None = None,
 ) -> PickWitness | None:
     """can-move-pick(hand, grasp, obj) for the grasp yaw u[0] * 2*pi."""
-    return _evaluate(stats, lambda: _plan_pick(cell, state, hand, grasp, obj, u))
+    return _evaluate(stats, lambda tally: _plan_pick(cell, state, hand, grasp, obj, u, tally))
 
 
 def _plan_pick(
-    cell: Workcell, state: GeometricState, hand: str, grasp: str, obj: str, u: tuple[float, ...]
+    cell: Workcell, state: GeometricState, hand: str, grasp: str, obj: str, u: tuple[float, ...], tally: _Tally
 ) -> PickWitness | str:
     world, settings = cell.world, cell.settings
     if state.held_object(hand) is not None:
@@ -116,7 +129,6 @@ def _plan_pick(
     if not (world.may_reach(hand, grasp_pose) and world.may_reach(hand, above)):
         return "out-of-reach"
 
-    tally = _Tally()
     segments = tally.segments(cell, state, hand)
     rng = query_rng(cell.seed, ("pick", hand, grasp, obj, tuple(u)))
     q_now = state.arm(hand)
@@ -138,10 +150,9 @@ def _plan_pick(
     grasped = state.with_arm(hand, approach_line[-1]).with_object(obj, held)
     if not tally.segments(cell, grasped, hand).state_free(approach_line[-1]):
         return "grasp-closing"
-    transit = plan_arm_path(world, segments, q_now, q_above, settings.motion)
+    transit = tally.path(cell, segments, q_now, q_above)
     if transit is None:
         return "transit"
-    tally.rrt_nodes += transit.tree_nodes
     return PickWitness(
         hand=hand,
         obj=obj,
@@ -178,11 +189,11 @@ def plan_place(
 ) -> PlaceWitness | None:
     """can-move-place(hand, region, obj) at the spot u[0], u[1] of the region
     (and heading u[2] * 2*pi if given; else the heading it was picked at)."""
-    return _evaluate(stats, lambda: _plan_place(cell, state, hand, region, obj, u))
+    return _evaluate(stats, lambda tally: _plan_place(cell, state, hand, region, obj, u, tally))
 
 
 def _plan_place(
-    cell: Workcell, state: GeometricState, hand: str, region: str, obj: str, u: tuple[float, ...]
+    cell: Workcell, state: GeometricState, hand: str, region: str, obj: str, u: tuple[float, ...], tally: _Tally
 ) -> PlaceWitness | str:
     world, settings, scene = cell.world, cell.settings, cell.scene
     if len(u) < 2:
@@ -205,7 +216,6 @@ def _plan_place(
     if not (world.may_reach(hand, place_pose) and world.may_reach(hand, above)):
         return "out-of-reach"
 
-    tally = _Tally()
     carrying = tally.segments(cell, state, hand)
     q_now = state.arm(hand)
     if not carrying.state_free(q_now):
@@ -235,10 +245,9 @@ def _plan_place(
     lift = interpolate_cartesian(world, hand, q_now, lift_pose, _line_steps(cell, here, lift_pose), carrying, tally.ik)
     if lift is None:
         return "lift-line"
-    transit = plan_arm_path(world, carrying, lift[-1], q_above, settings.motion)
+    transit = tally.path(cell, carrying, lift[-1], q_above)
     if transit is None:
         return "transit"
-    tally.rrt_nodes += transit.tree_nodes
     return PlaceWitness(
         hand=hand,
         obj=obj,
@@ -271,20 +280,20 @@ def plan_move_hand_away(
     """move-hand-away(hand, obj): a collision-free path of the empty hand
     from where it is to its home configuration, up and back from the table,
     so that the other hand can reach the object from above."""
-    return _evaluate(stats, lambda: _plan_move_hand_away(cell, state, hand, obj))
+    return _evaluate(stats, lambda tally: _plan_move_hand_away(cell, state, hand, obj, tally))
 
 
-def _plan_move_hand_away(cell: Workcell, state: GeometricState, hand: str, obj: str) -> MoveAwayWitness | str:
+def _plan_move_hand_away(
+    cell: Workcell, state: GeometricState, hand: str, obj: str, tally: _Tally
+) -> MoveAwayWitness | str:
     if state.held_object(hand) is not None:
         return "hand-not-empty"
     if not isinstance(state.placement(obj), UprightPose):
         return "object-held"
-    tally = _Tally()
     segments = tally.segments(cell, state, hand)
-    path = plan_arm_path(cell.world, segments, state.arm(hand), cell.world.home(hand), cell.settings.motion)
+    path = tally.path(cell, segments, state.arm(hand), cell.world.home(hand))
     if path is None:
         return "transit"
-    tally.rrt_nodes += path.tree_nodes
     return MoveAwayWitness(hand=hand, obj=obj, path=path.waypoints, counters=tally.freeze())
 
 

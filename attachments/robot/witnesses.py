@@ -98,7 +98,11 @@ class PrimitiveStats:
     calls: int = 0
     successes: int = 0
     seconds: float = 0.0
-    failures: Counter[str] = field(default_factory=Counter)
+    failures: Counter[str] = field(default_factory=Counter)  # by reason
+    # Work over all calls, failed ones included:
+    ik_queries: int = 0
+    rrt_nodes: int = 0
+    collision_checks: int = 0
 
     @property
     def failed(self) -> int:

@@ -195,3 +195,21 @@ def test_median_times_of_successful_picks_and_places(demo_cell: Workcell) -> Non
         f"{statistics.median(place_times) * 1000:.1f} ms; failures {dict(place_stats.failures)}"
     )
     assert pick_times and place_times
+
+
+def test_place_heading_from_the_third_sample_coordinate(demo_cell: Workcell) -> None:
+    cell = demo_cell
+    start = cell.initial_state()
+    picked = apply_pick(start, first_pick(cell, start, "left", "cup2"))
+    for i in range(1, 17):
+        u = (*halton(i), 0.125)
+        witness = plan_place(cell, picked, "left", "red-left", "cup2", u)
+        if witness is not None:
+            assert witness.pose.yaw == pytest.approx(0.125 * 2 * math.pi)
+            tcp = cell.world.tcp_pose("left", witness.place_configuration)
+            held = picked.placement("cup2")
+            assert isinstance(held, HeldPlacement)
+            expected = witness.pose.to_pose() * held.tcp_in_object
+            assert quaternion_angle(tcp.orientation, expected.orientation) <= 0.02
+            return
+    raise AssertionError("no place with heading 45 degrees")
