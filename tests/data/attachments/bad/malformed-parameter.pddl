@@ -1,0 +1,16 @@
+; A module entry whose parameter list has a word that is not ?x, '-' or a type.
+(define (domain trays)
+  (:requirements :strips :typing)
+  (:types disc tray)
+  (:predicates
+    (free ?d - disc)
+    (in ?d - disc ?t - tray)
+    (can-place ?d - disc ?t - tray)
+    (is-placed ?d - disc ?t - tray))
+  (:modules
+    (can-place ?d - disc t tray conditionchecker trays.can-place)
+    (is-placed ?d - disc ?t - tray effect trays.is-placed))
+  (:action place
+    :parameters (?d - disc ?t - tray)
+    :precondition (and (free ?d) (can-place ?d ?t))
+    :effect (and (not (free ?d)) (in ?d ?t) (is-placed ?d ?t))))

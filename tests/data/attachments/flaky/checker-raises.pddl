@@ -1,0 +1,5 @@
+(define (problem checker-raises)
+  (:domain flaky)
+  (:objects d1 - disc t1 - tray)
+  (:init (free d1))
+  (:goal (in d1 t1)))

@@ -1,0 +1,5 @@
+(define (problem effect-raises)
+  (:domain flaky)
+  (:objects boom - disc t1 - tray)
+  (:init (free boom))
+  (:goal (in boom t1)))
