@@ -131,14 +131,34 @@ def to_up_plan(problem: "Problem", plan: list[tuple[str, ...]]) -> "SequentialPl
 
 def _replay(problem: "Problem", plan: "SequentialPlan") -> Verdict:
     from unified_planning.engines import SequentialPlanValidator, ValidationResultStatus
+    from unified_planning.exceptions import UPException
 
     validator = SequentialPlanValidator(environment=problem.environment)
-    result = validator.validate(problem, plan)
+    validator.skip_checks = _only_undefined_numbers_in_the_way(problem, validator)
+    try:
+        result = validator.validate(problem, plan)
+    except UPException as error:  # e.g. a step whose cost is a value the initial state leaves undefined
+        return Verdict(False, _shortened(f"unified-planning cannot replay the plan: {type(error).__name__}: {error}"))
     if result.status != ValidationResultStatus.VALID:
         messages = "; ".join(log.message for log in result.log_messages) or str(result.reason)
         return Verdict(False, _shortened(messages))
     cost = _cost(result.metric_evaluations, len(plan.actions))
     return Verdict(True, f"valid: the {len(plan.actions)} step(s) reach the goal", cost)
+
+
+def _only_undefined_numbers_in_the_way(problem: "Problem", validator: Any) -> bool:
+    """Whether UP refuses the task only because some cost values are left undefined.
+
+    IPC cost domains define costs only for the pairs that exist (``(= (road-length a b) 3)``
+    for real roads); PDDL makes the other actions inapplicable.  UP's validator then
+    declines the whole task (UNDEFINED_INITIAL_NUMERIC), though its simulator replays
+    plans that only use defined values, and reports it when one does not.
+    """
+    kind = problem.kind
+    if not kind.has_undefined_initial_numeric():
+        return False
+    kind.unset_initial_state("UNDEFINED_INITIAL_NUMERIC")
+    return validator.supports(kind)
 
 
 def _shortened(text: str, limit: int = 400) -> str:

@@ -211,3 +211,21 @@ def test_tamp_solve_validate_reports_the_verdict() -> None:
                           "--validate", "--quiet"], capture_output=True, text=True, timeout=120)
     assert run.returncode == 0, run.stderr
     assert "Plan valid (unified-planning): yes" in run.stdout
+
+
+def test_costs_left_undefined_for_unused_actions(tmp_path: Path) -> None:
+    """IPC cost domains define costs only where roads exist; UP declines such tasks unless told."""
+    domain = tmp_path / "domain.pddl"
+    problem = tmp_path / "problem.pddl"
+    domain.write_text("(define (domain toll) (:requirements :typing :action-costs) (:types town)"
+                      " (:predicates (at ?t - town) (road ?a ?b - town))"
+                      " (:functions (total-cost) - number (toll ?a ?b - town) - number)"
+                      " (:action drive :parameters (?a ?b - town) :precondition (and (at ?a) (road ?a ?b))"
+                      " :effect (and (not (at ?a)) (at ?b) (increase (total-cost) (toll ?a ?b)))))")
+    problem.write_text("(define (problem trip) (:domain toll) (:objects x y z w - town)"
+                       " (:init (at x) (road x y) (road y z) (road z w) (= (toll x y) 2) (= (toll y z) 5)"
+                       " (= (total-cost) 0)) (:goal (at z)) (:metric minimize (total-cost)))")
+    verdict = validate_plan(domain, problem, [("drive", "x", "y"), ("drive", "y", "z")])
+    assert verdict.valid and verdict.cost == 7.0
+    undefined = validate_plan(domain, problem, [("drive", "x", "y"), ("drive", "y", "z"), ("drive", "z", "w")])
+    assert not undefined.valid and "toll(z, w)" in undefined.reason
