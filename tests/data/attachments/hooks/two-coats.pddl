@@ -1,0 +1,5 @@
+(define (problem two-coats)
+  (:domain hooks)
+  (:objects c1 c2 - coat)
+  (:init (on-floor c1) (on-floor c2))
+  (:goal (and (hung c1) (hung c2))))
