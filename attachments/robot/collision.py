@@ -93,6 +93,9 @@ class CollisionChecker:
         self.object_geometries = {obj.name: fcl.Cylinder(obj.radius, obj.height) for obj in scene.objects}
         self.object_half_heights = {obj.name: obj.height / 2.0 for obj in scene.objects}
         self.self_collision_pairs = self._self_collision_pairs()
+        self.sphere_centres_and_radii = tuple(
+            (shape.link_index, *shape.hull.bounding_sphere) for shape in self.link_shapes
+        )
         self._contexts: OrderedDict[tuple[GeometricState, str], ArmCollisionContext] = OrderedDict()
 
     def _self_collision_pairs(self) -> tuple[tuple[int, int], ...]:
@@ -246,12 +249,12 @@ class ArmCollisionContext:
         return not self.in_collision(q)
 
     def _self_collision(self, frames: dict[int, Pose], stop_at_first: bool) -> list[tuple[str, str]]:
-        shapes = self.checker.link_shapes
+        spheres = self.checker.sphere_centres_and_radii
+        centres = [frames[link].transform_point(centre) for link, centre, _ in spheres]
         found: list[tuple[str, str]] = []
         for i, j in self.checker.self_collision_pairs:
-            a, b = shapes[i], shapes[j]
-            reach = a.bounding_radius + b.bounding_radius
-            if math.dist(frames[a.link_index].position, frames[b.link_index].position) > reach:
+            # Bounding spheres apart: the hulls are too (most pairs stop here).
+            if math.dist(centres[i], centres[j]) > spheres[i][2] + spheres[j][2]:
                 continue
             result = fcl.CollisionResult()
             fcl.collide(self.link_objects[i], self.link_objects[j], self._request, result)

@@ -33,6 +33,14 @@ class ConvexHullMesh:
         """Radius of a sphere about the link origin that holds the hull."""
         return float(np.max(np.linalg.norm(self.vertices, axis=1)))
 
+    @functools.cached_property
+    def bounding_sphere(self) -> tuple[tuple[float, float, float], float]:
+        """A tight sphere (centre in the link frame, radius) around the hull,
+        centred on its bounding box: a cheap first test between links."""
+        centre = (self.vertices.min(axis=0) + self.vertices.max(axis=0)) / 2.0
+        radius = float(np.max(np.linalg.norm(self.vertices - centre, axis=1)))
+        return (float(centre[0]), float(centre[1]), float(centre[2])), radius
+
 
 @dataclass(frozen=True)
 class LinkCollisionGeometry:
