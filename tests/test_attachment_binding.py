@@ -186,6 +186,14 @@ def test_python_path_whose_module_raises_on_import() -> None:
                         "its configuration is missing"], place(domain, "can-place", "conditionchecker"))
 
 
+def test_attachments_module_that_raises_on_import() -> None:
+    env = {**os.environ, "PYTHONPATH": str(DATA)}
+    done = subprocess.run([sys.executable, "-m", "cli.main", "attachments", "--attachments", "broken_import"],
+                          capture_output=True, text=True, env=env, cwd=ROOT, timeout=60)
+    assert_clear_error(done.returncode, done.stdout + done.stderr,
+                       ["--attachments broken_import", "importing it raised RuntimeError", "its configuration is missing"])
+
+
 # --- attachments that raise: reported, never read as "false" ------------------------------------
 FLAKY = DATA / "flaky"
 FLAKY_PKG = DATA / "flaky_pkg.py"
