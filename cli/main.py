@@ -6,6 +6,7 @@ import click
 
 from cli.exit_codes import EXIT_CODES_HELP
 from cli.attachments_command import attachments_command
+from cli.compare_command import compare_command
 from cli.solve_command import solve_command
 
 
@@ -21,6 +22,7 @@ def main() -> None:
 
 main.add_command(solve_command)
 main.add_command(attachments_command)
+main.add_command(compare_command)
 
 
 if __name__ == "__main__":
