@@ -34,6 +34,13 @@ from attachments.robot.world import IkCounter
 
 W = TypeVar("W")
 
+# How many sample coordinates each predicate reads from u (the planner's
+# van der Corput / Halton dimensions); a place reads a heading as u[2] if given.
+PICK_SAMPLE_DIMENSIONS = 1
+PLACE_SAMPLE_DIMENSIONS = 2
+PLACE_WITH_HEADING_SAMPLE_DIMENSIONS = 3
+MOVE_HAND_AWAY_SAMPLE_DIMENSIONS = 0
+
 
 def query_rng(seed: int, key: tuple[object, ...]) -> np.random.Generator:
     """A generator determined by the seed and the query (stable across

@@ -18,7 +18,7 @@ from attachments.robot.primitives import (
 from attachments.robot.witnesses import PrimitiveStats
 from attachments.robot.workcell import Workcell
 
-from test_primitives import first_pick, first_place, halton  # noqa: E402  (sibling test module)
+from test_primitives import first_pick, first_place, halton, van_der_corput  # noqa: E402  (sibling test module)
 
 SCENES = Path(__file__).resolve().parents[2] / "scenes"
 
@@ -78,3 +78,22 @@ def test_pick_of_a_can_far_from_the_right_arm_is_rejected_fast(tray2_cell: Workc
     state = tray2_cell.initial_state().with_object("can1", UprightPose(0.9, 0.72, 0.702))
     assert plan_pick(tray2_cell, state, "right", "top", "can1", (0.1,), stats) is None
     assert stats.failures == {"out-of-reach": 1}
+
+
+@pytest.mark.slow
+def test_p4_four_cans_fit_when_put_in_the_corners() -> None:
+    with Workcell.from_scene_file(SCENES / "p4_tray4.toml", seed=1) as cell:
+        state = cell.initial_state()
+        for number, u in enumerate([(0.0, 0.0), (1.0, 0.0), (0.0, 1.0), (1.0, 1.0)], start=1):
+            can = f"can{number}"
+            placed = None
+            for i in range(1, 33):  # the pick's grasp yaw decides whether the fingers fit
+                pick = plan_pick(cell, state, "right", "top", can, (van_der_corput(i),))
+                if pick is None:
+                    continue
+                holding = apply_pick(state, pick)
+                placed = plan_place(cell, holding, "right", "tray", can, u)
+                if placed is not None:
+                    state = apply_place(holding, placed)
+                    break
+            assert placed is not None, f"{can} did not fit at {u}"
