@@ -60,11 +60,16 @@ def initial_state(context: ProblemContext) -> TrayState:
             raise InputError(f"{scene}: trays.{name}: needs lists 'lower' and 'upper' of numbers") from None
         if len(lower) != len(upper) or not 1 <= len(lower) <= 2:
             raise InputError(f"{scene}: trays.{name}: 'lower' and 'upper' must both have 1 or 2 numbers")
+        if any(low >= high for low, high in zip(lower, upper)):
+            raise InputError(f"{scene}: trays.{name}: each 'lower' number must be below its 'upper' number")
         trays[name.lower()] = (lower, upper)
     radii = {}
     for name, entry in data.get("discs", {}).items():
-        if not isinstance(entry.get("radius"), int | float):
+        radius = entry.get("radius")
+        if not isinstance(radius, int | float) or isinstance(radius, bool):
             raise InputError(f"{scene}: discs.{name}: missing number 'radius'")
+        if not radius > 0:
+            raise InputError(f"{scene}: discs.{name}: 'radius' must be positive, not {radius}")
         radii[name.lower()] = float(entry["radius"])
     for obj, kind in context.objects.items():
         table = {"tray": trays, "disc": radii}.get(kind)
