@@ -208,3 +208,18 @@ def test_scene_that_is_not_toml_is_an_input_error(tmp_path: Path) -> None:
     scene.write_text("[trays.t1\nlower = ")
     code, output = tamp("solve", DOMAIN, TRAYS / "tight-2.pddl", "--scene", scene)
     assert code == 2 and "not valid TOML" in output and "Traceback" not in output
+
+
+@pytest.mark.parametrize("disc, tray, message", [
+    ("radius = -1.0", "lower = [0.0]\nupper = [4.5]", "'radius' must be positive"),
+    ("radius = 0", "lower = [0.0]\nupper = [4.5]", "'radius' must be positive"),
+    ("radius = true", "lower = [0.0]\nupper = [4.5]", "missing number 'radius'"),
+    ("radius = 1.0", "lower = [5.0]\nupper = [0.5]", "'lower' number must be below its 'upper'"),
+    ("radius = 1.0", "lower = [0.0, 0.0, 0.0]\nupper = [1.0, 1.0, 1.0]", "1 or 2 numbers"),
+], ids=["negative", "zero", "bool", "upside-down", "3-d"])
+def test_nonsense_scene_values_are_input_errors(tmp_path: Path, disc: str, tray: str, message: str) -> None:
+    scene = tmp_path / "odd.toml"
+    scene.write_text(f"[trays.t1]\n{tray}\n[discs.d1]\n{disc}\n[discs.d2]\nradius = 1.0\n")
+    code, output = tamp("solve", DOMAIN, TRAYS / "tight-2.pddl", "--scene", scene)
+    assert code == 2, output
+    assert message in output and str(scene) in output and "Traceback" not in output
