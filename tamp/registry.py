@@ -27,6 +27,7 @@ ENTRY_POINT_GROUP = "tamp.attachments"
 class Registry:
     packages: dict[str, AttachmentPackage] = field(default_factory=dict)
     attachments: dict[str, Attachment] = field(default_factory=dict)
+    sources: set[str] = field(default_factory=set)  # files (resolved) and modules loaded by add_source
 
     def add_package(self, package: AttachmentPackage, origin: str) -> None:
         if package.name in self.packages and self.packages[package.name] is not package:
@@ -38,7 +39,13 @@ class Registry:
             self.attachments[name] = Attachment(**{**attachment.__dict__, "origin": package.origin})
 
     def add_source(self, source: str) -> None:
-        """Load a ``--attachments`` argument: a path to a .py file or an importable module name."""
+        """Load a ``--attachments`` argument: a path to a .py file or an importable module name.
+
+        The same file or module named twice (``pkg.py`` and ``./pkg.py``) is loaded once.
+        """
+        key = str(Path(source).resolve()) if source.endswith(".py") or Path(source).exists() else source
+        if key in self.sources:
+            return
         module = _load_source(source)
         packages = _packages_in(module)
         if not packages:
@@ -46,6 +53,7 @@ class Registry:
                              f"(define one with tamp.attachment.AttachmentPackage)")
         for package in packages:
             self.add_package(package, source)
+        self.sources.add(key)
 
 
 def _load_source(source: str) -> ModuleType:
