@@ -93,6 +93,21 @@ def test_outside_resolution_option_reaches_the_outside_checker() -> None:
     assert code == 3, output
 
 
+def test_the_same_file_named_twice_is_loaded_once() -> None:
+    relative = os.path.relpath(OUTSIDE)
+    code, output = tamp("solve", PEGS / "domain.pddl", PEGS / "two-rings.pddl", "--attachments", OUTSIDE,
+                        "--attachments", relative, "-q")
+    assert code == 0, output
+
+
+def test_two_different_packages_of_one_name_are_refused(tmp_path: Path) -> None:
+    twin = tmp_path / "twin.py"
+    twin.write_text(OUTSIDE.read_text())
+    code, output = tamp("attachments", "--attachments", OUTSIDE, "--attachments", twin)
+    assert code == 2
+    assert "two attachment packages are named 'pegs'" in output and str(twin) in output
+
+
 def test_outside_package_listed_by_tamp_attachments() -> None:
     code, output = tamp("attachments", "--attachments", OUTSIDE, "--json")
     assert code == 0, output
