@@ -53,7 +53,7 @@ def validate_plan(domain_path: str | Path, problem_path: str | Path,
 
 
 def read_up_problem(domain_path: str | Path, problem_path: str | Path) -> "Problem":
-    """The task as a UP ``Problem``, in this module's own environment.
+    """The task as a UP ``Problem`` (in UP's global environment, see ``_read_cached``).
 
     Cached per file version, because ``tamp compare`` validates several planners' plans
     for the same problem and UP's parser needs seconds on the larger ones.
