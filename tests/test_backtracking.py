@@ -356,3 +356,54 @@ def test_placements_of_backtracked_plans_are_valid() -> None:
             assert all(lo + r - 1e-9 <= c <= hi - r + 1e-9 for c, lo, hi in zip(centre, tray["lower"], tray["upper"]))
         for (a, _, ca), (b, _, cb) in itertools.combinations(placements, 2):
             assert math.dist(ca, cb) >= data["discs"][a]["radius"] + data["discs"][b]["radius"] - 1e-9
+
+
+# --- backtracking that stops at the middle action, seen through the hybrid space -------------------
+# coarse-3's discs in a tray of length 6 with d1, d2 radius 0.5 (centre 0.5 + 5v: 3.0, 1.75, 4.25,
+# 1.125 for indices 0..3) and d3 radius 1 (centre 1 + 4v: 3.0, 2.0, 4.0, 1.5); clearances 1 between
+# the small discs, 1.5 between a small disc and d3.  Resolution 4.
+SHORT_TRAY_TRACE: list[Event] = [
+    (1, 0, True, False),    # d1 = 3.0
+    (2, 0, False, False),   # 3.0: on d1
+    (2, 1, True, False),    # 1.75: 1.25 from d1 -> d2 = 1.75
+    (3, 0, False, False),   # 3.0: on d1
+    (3, 1, False, False),   # 2.0: 1.0 from d1
+    (3, 2, False, False),   # 4.0: 1.0 from d1
+    (3, 3, False, False),   # 1.5: 1.5 from d1 but 0.25 from d2
+    (2, 2, True, True),     # backtracking: d2 index 1 -> 2, 4.25 (1.25 from d1)
+    (3, 0, False, True),    # 3.0: on d1
+    (3, 1, False, True),    # 2.0: 1.0 from d1
+    (3, 2, False, True),    # 4.0: 1.0 from d1
+    (3, 3, True, True),     # 1.5: 1.5 from d1, 2.75 from d2 -> d3 = 1.5; d1 was never revisited
+]
+
+
+def test_backtracking_keeps_the_unchanged_prefix(tmp_path: Path) -> None:
+    from attachments.trays import initial_state
+    from tamp.attachment import ProblemContext
+    from tamp.hybrid import HybridSpace
+    from tamp.loading import load
+
+    scene = tmp_path / "short.toml"
+    scene.write_text('[trays.t1]\nlower = [0.0]\nupper = [6.0]\n[discs.d1]\nradius = 0.5\n'
+                     '[discs.d2]\nradius = 0.5\n[discs.d3]\nradius = 1.0\n')
+    problem = TRAYS / "coarse-3.pddl"
+    loaded = load(DOMAIN, problem)
+    context = ProblemContext(DOMAIN, problem, loaded.objects, loaded.init_atoms, {"scene": str(scene)})
+    space = HybridSpace(loaded.task, loaded.bindings, initial_state(context), {"can-place": 4}, trace=True)
+    operators = {op.name: op for op in loaded.task.operators}
+
+    def step(state, disc: str):
+        operator = operators[f"(place {disc} t1)"]
+        return space.realize(state, operator, operator.apply(state.symbolic))
+
+    first = step(space.initial(), "d1")
+    second = step(first, "d2")
+    third = step(second, "d3")
+    assert [(e.step, e.index, e.success, e.backtracking) for e in space.trace] == SHORT_TRAY_TRACE
+    assert third.parent is not second  # d2 was moved: a new state for it ...
+    assert third.parent.index == 2 and third.parent.witness == (4.25,)
+    assert third.parent.parent is first  # ... on the very same state for d1, which kept its sample
+    assert second.index == 1 and second.witness == (1.75,)  # the search's own branch is untouched
+    assert third.index == 3 and third.witness == (1.5,)
+    assert space.statistics.geometric_backtracks == 1
