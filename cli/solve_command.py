@@ -21,8 +21,8 @@ def _choices_help(table: dict) -> str:
 
 
 @click.command("solve", epilog=exit_codes.EXIT_CODES_HELP)
-@click.argument("domain", type=click.Path(dir_okay=False, path_type=Path))
-@click.argument("problem", type=click.Path(dir_okay=False, path_type=Path))
+@click.argument("domain", type=click.Path(dir_okay=False, path_type=Path), required=False)
+@click.argument("problem", type=click.Path(dir_okay=False, path_type=Path), required=False)
 @click.option("--search", "search", default=None, type=click.Choice(list(ENGINES)),
               help=f"Search engine [default: {DEFAULT_SEARCH}; {HYBRID_SEARCH} for domains with attachments]. "
                    + _choices_help(ENGINES))
@@ -57,11 +57,21 @@ def solve_command(domain: Path, problem: Path, search: str | None, heuristic: st
                   no_geometric_backtracking: bool, scene: Path | None, trace: bool, debug: bool) -> None:
     """Solve the PDDL problem PROBLEM of the domain DOMAIN.
 
+    With no files, solves the built-in example (see the README).
+
     The default search is lazy greedy best-first search with the FF heuristic and
     preferred operators, the fastest satisficing configuration measured on the IPC
     benchmarks (see the README).  For optimal plans use `--search astar --heuristic hmax`.
     """
     with reported_errors(debug):
+        if domain is None or problem is None:
+            if domain is not None:
+                raise InputError("give both DOMAIN and PROBLEM, or neither for the built-in example")
+            from cli.builtin import builtin_example
+            domain, problem, builtin_scene = builtin_example()
+            scene = scene or builtin_scene
+            if not as_json:
+                click.echo(f"Built-in example: {domain} {problem}" + (f" --scene {scene}" if scene else ""))
         progress = None if as_json or quiet else _progress_printer()
         options = {"scene": str(scene)} if scene is not None else {}
         result = solve(domain, problem, search=search, heuristic=heuristic, time_limit=time_limit,

@@ -1,8 +1,8 @@
 """Delete-relaxation heuristics: hmax, hadd and hFF over unary operators.
 
-Every operator (and each of its conditional effects) becomes one unary operator per added
-fact.  An evaluation is a generalised Dijkstra over facts with a counter of unreached
-preconditions per unary operator, as in Fast Downward's relaxation heuristics; it stops as
+Every operator (and each of its conditional effects) becomes one relaxed operator.  An
+evaluation is a generalised Dijkstra over facts with a counter of unreached preconditions
+per relaxed operator, as in Fast Downward's relaxation heuristics; it stops as
 soon as every goal fact has its final cost.  Arrays are flat Python lists copied from
 templates, which is the cheapest reset Python has.  Negative preconditions and negative
 goals are ignored by the relaxation.
@@ -26,34 +26,36 @@ class _Relaxation:
     def __init__(self, task: Task) -> None:
         self.task = task
         self.num_facts = len(task.facts)
+        # One relaxed operator per operator and per conditional effect: its preconditions,
+        # the facts it adds, its cost and the operator it comes from.  Keeping the added
+        # facts together (rather than one unary operator per fact) counts preconditions once.
         pre_lists: list[tuple[int, ...]] = []
-        effects: list[int] = []
+        add_lists: list[tuple[int, ...]] = []
         op_costs: list[int] = []
         owners: list[int] = []
         for operator in task.operators:
-            for fact in operator.add_facts:
+            if operator.add_facts:
                 pre_lists.append(operator.pre_facts)
-                effects.append(fact)
+                add_lists.append(operator.add_facts)
                 op_costs.append(operator.cost)
                 owners.append(operator.index)
             for conditional in operator.conditional:
-                pre = tuple(sorted(set(operator.pre_facts) | set(conditional.pre_facts)))
-                for fact in conditional.add_facts:
-                    pre_lists.append(pre)
-                    effects.append(fact)
+                if conditional.add_facts:
+                    pre_lists.append(tuple(sorted(set(operator.pre_facts) | set(conditional.pre_facts))))
+                    add_lists.append(conditional.add_facts)
                     op_costs.append(operator.cost)
                     owners.append(operator.index)
         self.pre_lists = pre_lists
-        self.effects = effects
+        self.add_lists = add_lists
         self.op_costs = op_costs
         self.owners = owners
         self.pre_counts = [len(pre) for pre in pre_lists]
         self.base_costs = [0] * len(pre_lists)
         self.watchers: list[list[int]] = [[] for _ in range(self.num_facts)]
-        for unary, pre in enumerate(pre_lists):
+        for relaxed, pre in enumerate(pre_lists):
             for fact in pre:
-                self.watchers[fact].append(unary)
-        self.free_unaries = [u for u, pre in enumerate(pre_lists) if not pre]
+                self.watchers[fact].append(relaxed)
+        self.free_operators = [r for r, pre in enumerate(pre_lists) if not pre]
         self.goal_facts = task.goal_facts
         self.is_goal_fact = bytearray(self.num_facts)
         for fact in task.goal_facts:
@@ -62,29 +64,29 @@ class _Relaxation:
         self.no_supporters = [-1] * self.num_facts
 
     def explore(self, state: int) -> tuple[list[float], list[int], list[int]]:
-        """Relaxed costs of facts, their best supporting unary operators, and the true facts."""
+        """Relaxed costs of facts, their best supporting relaxed operators, and the true facts."""
         cost = self.infinite_costs[:]
         supporter = self.no_supporters[:]
         remaining = self.pre_counts[:]
         accumulated = self.base_costs[:]
-        watchers, effects, op_costs = self.watchers, self.effects, self.op_costs
+        watchers, add_lists, op_costs = self.watchers, self.add_lists, self.op_costs
         is_goal_fact = self.is_goal_fact
-        combine_max = self.combine_max
         true_facts = bits(state)
         heap: list[tuple[float, int]] = []
         for fact in true_facts:
             cost[fact] = 0
             heap.append((0, fact))
-        for unary in self.free_unaries:
-            effect = effects[unary]
-            new_cost = op_costs[unary]
-            if new_cost < cost[effect]:
-                cost[effect] = new_cost
-                supporter[effect] = unary
-                heap.append((new_cost, effect))
+        for relaxed in self.free_operators:
+            new_cost = op_costs[relaxed]
+            for effect in add_lists[relaxed]:
+                if new_cost < cost[effect]:
+                    cost[effect] = new_cost
+                    supporter[effect] = relaxed
+                    heap.append((new_cost, effect))
         heapq.heapify(heap)
         goals_left = len(self.goal_facts)
         pop, push = heapq.heappop, heapq.heappush
+        combine_max = self.combine_max
         while heap:
             fact_cost, fact = pop(heap)
             if fact_cost > cost[fact]:
@@ -94,19 +96,20 @@ class _Relaxation:
                 if not goals_left:
                     break
                 is_goal_fact[fact] = 0  # count each goal fact once; restored below
-            for unary in watchers[fact]:
+            for relaxed in watchers[fact]:
                 if combine_max:
-                    if fact_cost > accumulated[unary]:
-                        accumulated[unary] = fact_cost
+                    if fact_cost > accumulated[relaxed]:
+                        accumulated[relaxed] = fact_cost
                 else:
-                    accumulated[unary] += fact_cost
-                remaining[unary] -= 1
-                if not remaining[unary]:
-                    effect = effects[unary]
-                    new_cost = accumulated[unary] + op_costs[unary]
+                    accumulated[relaxed] += fact_cost
+                remaining[relaxed] -= 1
+                if remaining[relaxed]:
+                    continue
+                new_cost = accumulated[relaxed] + op_costs[relaxed]
+                for effect in add_lists[relaxed]:
                     if new_cost < cost[effect]:
                         cost[effect] = new_cost
-                        supporter[effect] = unary
+                        supporter[effect] = relaxed
                         push(heap, (new_cost, effect))
         for fact in self.goal_facts:
             is_goal_fact[fact] = 1
@@ -158,9 +161,9 @@ class FFHeuristic(_Relaxation):
             if marked[fact]:
                 continue
             marked[fact] = 1
-            unary = supporter[fact]
-            chosen.add(owners[unary])
-            for pre in pre_lists[unary]:
+            relaxed = supporter[fact]
+            chosen.add(owners[relaxed])
+            for pre in pre_lists[relaxed]:
                 if not is_true[pre] and not marked[pre]:
                     stack.append(pre)
         operators = self.task.operators
