@@ -10,8 +10,8 @@ An *attachment package* is a module holding an ``AttachmentPackage``.  It declar
   ``None`` when the atom is false for this sample;
 * effect appliers, ``effect(state, args, witness) -> new state``: update the geometric
   state for an external effect atom of the same action instance, given the checker's
-  witness (``None`` when the action has no checker; a dict by checker name when it has
-  several);
+  witness (``None`` when the action has no checker; a tuple of the witnesses, in the order
+  of the precondition, when it has several);
 * optionally ``initial_state(context) -> state``: the geometric state at the start.
 
 Geometric states are immutable, hashable values (a frozen dataclass, a tuple): search

@@ -15,6 +15,7 @@ import itertools
 from collections import defaultdict
 
 from fast_downward.translate import instantiate, normalize, options, pddl
+from fast_downward.translate.pddl.conditions import QuantifiedCondition
 
 from tamp.task import ConditionalEffect, Operator, Task, mask
 
@@ -30,7 +31,7 @@ def _objects_by_type(task: pddl.Task) -> dict[str, list[str]]:
 def _substitute(condition: pddl.Condition, mapping: dict[str, str]) -> pddl.Condition:
     if isinstance(condition, pddl.Literal):
         return condition.rename_variables(mapping)
-    if isinstance(condition, pddl.QuantifiedCondition):
+    if isinstance(condition, QuantifiedCondition):
         bound = {parameter.name for parameter in condition.parameters}
         inner = {var: value for var, value in mapping.items() if var not in bound}
         return condition.change_parts([_substitute(part, inner) for part in condition.parts])

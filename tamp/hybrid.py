@@ -162,16 +162,16 @@ class HybridSpace:
         spec = self.geometry_of[operator.index]
         if not spec.checkers:
             return None
-        witnesses = {}
+        witnesses = []
         for attachment, args, resolution in spec.checkers:
             cursor = Cursor(resolution, attachment.dimensions, min(index, resolution - 1))
             witness = self._call_checker(attachment, geometry, args, cursor, operator.name)
             if witness is None:
                 self._count(False, backtracking, step, operator, index)
                 return FAILED
-            witnesses[attachment.name] = witness
+            witnesses.append(witness)
         self._count(True, backtracking, step, operator, index)
-        return next(iter(witnesses.values())) if len(witnesses) == 1 else witnesses
+        return witnesses[0] if len(witnesses) == 1 else tuple(witnesses)
 
     def apply(self, operator: Operator, geometry: Any, witness: Any) -> Any:
         for attachment, args in self.geometry_of[operator.index].effects:

@@ -75,6 +75,10 @@ def solve(domain: str | Path, problem: str | Path, search: str | None = None,
     hybrid = loaded.bindings is not None
     search = search or (HYBRID_SEARCH if hybrid else DEFAULT_SEARCH)
     search_start = time.perf_counter()
+    if not hybrid and (resolutions or attachments):
+        option = "--resolution" if resolutions else "--attachments"
+        raise InputError(f"{option} was given but the domain declares no external predicates "
+                         f"(no (:modules ...) section)")
     if hybrid:
         space = _hybrid_space(loaded, Path(domain), Path(problem), resolutions or {}, geometric_backtracking,
                               options or {}, trace)

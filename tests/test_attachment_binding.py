@@ -258,8 +258,6 @@ def test_solve_rejects_an_unknown_resolution_predicate() -> None:
         solve(TRAYS_DOMAIN, TIGHT_2, resolutions={"nothing-here": 3})
 
 
-@pytest.mark.xfail(strict=True, reason="known gap (tamp/planner.py, not ours to fix): --resolution is "
-                                       "silently ignored when the domain has no (:modules ...) section")
 def test_resolution_on_a_classical_domain_is_rejected(tmp_path: Path) -> None:
     domain = tmp_path / "domain.pddl"
     problem = tmp_path / "problem.pddl"

@@ -248,8 +248,6 @@ def test_adl_and_action_costs() -> None:
     assert result.metrics["plan_cost"] == "5"  # a -> b (2), switch, pick the key, finish
 
 
-@pytest.mark.xfail(reason="tamp/grounding.py refers to pddl.QuantifiedCondition, which "
-                          "fast_downward.translate.pddl does not export (it is pddl.conditions.QuantifiedCondition)")
 def test_universal_preconditions() -> None:
     from unified_planning.engines import PlanGenerationResultStatus
 
