@@ -7,6 +7,7 @@ every workcell here uses the same seed.
 
 from __future__ import annotations
 
+import os
 import sys
 from pathlib import Path
 
@@ -19,7 +20,8 @@ if str(REPO_ROOT) not in sys.path:  # plain `pytest` without an installed packag
 from attachments.robot.workcell import Workcell  # noqa: E402
 
 SCENES = REPO_ROOT / "scenes"
-SEED = 1
+# Override to check that the tests do not depend on one lucky seed.
+SEED = int(os.environ.get("ROBOT_TEST_SEED", "1"))
 
 
 @pytest.fixture(scope="session")

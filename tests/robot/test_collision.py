@@ -11,7 +11,7 @@ import pytest
 
 from attachments.robot.collision import ArmCollisionContext
 from attachments.robot.grasping import tcp_in_object
-from attachments.robot.pose import UprightPose
+from attachments.robot.pose import Pose, UprightPose
 from attachments.robot.state import GeometricState, HeldPlacement
 from attachments.robot.workcell import Workcell
 
@@ -128,16 +128,30 @@ def test_home_is_collision_free_and_table_is_hit(demo_cell: Workcell) -> None:
     assert any(fixed == "table" for _, fixed in names)
 
 
-def test_held_object_collides_with_the_other_arm(demo_cell: Workcell) -> None:
-    """A held cup swept into the other arm is reported by name."""
-    state = holding_state(demo_cell)
-    context = demo_cell.checker.context(state, "left")
-    # Swing the left arm towards the right arm's home posture.
-    hits = set()
-    for yaw in np.linspace(-1.5, 0.0, 16):
-        q = (float(yaw), -0.785, 0.0, -2.356, 0.0, 1.571, 0.785)
-        hits.update(context.colliding_pairs(q))
-    assert any(a == "cup1" or b.startswith("right/") for a, b in hits)
+def test_held_object_and_other_arm_are_obstacles(demo_cell: Workcell) -> None:
+    """The held cup hangs below the hand: lowered onto the table, the cup
+    touches the table before the hand does. The other arm is an obstacle."""
+    cell = demo_cell
+    world = cell.world
+    state = holding_state(cell)
+    context = cell.checker.context(state, "left")
+    held = state.placement("cup1")
+    assert isinstance(held, HeldPlacement)
+    table_top = cell.scene.tables[0].top_z
+    # TCP height that puts the cup's bottom 2 cm into the table.
+    tcp_z = table_top - 0.02 + held.tcp_in_object.position[2]
+    target = Pose((0.5, 0.35, tcp_z), held.tcp_in_object.orientation)
+    q = world.solve_ik("left", target, world.home("left"), 6, np.random.default_rng(0))
+    assert q is not None
+    pairs = context.colliding_pairs(q)
+    assert ("cup1", "table") in pairs
+    assert not any(a.startswith("left/") and b == "table" for a, b in pairs)
+    assert context.in_collision(q)
+    # The left hand where the right hand is: arm against arm.
+    right_tcp = world.tcp_pose("right", state.arm("right"))
+    q = world.solve_ik("left", right_tcp, world.home("left"), 6, np.random.default_rng(0))
+    assert q is not None
+    assert any(a.startswith("left/") and b.startswith("right/") for a, b in context.colliding_pairs(q))
 
 
 def test_context_cache_returns_the_same_context(demo_cell: Workcell) -> None:

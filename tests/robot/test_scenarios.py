@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import pytest
@@ -21,11 +22,12 @@ from attachments.robot.workcell import Workcell
 from test_primitives import first_pick, first_place, halton, van_der_corput  # noqa: E402  (sibling test module)
 
 SCENES = Path(__file__).resolve().parents[2] / "scenes"
+SEED = int(os.environ.get("ROBOT_TEST_SEED", "1"))
 
 
 @pytest.fixture(scope="module")
 def tray2_cell() -> Workcell:
-    cell = Workcell.from_scene_file(SCENES / "p2_tray2.toml", seed=1)
+    cell = Workcell.from_scene_file(SCENES / "p2_tray2.toml", seed=SEED)
     yield cell
     cell.close()
 
@@ -82,7 +84,7 @@ def test_pick_of_a_can_far_from_the_right_arm_is_rejected_fast(tray2_cell: Workc
 
 @pytest.mark.slow
 def test_p4_four_cans_fit_when_put_in_the_corners() -> None:
-    with Workcell.from_scene_file(SCENES / "p4_tray4.toml", seed=1) as cell:
+    with Workcell.from_scene_file(SCENES / "p4_tray4.toml", seed=SEED) as cell:
         state = cell.initial_state()
         for number, u in enumerate([(0.0, 0.0), (1.0, 0.0), (0.0, 1.0), (1.0, 1.0)], start=1):
             can = f"can{number}"
