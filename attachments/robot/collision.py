@@ -31,8 +31,6 @@ from attachments.robot.world import ArmModel, RobotWorld
 
 # PyBullet index of the base link, whose frame is the arm's base pose.
 BASE_LINK = -1
-# Links that grip the held object and so may touch it.
-GRIPPING_LINKS = ("panda_hand", "panda_leftfinger", "panda_rightfinger")
 # How many per-(state, hand) contexts a checker keeps for the convenience API.
 CONTEXT_CACHE_SIZE = 64
 
@@ -180,8 +178,14 @@ class ArmCollisionContext:
             placement = state.placement(held_name)
             assert isinstance(placement, HeldPlacement)
             self.held = (held_name, placement, fcl.CollisionObject(checker.object_geometries[held_name], fcl.Transform()))
+        # The hand that holds the object (the TCP's parent link and everything
+        # on it: palm and fingers) may touch it; the rest of the arm may not.
+        arm = world.arms[hand]
+        gripper = arm.parent_links[arm.tcp_link]
         self.held_against_links = [
-            i for i, shape in enumerate(checker.link_shapes) if shape.link_name not in GRIPPING_LINKS
+            i
+            for i, shape in enumerate(checker.link_shapes)
+            if shape.link_index == BASE_LINK or not arm.descends_from(shape.link_index, gripper)
         ]
         moving = list(self.link_objects) + ([self.held[2]] if self.held else [])
         self.moving_manager = fcl.DynamicAABBTreeCollisionManager()
