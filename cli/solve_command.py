@@ -49,12 +49,19 @@ def _choices_help(table: dict) -> str:
               help="Give an action up as soon as its own samples fail (the seed paper's ablation).")
 @click.option("--scene", type=click.Path(dir_okay=False, path_type=Path), default=None,
               help="Geometric scene file for the attachments (default: the problem's own, if any).")
+@click.option("--render", "render_dir", type=click.Path(file_okay=False, path_type=Path), default=None,
+              help="Write pictures of the plan here (PNG key frames and an animated GIF), if the "
+                   "attachments can draw.")
+@click.option("--program", "program_file", type=click.Path(dir_okay=False, path_type=Path), default=None,
+              help="Write the plan as a robot program (a Python script that replays it), if the "
+                   "attachments can.")
 @click.option("--trace", is_flag=True, help="Record every checker attempt (step, cursor index, outcome) in --json.")
 @click.option("--debug", is_flag=True, help="Show a traceback for errors.")
 def solve_command(domain: Path, problem: Path, search: str | None, heuristic: str, weight: float,
                   time_limit: float | None, plan_file: Path | None, as_json: bool, validate: bool,
                   quiet: bool, attachment_sources: tuple[str, ...], resolution_text: str,
-                  no_geometric_backtracking: bool, scene: Path | None, trace: bool, debug: bool) -> None:
+                  no_geometric_backtracking: bool, scene: Path | None, render_dir: Path | None,
+                  program_file: Path | None, trace: bool, debug: bool) -> None:
     """Solve the PDDL problem PROBLEM of the domain DOMAIN.
 
     With no files, solves the built-in example (see the README).
@@ -73,7 +80,8 @@ def solve_command(domain: Path, problem: Path, search: str | None, heuristic: st
             if not as_json:
                 click.echo(f"Built-in example: {domain} {problem}" + (f" --scene {scene}" if scene else ""))
         progress = None if as_json or quiet else _progress_printer()
-        options = {"scene": str(scene)} if scene is not None else {}
+        options = {name: str(value) for name, value in
+                   (("scene", scene), ("render", render_dir), ("program", program_file)) if value is not None}
         result = solve(domain, problem, search=search, heuristic=heuristic, time_limit=time_limit,
                        weight=weight, progress=progress, attachments=attachment_sources,
                        resolutions=parse_resolutions(resolution_text),
@@ -122,6 +130,8 @@ def _print_human(result: PlanResult, quiet: bool, verdict) -> None:
         click.echo("No plan exists: the reachable search space was exhausted.")
     else:
         click.echo("Time limit reached before a plan was found.")
+    for line in result.statistics.get("outputs", []):
+        click.echo(line)
     if verdict is not None:
         click.echo(f"Plan valid (unified-planning): {'yes' if verdict.valid else 'NO'}"
                    + ("" if verdict.valid else f" -- {verdict.reason}"))

@@ -12,7 +12,8 @@ An *attachment package* is a module holding an ``AttachmentPackage``.  It declar
   state for an external effect atom of the same action instance, given the checker's
   witness (``None`` when the action has no checker; a tuple of the witnesses, in the order
   of the precondition, when it has several);
-* optionally ``initial_state(context) -> state``: the geometric state at the start.
+* optionally ``initial_state(context) -> state``: the geometric state at the start, and
+  ``plan_output(solved_plan) -> [lines]``: write files about a found plan.
 
 Geometric states are immutable, hashable values (a frozen dataclass, a tuple): search
 nodes share them freely and use them for duplicate detection.
@@ -60,6 +61,24 @@ class ProblemContext:
     options: dict[str, str]  # e.g. {"scene": "scenes/p1.toml"} from the command line
 
 
+@dataclass(frozen=True)
+class PlanStep:
+    action: str  # schema name
+    args: tuple[str, ...]
+    cursor_index: int | None  # the cursor index that realised it; None without checkers
+    witness: Any
+    state_after: Any  # the geometric state after the step
+
+
+@dataclass(frozen=True)
+class SolvedPlan:
+    """What a package's plan-output hook receives once a plan is found."""
+
+    context: ProblemContext
+    initial_state: Any
+    steps: tuple[PlanStep, ...]
+
+
 class AttachmentPackage:
     """A named group of attachments, with an optional initial-state builder.
 
@@ -72,6 +91,7 @@ class AttachmentPackage:
         self.name = name
         self.description = description
         self.initial_state_builder = initial_state
+        self.plan_output_hook: Callable[[SolvedPlan], list[str]] | None = None
         self.attachments: dict[str, Attachment] = {}
         self.origin = ""
 
@@ -91,6 +111,14 @@ class AttachmentPackage:
 
     def initial_state(self, function: Callable[[ProblemContext], Any]) -> Callable[[ProblemContext], Any]:
         self.initial_state_builder = function
+        return function
+
+    def plan_output(self, function: Callable[[SolvedPlan], list[str]]) -> Callable[[SolvedPlan], list[str]]:
+        """Register a hook that writes files about a found plan (a robot program, pictures).
+
+        It returns one line per thing written, which the command line prints.
+        """
+        self.plan_output_hook = function
         return function
 
     def _add(self, attachment: Attachment) -> None:

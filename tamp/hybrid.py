@@ -14,7 +14,7 @@ import time
 from dataclasses import dataclass, field
 from typing import Any
 
-from tamp.attachment import Attachment
+from tamp.attachment import Attachment, ProblemContext
 from tamp.binding import Bindings
 from tamp.sampling import Cursor
 from tamp.sexpr import InputError
@@ -73,8 +73,10 @@ class HybridSpace:
     key_is_symbolic = False
 
     def __init__(self, task: Task, bindings: Bindings, initial_geometry: Any,
-                 resolutions: dict[str, int], backtracking: bool = True, trace: bool = False) -> None:
+                 resolutions: dict[str, int], backtracking: bool = True, trace: bool = False,
+                 context: "ProblemContext | None" = None) -> None:
         self.task = task
+        self.context = context
         self.bindings = bindings
         self.backtracking = backtracking
         self.generator = SuccessorGenerator(task.operators)

@@ -122,6 +122,8 @@ def solve(domain: str | Path, problem: str | Path, search: str | None = None,
                                 "witness": to_jsonable(state.witness)})
         if trace:
             statistics["trace"] = [asdict(event) for event in space.trace or []]
+        if solved:
+            statistics["outputs"] = _plan_outputs(space, result.states, kept)
     return PlanResult(result.status, steps, result.cost if solved else None, statistics, result, details)
 
 
@@ -148,7 +150,21 @@ def _hybrid_space(loaded, domain: Path, problem: Path, resolutions: dict[str, in
                 raise InputError(f"attachment package {package.name} could not build the initial geometric "
                                  f"state: {type(error).__name__}: {error}") from error
             break
-    return HybridSpace(loaded.task, bindings, geometry, resolutions, backtracking, trace)
+    return HybridSpace(loaded.task, bindings, geometry, resolutions, backtracking, trace, context)
+
+
+def _plan_outputs(space, states: list, kept: list) -> list[str]:
+    """Give each package with a plan-output hook the solved plan; collect what they wrote."""
+    from tamp.attachment import PlanStep, SolvedPlan
+
+    steps = tuple(PlanStep(op.schema, op.args, states[k + 1].index if states[k + 1].index >= 0 else None,
+                           states[k + 1].witness, states[k + 1].geometry) for k, op in kept)
+    plan = SolvedPlan(space.context, states[0].geometry, steps)
+    lines: list[str] = []
+    for package in space.bindings.packages:
+        if package.plan_output_hook is not None:
+            lines.extend(package.plan_output_hook(plan))
+    return lines
 
 
 def _checker_predicates(bindings) -> list[str]:
