@@ -58,6 +58,7 @@ class ProblemContext:
     problem_path: Path
     objects: dict[str, str]  # object name -> type name
     init: frozenset[tuple[str, ...]]  # symbolic initial atoms as (predicate, arg, ...)
+    goal: frozenset[tuple[str, ...]]  # positive atoms of the goal's top-level conjunction
     options: dict[str, str]  # e.g. {"scene": "scenes/p1.toml"} from the command line
 
 

@@ -35,6 +35,7 @@ class LoadedTask:
     bindings: "Bindings | None" = None  # set when the domain declares external predicates
     objects: dict[str, str] = field(default_factory=dict)  # object name -> type name
     init_atoms: frozenset[tuple[str, ...]] = frozenset()
+    goal_atoms: frozenset[tuple[str, ...]] = frozenset()
 
 
 def read_files(domain_path: str | Path, problem_path: str | Path) -> tuple[Block, Block]:
@@ -66,6 +67,9 @@ def load(domain_path: str | Path, problem_path: str | Path, attachment_sources: 
     objects = {obj.name: str(obj.type_name) for obj in fd_task.objects}
     init_atoms = frozenset((atom.predicate, *atom.args) for atom in fd_task.init
                            if hasattr(atom, "predicate") and atom.predicate != "=")
+    goal_parts = getattr(fd_task.goal, "parts", None) or [fd_task.goal]
+    goal_atoms = frozenset((lit.predicate, *lit.args) for lit in goal_parts
+                           if hasattr(lit, "predicate") and not lit.negated)
     bindings = None
     if declarations:
         from tamp.binding import bind
@@ -77,4 +81,4 @@ def load(domain_path: str | Path, problem_path: str | Path, attachment_sources: 
     task = grounding.ground(fd_task, keep_no_ops=bindings is not None)
     grounded = time.perf_counter()
     return LoadedTask(task, domain, problem, LoadTimes(parse=parsed - start, ground=grounded - parsed),
-                      bindings, objects, init_atoms)
+                      bindings, objects, init_atoms, goal_atoms)

@@ -138,7 +138,7 @@ def _hybrid_space(loaded, domain: Path, problem: Path, resolutions: dict[str, in
     if unknown:
         raise InputError(f"--resolution names {', '.join(unknown)}, which is not a condition checker of this "
                          f"domain (checkers: {', '.join(sorted(_checker_predicates(bindings))) or 'none'})")
-    context = ProblemContext(domain, problem, loaded.objects, loaded.init_atoms, options)
+    context = ProblemContext(domain, problem, loaded.objects, loaded.init_atoms, loaded.goal_atoms, options)
     geometry = None
     for package in bindings.packages:
         if package.initial_state_builder is not None:

@@ -389,7 +389,8 @@ def test_backtracking_keeps_the_unchanged_prefix(tmp_path: Path) -> None:
                      '[discs.d2]\nradius = 0.5\n[discs.d3]\nradius = 1.0\n')
     problem = TRAYS / "coarse-3.pddl"
     loaded = load(DOMAIN, problem)
-    context = ProblemContext(DOMAIN, problem, loaded.objects, loaded.init_atoms, {"scene": str(scene)})
+    context = ProblemContext(DOMAIN, problem, loaded.objects, loaded.init_atoms, loaded.goal_atoms,
+                             {"scene": str(scene)})
     space = HybridSpace(loaded.task, loaded.bindings, initial_state(context), {"can-place": 4}, trace=True)
     operators = {op.name: op for op in loaded.task.operators}
 
