@@ -139,9 +139,12 @@ def ground(task: pddl.Task, keep_no_ops: bool = False) -> Task:
             conditional_effects.append(ConditionalEffect(
                 mask(cpos), mask(cneg), mask(adds), mask(deletes), tuple(cpos), tuple(sorted(adds))))
         schema, args = _split_name(action.name)
+        # Fast Downward gives every action cost 1 when there is no metric; reaching the
+        # compiled goal is not a step of the plan, so it must cost nothing.
+        cost = 0 if schema == GOAL_ACTION else action.cost
         operators.append(Operator(
             index=len(operators), schema=schema, args=args, pre=mask(pre_facts), neg=mask(neg_facts),
-            add=mask(plain_add), delete=mask(plain_delete), cost=action.cost, pre_facts=pre_facts,
+            add=mask(plain_add), delete=mask(plain_delete), cost=cost, pre_facts=pre_facts,
             add_facts=tuple(sorted(plain_add)), conditional=tuple(conditional_effects)))
 
     if goal_literals is None:  # the goal contradicts static facts
