@@ -8,6 +8,8 @@ place in the file.  Requirements are checked here, before it runs.
 
 from __future__ import annotations
 
+import itertools
+
 from fast_downward.translate import pddl
 from fast_downward.translate.pddl_parser import parsing_functions
 from fast_downward.translate.pddl_parser.parse_error import ParseError
@@ -80,11 +82,12 @@ def parse_task(domain: Block, problem: Block) -> pddl.Task:
     try:
         context.where = domain.where
         (domain_name, domain_requirements, types, type_dict, constants, predicates,
-         predicate_dict, functions, actions, axioms) = parsing_functions.parse_domain_pddl(context, domain)
+         predicate_dict, functions, actions, axioms) = parsing_functions.parse_domain_pddl(
+            context, expand_either(domain))
         context.where = problem.where
         (problem_name, problem_domain_name, problem_requirements, objects, init, goal,
          use_metric) = parsing_functions.parse_problem_pddl(
-            context, problem, type_dict, predicate_dict, {c.name for c in constants})
+            context, expand_either(problem), type_dict, predicate_dict, {c.name for c in constants})
     except LocatedParseError as error:
         raise InputError(error.message, error.where) from None
     except ParseError as error:  # raised without our context (e.g. by a helper that makes its own)
@@ -101,6 +104,73 @@ def parse_task(domain: Block, problem: Block) -> pddl.Task:
     init += [pddl.Atom("=", (obj.name, obj.name)) for obj in all_objects]
     return pddl.Task(domain_name, problem_name, requirements, types, all_objects, predicates,
                      functions, init, goal, actions, axioms, use_metric)
+
+
+def expand_either(domain: Block) -> Block:
+    """A copy of ``domain`` (or of a problem) in which no action or quantifier variable has an ``(either ...)`` type.
+
+    Fast Downward's parser accepts ``either`` only in predicate declarations, but PDDL also
+    allows it for action parameters and quantified variables.  An action is copied once per
+    choice of alternatives (the copies keep its name, so ground actions are named as
+    written); ``(forall (?x - (either a b)) F)`` becomes the conjunction of a ``forall`` over
+    ``a`` and one over ``b``, and ``exists`` the disjunction.  Words keep their positions.
+    """
+    parts: list = []
+    for part in domain:
+        if isinstance(part, list) and part and part[0] == ":action":
+            parts.extend(_expand_action(part))
+        else:
+            parts.append(_expand_quantifiers(part))
+    return _block(domain.where, parts)
+
+
+def _block(where: Location | None, items: list) -> Block:
+    block = Block(where)
+    block.extend(items)
+    return block
+
+
+def _either_alternatives(typed_list: list) -> list[Block] | None:
+    """The typed lists ``typed_list`` stands for, one per choice of each ``either``; None if it has none."""
+    choices = [(position, item[1:]) for position, item in enumerate(typed_list)
+               if isinstance(item, list) and item and item[0] == "either"
+               and position > 0 and typed_list[position - 1] == "-"]
+    if not choices:
+        return None
+    results = []
+    for picked in itertools.product(*(alternatives for _, alternatives in choices)):
+        copy = list(typed_list)
+        for (position, _), kind in zip(choices, picked):
+            copy[position] = kind
+        results.append(_block(getattr(typed_list, "where", None), copy))
+    return results
+
+
+def _expand_action(action: Block) -> list[Block]:
+    body = [_expand_quantifiers(part) for part in action]
+    if ":parameters" not in body:
+        return [_block(action.where, body)]
+    position = body.index(":parameters") + 1
+    alternatives = _either_alternatives(body[position]) if position < len(body) and isinstance(
+        body[position], list) else None
+    if alternatives is None:
+        return [_block(action.where, body)]
+    return [_block(action.where, body[:position] + [parameters] + body[position + 1:])
+            for parameters in alternatives]
+
+
+def _expand_quantifiers(item: object) -> object:
+    if not isinstance(item, list):
+        return item
+    parts = [_expand_quantifiers(part) for part in item]
+    head = parts[0] if parts else None
+    if head in ("forall", "exists") and len(parts) == 3 and isinstance(parts[1], list):
+        alternatives = _either_alternatives(parts[1])
+        if alternatives is not None:
+            junctor = Word("and" if head == "forall" else "or", head.where)
+            return _block(item.where, [junctor] + [_block(item.where, [head, variables, parts[2]])
+                                                   for variables in alternatives])
+    return _block(getattr(item, "where", None), parts)
 
 
 def _name_location(block: Block, section: str) -> Location | None:
