@@ -1,0 +1,267 @@
+"""Every search engine with every heuristic, optimality of A*, unsolvable tasks, determinism.
+
+Plans are validated on our ground task and by unified-planning (``helpers.assert_valid``).
+Optimal costs come from Fast Downward's own optimal planner (``seq-opt-lmcut``, its C++
+search) run through up_fast_downward's bundled driver, and, independently of any
+planner, from a uniform-cost search over our ground task written in ``helpers``.
+"""
+
+from __future__ import annotations
+
+import functools
+import json
+import os
+import re
+import subprocess
+import sys
+from collections import deque
+from pathlib import Path
+
+import pytest
+
+from helpers import BENCHMARKS, CLASSICAL, REPO, assert_valid, reachable_states, task_optimal_cost
+from tamp.heuristics import HEURISTICS
+from tamp.loading import load
+from tamp.planner import solve
+from tamp.search import ENGINES
+from tamp.task import Task
+
+ADMISSIBLE = ["hmax", "blind"]
+COUNTERS = ["expansions", "generations", "evaluations", "reopenings", "dead_ends", "unrealized", "backtracks"]
+
+
+def _benchmark(domain: str, problem: str) -> tuple[Path, Path]:
+    return BENCHMARKS / domain / "domain.pddl", BENCHMARKS / domain / f"{problem}.pddl"
+
+
+def _feature(feature: str, problem: str) -> tuple[Path, Path]:
+    return CLASSICAL / feature / "domain.pddl", CLASSICAL / feature / f"{problem}.pddl"
+
+
+# Small problems every configuration solves in well under a second: STRIPS benchmarks and
+# our ADL and cost domains (a compiled goal, conditional and universal effects, costs).
+MATRIX_PROBLEMS = {
+    "blocks/4-0": _benchmark("blocks", "probBLOCKS-4-0"),
+    "gripper/prob01": _benchmark("gripper", "prob01"),
+    "miconic/s1-0": _benchmark("miconic", "s1-0"),
+    "action-costs/p01": _feature("action-costs", "p01"),
+    "road-costs/p02": _feature("road-costs", "p02"),
+    "conditional-effects/p02": _feature("conditional-effects", "p02"),
+    "disjunction/p03": _feature("disjunction", "p03"),
+    "universal-effects/p01": _feature("universal-effects", "p01"),
+}
+
+# Problems with an independently known optimum; the cost ones have non-unit costs and a
+# cheapest plan that is not a shortest one.
+OPTIMAL_PROBLEMS = {
+    "blocks/4-0": _benchmark("blocks", "probBLOCKS-4-0"),
+    "blocks/4-1": _benchmark("blocks", "probBLOCKS-4-1"),
+    "blocks/4-2": _benchmark("blocks", "probBLOCKS-4-2"),
+    "gripper/prob01": _benchmark("gripper", "prob01"),
+    "miconic/s1-0": _benchmark("miconic", "s1-0"),
+    "miconic/s2-1": _benchmark("miconic", "s2-1"),
+    "rovers/p01": _benchmark("rovers", "p01"),
+    "action-costs/p01": _feature("action-costs", "p01"),
+    "action-costs/p02": _feature("action-costs", "p02"),
+    "road-costs/p01": _feature("road-costs", "p01"),
+    "road-costs/p02": _feature("road-costs", "p02"),
+}
+CHEAPEST_NOT_SHORTEST = ["action-costs/p01", "road-costs/p01"]
+
+
+@functools.cache
+def _task(domain: Path, problem: Path) -> Task:
+    return load(domain, problem).task
+
+
+@functools.cache
+def fast_downward_optimum(domain: Path, problem: Path, tmp: Path) -> int:
+    """The cost of Fast Downward's ``seq-opt-lmcut`` plan (an optimal planner, C++ search)."""
+    import up_fast_downward
+
+    driver = Path(up_fast_downward.__file__).parent / "downward" / "fast-downward.py"
+    plan_file = tmp / f"{domain.parent.name}-{problem.stem}.plan"
+    completed = subprocess.run(
+        [sys.executable, str(driver), "--plan-file", str(plan_file), "--alias", "seq-opt-lmcut",
+         str(domain), str(problem)], cwd=tmp, capture_output=True, text=True, timeout=120)
+    assert completed.returncode == 0, completed.stdout[-2000:] + completed.stderr[-2000:]
+    match = re.search(r"; cost = (\d+)", plan_file.read_text())
+    assert match, plan_file.read_text()
+    return int(match.group(1))
+
+
+@pytest.fixture(scope="module")
+def fd_tmp(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    return tmp_path_factory.mktemp("fast-downward")
+
+
+def _shortest_length(task: Task) -> int | None:
+    """Breadth-first search: the fewest steps to a goal, whatever they cost."""
+    depth = {task.init: 0}
+    frontier = deque([task.init])
+    while frontier:
+        state = frontier.popleft()
+        if task.is_goal(state):
+            return depth[state]
+        for operator in task.operators:
+            if operator.applicable(state):
+                child = operator.apply(state)
+                if child not in depth:
+                    depth[child] = depth[state] + 1
+                    frontier.append(child)
+    return None
+
+
+# --- every engine with every heuristic ------------------------------------------------------
+
+MATRIX = [pytest.param(name, engine, heuristic, id=f"{name}-{engine}-{heuristic}")
+          for name in MATRIX_PROBLEMS for engine in ENGINES for heuristic in HEURISTICS]
+
+
+@pytest.mark.parametrize("name, engine, heuristic", MATRIX)
+def test_every_configuration_finds_a_valid_plan(name: str, engine: str, heuristic: str) -> None:
+    domain, problem = MATRIX_PROBLEMS[name]
+    result = solve(domain, problem, search=engine, heuristic=heuristic, time_limit=60)
+    assert result.status == "solved"
+    assert result.statistics["search"] == engine and result.statistics["heuristic"] == heuristic
+    assert_valid(domain, problem, _task(domain, problem), result.plan, result.cost)
+
+
+def test_the_matrix_covers_every_engine_and_heuristic() -> None:
+    assert {"lazy-gbfs", "gbfs", "astar", "wastar", "dfs"} <= set(ENGINES)
+    assert {"hff", "hadd", "hmax", "goalcount", "blind"} <= set(HEURISTICS)
+
+
+# --- optimality -----------------------------------------------------------------------------
+
+@pytest.mark.parametrize("name", OPTIMAL_PROBLEMS)
+def test_independent_optima_agree(name: str, fd_tmp: Path) -> None:
+    """The two references agree with each other, so either can catch a wrong A*."""
+    domain, problem = OPTIMAL_PROBLEMS[name]
+    assert fast_downward_optimum(domain, problem, fd_tmp) == task_optimal_cost(_task(domain, problem))
+
+
+@pytest.mark.parametrize("heuristic", ADMISSIBLE)
+@pytest.mark.parametrize("name", OPTIMAL_PROBLEMS)
+def test_astar_with_admissible_heuristic_is_optimal(name: str, heuristic: str, fd_tmp: Path) -> None:
+    domain, problem = OPTIMAL_PROBLEMS[name]
+    result = solve(domain, problem, search="astar", heuristic=heuristic, time_limit=60)
+    assert result.status == "solved"
+    assert result.cost == fast_downward_optimum(domain, problem, fd_tmp)
+    assert_valid(domain, problem, _task(domain, problem), result.plan, result.cost)
+
+
+@pytest.mark.parametrize("name", CHEAPEST_NOT_SHORTEST)
+def test_cheapest_plan_is_longer_than_the_shortest(name: str) -> None:
+    domain, problem = OPTIMAL_PROBLEMS[name]
+    task = _task(domain, problem)
+    result = solve(domain, problem, search="astar", heuristic="hmax")
+    shortest = _shortest_length(task)
+    assert shortest is not None and len(result.plan) > shortest
+    assert result.cost == task_optimal_cost(task)
+
+
+@pytest.mark.parametrize("weight", [1.5, 2.0, 4.0])
+@pytest.mark.parametrize("name", ["blocks/4-1", "gripper/prob01", "action-costs/p01", "road-costs/p01"])
+def test_weighted_astar_stays_within_its_bound(name: str, weight: float) -> None:
+    """With an admissible heuristic, weighted A* returns at most ``weight`` times the optimum."""
+    domain, problem = OPTIMAL_PROBLEMS[name]
+    result = solve(domain, problem, search="wastar", heuristic="hmax", weight=weight)
+    assert result.status == "solved"
+    assert result.cost <= weight * task_optimal_cost(_task(domain, problem))
+
+
+def test_weight_one_is_astar() -> None:
+    domain, problem = OPTIMAL_PROBLEMS["blocks/4-1"]
+    weighted = solve(domain, problem, search="wastar", heuristic="hmax", weight=1.0)
+    plain = solve(domain, problem, search="astar", heuristic="hmax")
+    assert weighted.plan == plain.plan
+    assert all(weighted.statistics[c] == plain.statistics[c] for c in COUNTERS)
+
+
+# --- unsolvable -----------------------------------------------------------------------------
+
+@pytest.mark.parametrize("engine", list(ENGINES))
+@pytest.mark.parametrize("problem", ["p01", "p02"])
+def test_unsolvable_problem_is_reported_unsolvable(engine: str, problem: str) -> None:
+    domain_path, problem_path = _feature("unsolvable", problem)
+    for heuristic in ("hff", "blind"):
+        result = solve(domain_path, problem_path, search=engine, heuristic=heuristic)
+        assert result.status == "unsolvable", heuristic
+        assert result.plan == [] and result.cost is None
+
+
+@pytest.mark.parametrize("engine", list(ENGINES))
+def test_blind_search_of_an_unsolvable_problem_expands_every_reachable_state(engine: str) -> None:
+    """p01 is relaxed-solvable, so nothing prunes: the search must exhaust all its states."""
+    domain_path, problem_path = _feature("unsolvable", "p01")
+    states = reachable_states(_task(domain_path, problem_path))
+    assert states == 5  # as the problem file says
+    result = solve(domain_path, problem_path, search=engine, heuristic="blind")
+    assert result.statistics["expansions"] == states
+
+
+def _cli(*arguments: str, env: dict[str, str] | None = None) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "cli.main", "solve", *arguments], cwd=REPO,
+                          capture_output=True, text=True, timeout=120, env=env)
+
+
+def test_cli_reports_unsolvable_with_exit_code_3_and_statistics() -> None:
+    domain_path, problem_path = _feature("unsolvable", "p01")
+    completed = _cli(str(domain_path), str(problem_path), "--search", "astar", "--heuristic", "blind")
+    assert completed.returncode == 3, completed.stderr
+    assert "no plan exists" in completed.stdout.lower()
+    assert "Expanded 5 state(s)." in completed.stdout
+    assert "Generated" in completed.stdout and "Total time" in completed.stdout
+    assert "Traceback" not in completed.stderr
+
+
+def test_cli_json_for_unsolvable() -> None:
+    domain_path, problem_path = _feature("unsolvable", "p02")
+    completed = _cli(str(domain_path), str(problem_path), "--json")
+    assert completed.returncode == 3, completed.stderr
+    report = json.loads(completed.stdout)
+    assert report["status"] == "unsolvable" and report["plan"] == [] and report["cost"] is None
+    # No corridor leads to the key: hFF sees a dead end at once, nothing is expanded.
+    statistics = report["statistics"]
+    assert (statistics["evaluations"], statistics["dead_ends"], statistics["expansions"]) == (1, 1, 0)
+
+
+def test_time_limit_gives_timeout_and_exit_code_4() -> None:
+    domain_path, problem_path = _benchmark("visitall-sat11", "problem12")
+    result = solve(domain_path, problem_path, search="astar", heuristic="blind", time_limit=0.5)
+    assert result.status == "timeout"
+    assert result.statistics["total_time"] < 5
+    completed = _cli(str(domain_path), str(problem_path), "--search", "astar", "--heuristic", "blind",
+                     "--time-limit", "0.5", "--quiet")
+    assert completed.returncode == 4, completed.stderr
+
+
+# --- determinism ----------------------------------------------------------------------------
+
+@pytest.mark.parametrize("engine", list(ENGINES))
+def test_same_run_twice_gives_the_same_plan_and_counters(engine: str) -> None:
+    domain, problem = MATRIX_PROBLEMS["gripper/prob01"]
+    first = solve(domain, problem, search=engine, heuristic="hff")
+    second = solve(domain, problem, search=engine, heuristic="hff")
+    assert first.plan == second.plan
+    assert [first.statistics[c] for c in COUNTERS] == [second.statistics[c] for c in COUNTERS]
+
+
+@pytest.mark.parametrize("name", ["disjunction/p02", "universal-effects/p01", "depot/p01"])
+def test_runs_in_separate_processes_agree_whatever_the_hash_seed(name: str) -> None:
+    """Python randomises string hashing per process: no order may depend on it.
+
+    The disjunction problem has several operators of one name (split preconditions),
+    whose order Fast Downward's grounding decides.
+    """
+    domain, problem = {**MATRIX_PROBLEMS, "disjunction/p02": _feature("disjunction", "p02"),
+                       "depot/p01": _benchmark("depot", "p01")}[name]
+    reports = []
+    for seed in ("1", "2", "3"):
+        env = {**os.environ, "PYTHONHASHSEED": seed}
+        completed = _cli(str(domain), str(problem), "--json", env=env)
+        assert completed.returncode == 0, completed.stderr
+        report = json.loads(completed.stdout)
+        reports.append((report["plan"], [report["statistics"][c] for c in COUNTERS]))
+    assert reports[0] == reports[1] == reports[2]
