@@ -73,14 +73,29 @@ def location_of(item: object) -> Location | None:
     return None
 
 
+# Blocks that only belong directly inside (define ...), and words that only belong in an action.
+SECTION_HEADS = frozenset({":action", ":durative-action", ":derived", ":predicates", ":types",
+                           ":constants", ":functions", ":requirements", ":objects", ":init", ":goal",
+                           ":metric", ":domain", ":modules"})
+ACTION_KEYS = frozenset({":parameters", ":precondition", ":effect"})
+ACTION_HEADS = frozenset({":action", ":durative-action"})
+
+
 def parse_text(text: str, file: str) -> Block:
     """Read one top-level block.  Comments (';' to end of line) are skipped.
 
     A '?' always starts a new word, as in Fast Downward's reader, so that IPC files
     written like ``(aircraft?a)`` still load.
+
+    When a ')' is missing, the block left open at the end of the file is usually the
+    outermost ``(define``, far from the mistake.  So the reader also notes the first
+    block that swallows something that cannot be inside it (an ``(:action`` inside an
+    action, an ``:effect`` inside a precondition): that block is the one not closed.
     """
     stack: list[Block] = []
     top: Block | None = None
+    top_closed: Location | None = None
+    unclosed: tuple[Block, Word] | None = None  # (block that should have been closed, what it swallowed)
     line_number = 0
     for line_number, line in enumerate(text.splitlines(), start=1):
         line = line.split(";", 1)[0]
@@ -97,7 +112,9 @@ def parse_text(text: str, file: str) -> Block:
                 if stack:
                     stack[-1].append(block)
                 elif top is not None:
-                    raise InputError("text after the end of the top-level block", where)
+                    raise InputError(f"text after the end of the top-level block, which the ')' at "
+                                     f"{top_closed.line}:{top_closed.column} closes: is that ')' one too many?",
+                                     where)
                 else:
                     top = block
                 stack.append(block)
@@ -106,6 +123,8 @@ def parse_text(text: str, file: str) -> Block:
                 if not stack:
                     raise InputError("unbalanced ')'", where)
                 stack.pop()
+                if not stack:
+                    top_closed = where
                 column += 1
             else:
                 end = column + 1
@@ -116,13 +135,30 @@ def parse_text(text: str, file: str) -> Block:
                     raise InputError(f"non-ASCII character in {text_word!r}", where)
                 if not stack:
                     raise InputError(f"expected '(' but found {text_word!r}", where)
-                stack[-1].append(Word(text_word.lower(), where, text_word))
+                word = Word(text_word.lower(), where, text_word)
+                if unclosed is None:
+                    unclosed = _misplaced(stack, word)
+                stack[-1].append(word)
                 column = end
     if stack:
+        if unclosed is not None:
+            block, word = unclosed
+            raise InputError(f"missing ')': the block opened here is not closed before '{word}' at "
+                             f"{word.where.line}:{word.where.column}", block.where)
         raise InputError(f"missing ')': the block opened here is never closed", stack[-1].where)
     if top is None:
         raise InputError("the file holds no PDDL block", Location(file, max(line_number, 1), 1))
     return top
+
+
+def _misplaced(stack: list[Block], word: Word) -> "tuple[Block, Word] | None":
+    """The open block that should have been closed before ``word``, if ``word`` cannot be in it."""
+    innermost = stack[-1]
+    if not innermost and word in SECTION_HEADS and len(stack) > 2:
+        return stack[-2], word  # a section opened inside something other than (define ...)
+    if word in ACTION_KEYS and innermost and innermost[0] not in ACTION_HEADS:
+        return innermost, word  # e.g. the precondition's (and ... swallows :effect
+    return None
 
 
 def parse_file(path: str | Path) -> Block:
