@@ -9,6 +9,7 @@ place in the file.  Requirements are checked here, before it runs.
 from __future__ import annotations
 
 import itertools
+import re
 
 from fast_downward.translate import pddl
 from fast_downward.translate.pddl_parser import parsing_functions
@@ -39,18 +40,66 @@ class LocatedParseError(Exception):
 
 
 class LocatingContext(parsing_functions.Context):
-    """Fast Downward's parse context, but its errors carry the offending item's position."""
+    """Fast Downward's parse context, but its errors carry the offending item's position.
+
+    Fast Downward words its messages for its own developers ("Expected logical operator
+    or predicate name") and follows them with a trail of every parsing layer.  A user
+    needs what is wrong and where: the message is reworded (``_reworded``) and the trail
+    shortened to the part of the file it is in, e.g. "in the precondition of action 'move'".
+    """
 
     def error(self, message, item=None, syntax=None):  # noqa: D102 - same contract as the parent
-        text = message if syntax is None else f"{message} (expected {syntax})"
-        if item is not None and not isinstance(item, list):
-            text = f"{text}: {item}"
-        trail = str(self).strip()
-        if trail:
-            text = f"{text}\n  while {trail.replace(chr(10) + chr(9) + '->', chr(10) + '  while ')}"
+        headline, explanation = _reworded(message, item)
+        where_in_file = _part_of_file(list(self._traceback))
+        text = f"{headline} {where_in_file}" if where_in_file else headline
+        if explanation:
+            text = f"{text}: {explanation}"
+        if syntax is not None:
+            text = f"{text} (expected {syntax})"
         raise LocatedParseError(text, location_of(item) or self.where)
 
     where: Location | None = None
+
+
+ARITY_MESSAGE = re.compile(r"Predicate '(?P<name>.+)' of arity (?P<arity>\d+) used with (?P<given>\d+) arguments")
+
+
+def _reworded(message: str, item: object) -> tuple[str, str]:
+    """Fast Downward's message about ``item`` in the words a PDDL author would use: (what, why)."""
+    message = message.strip().rstrip(".")
+    word = item if item is not None and not isinstance(item, list) else None
+    arity = ARITY_MESSAGE.fullmatch(message)
+    if arity is not None:
+        return (f"wrong number of arguments for predicate '{arity['name']}'",
+                f"it takes {arity['arity']}, {arity['given']} given")
+    if word is None:
+        return message, ""
+    if message == "Expected logical operator or predicate name":
+        return f"undefined predicate '{word}'", "it is neither declared in :predicates nor a logical operator"
+    if message in ("Undefined predicate", "Undeclared predicate"):
+        return f"undefined predicate '{word}'", "it is not declared in :predicates"
+    if message == "Undefined object":
+        return f"undefined object '{word}'", "it is not in :objects or :constants"
+    if message == "Undefined variable":
+        return f"undefined variable '{word}'", "it is not a parameter or quantified variable there"
+    return f"{message}: {word}", ""
+
+
+def _part_of_file(layers: list[str]) -> str:
+    """Fast Downward's parsing layers -> "in the effect of action 'move'" (or "" if unknown)."""
+    action = next((layer[len("Parsing action '"):-1] for layer in layers
+                   if layer.startswith("Parsing action '")), None)
+    parts = {"Parsing parameters": "parameters", "Parsing precondition": "precondition",
+             "Parsing effect": "effect", "Parsing goal": "goal", "Parsing objects": ":objects",
+             "Parsing predicates": ":predicates", "Parsing types": ":types",
+             "Parsing constants": ":constants", "Parsing functions": ":functions",
+             "Parsing requirements": ":requirements", "Parsing metric": ":metric"}
+    part = next((parts[layer] for layer in layers if layer in parts), None)
+    if part is None and any(layer.endswith("in init block") for layer in layers):
+        part = "initial state"
+    if action is not None:
+        return f"in the {part} of action '{action}'" if part else f"in action '{action}'"
+    return f"in the {part}" if part else ""
 
 
 def _section(block: Block, name: str) -> Block | None:
