@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import json
+import sys
 
 import click
 
 from cli.errors import reported_errors
+from cli.exit_codes import INPUT_ERROR
 
 
 @click.command("attachments")
@@ -24,18 +26,27 @@ def attachments_command(attachment_sources: tuple[str, ...], as_json: bool, debu
 
     with reported_errors(debug):
         registry = discover(attachment_sources)
+        failures = registry.load_all(strict=False)
         rows = [{"name": a.name, "kind": a.kind, "arity": a.arity, "origin": a.origin, "summary": a.summary}
                 for a in sorted(registry.attachments.values(), key=lambda a: a.name)]
-        if as_json:
-            click.echo(json.dumps(rows, indent=2))
-            return
-        if not rows:
-            click.echo("No attachments registered.")
-            return
-        headers = ("NAME", "KIND", "ARITY", "ORIGIN", "DESCRIPTION")
-        table = [(r["name"], r["kind"], "?" if r["arity"] is None else str(r["arity"]), r["origin"], r["summary"])
-                 for r in rows]
-        widths = [max(len(h), *(len(row[i]) for row in table)) for i, h in enumerate(headers[:-1])]
-        click.echo("  ".join(h.ljust(w) for h, w in zip(headers, widths)) + "  " + headers[-1])
-        for row in table:
-            click.echo("  ".join(c.ljust(w) for c, w in zip(row, widths)) + "  " + row[-1])
+        _print_rows(rows, as_json)
+        for failure in failures:  # the working packages are listed; the broken ones fail the command
+            click.echo(f"error: {failure}", err=True)
+        if failures:
+            sys.exit(INPUT_ERROR)
+
+
+def _print_rows(rows: list[dict], as_json: bool) -> None:
+    if as_json:
+        click.echo(json.dumps(rows, indent=2))
+        return
+    if not rows:
+        click.echo("No attachments registered.")
+        return
+    headers = ("NAME", "KIND", "ARITY", "ORIGIN", "DESCRIPTION")
+    table = [(r["name"], r["kind"], "?" if r["arity"] is None else str(r["arity"]), r["origin"], r["summary"])
+             for r in rows]
+    widths = [max(len(h), *(len(row[i]) for row in table)) for i, h in enumerate(headers[:-1])]
+    click.echo("  ".join(h.ljust(w) for h, w in zip(headers, widths)) + "  " + headers[-1])
+    for row in table:
+        click.echo("  ".join(c.ljust(w) for c, w in zip(row, widths)) + "  " + row[-1])

@@ -118,8 +118,9 @@ def _resolve(declaration: ModuleDeclaration, registry: Registry, predicates: dic
         else:
             attachment = Attachment(name, declaration.kind, function, None, origin=origin)
     else:
-        attachment = registry.attachments.get(name.lower())
+        attachment = registry.find(name.lower())
         if attachment is None:
+            registry.load_all(strict=False)
             names = ", ".join(sorted(registry.attachments)) or "none"
             raise InputError(f"unknown attachment '{name}' for '{declaration.predicate}' (registered: {names}; "
                              f"or give a Python path module:callable, or load a file with --attachments)",

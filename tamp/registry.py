@@ -12,7 +12,7 @@ import importlib
 import importlib.util
 import sys
 from dataclasses import dataclass, field
-from importlib.metadata import entry_points
+from importlib.metadata import EntryPoint, entry_points
 from pathlib import Path
 from types import ModuleType
 from typing import Any
@@ -28,6 +28,48 @@ class Registry:
     packages: dict[str, AttachmentPackage] = field(default_factory=dict)
     attachments: dict[str, Attachment] = field(default_factory=dict)
     sources: set[str] = field(default_factory=set)  # files (resolved) and modules loaded by add_source
+    pending: dict[str, EntryPoint] = field(default_factory=dict)  # entry points not imported yet
+
+    def find(self, name: str) -> Attachment | None:
+        """The attachment called ``name``, importing only the package it names if needed.
+
+        Entry points are imported lazily so that a run using one package does not pay for
+        importing the others (the robot package pulls in PyBullet, FCL and OMPL), and a
+        broken package does not stop runs that do not use it.
+        """
+        if name not in self.attachments:
+            package_name = name.partition(".")[0]
+            if package_name in self.pending:
+                self._load_entry_point(self.pending.pop(package_name))
+        if name not in self.attachments and self.pending:
+            self.load_all()  # a package whose entry point is named differently from the package
+        return self.attachments.get(name)
+
+    def load_all(self, strict: bool = True) -> list[str]:
+        """Import every pending entry point; with ``strict`` False, collect failures instead."""
+        failures = []
+        for entry_name in sorted(self.pending):
+            entry = self.pending.pop(entry_name)
+            try:
+                self._load_entry_point(entry)
+            except InputError as error:
+                if strict:
+                    raise
+                failures.append(str(error))
+        return failures
+
+    def _load_entry_point(self, entry: EntryPoint) -> None:
+        origin = f"entry point '{entry.name}'" + (f" of {entry.dist.name}" if entry.dist else "")
+        try:
+            loaded = entry.load()
+        except Exception as error:
+            raise InputError(f"attachment package {origin} ({entry.value}) failed to load: "
+                             f"{type(error).__name__}: {error}") from error
+        packages = _packages_in(loaded)
+        if not packages:
+            raise InputError(f"attachment package {origin} ({entry.value}) holds no AttachmentPackage")
+        for package in packages:
+            self.add_package(package, origin)
 
     def add_package(self, package: AttachmentPackage, origin: str) -> None:
         if package.name in self.packages and self.packages[package.name] is not package:
@@ -89,20 +131,10 @@ def _packages_in(obj: Any) -> list[AttachmentPackage]:
 
 
 def discover(sources: tuple[str, ...] = ()) -> Registry:
-    """Every package of the entry-point group, then those named by ``sources``."""
+    """The packages of the entry-point group (imported when first needed), then ``sources``."""
     registry = Registry()
     for entry in sorted(entry_points(group=ENTRY_POINT_GROUP), key=lambda e: e.name):
-        origin = f"entry point '{entry.name}'" + (f" of {entry.dist.name}" if entry.dist else "")
-        try:
-            loaded = entry.load()
-        except Exception as error:
-            raise InputError(f"attachment package {origin} ({entry.value}) failed to load: "
-                             f"{type(error).__name__}: {error}") from error
-        packages = _packages_in(loaded)
-        if not packages:
-            raise InputError(f"attachment package {origin} ({entry.value}) holds no AttachmentPackage")
-        for package in packages:
-            registry.add_package(package, origin)
+        registry.pending.setdefault(entry.name, entry)
     for source in sources:
         registry.add_source(source)
     return registry

@@ -76,7 +76,7 @@ class Case:
 CASES = {
     "unknown attachment name": Case(
         "unknown-name", ["unknown attachment 'trays.can-plaec'", "for 'can-place'",
-                         "registered: trays.can-place, trays.is-placed", "module:callable", "--attachments"],
+                         "registered: ", "trays.can-place, trays.is-placed", "module:callable", "--attachments"],
         "can-place", "trays.can-plaec"),
     "module entry arity vs predicate": Case(
         "arity-entry", ["module entry for 'can-place' has 1 parameters", "the predicate has 2"],
