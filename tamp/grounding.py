@@ -49,7 +49,9 @@ def _expand_universals(condition: pddl.Condition, objects: dict[str, list[str]])
         domains = [objects.get(parameter.type_name, []) for parameter in condition.parameters]
         return pddl.Conjunction([_substitute(body, dict(zip(names, values)))
                                  for values in itertools.product(*domains)]).simplified()
-    return condition.change_parts(parts)
+    # Flatten: an expanded forall inside (and ...) would leave a conjunction in a conjunction,
+    # which Fast Downward's normalisation does not accept ("Condition not normalized").
+    return condition.change_parts(parts).simplified()
 
 
 def _expand_effect_conditions(effect: pddl.Effect, objects: dict[str, list[str]]) -> None:
