@@ -37,6 +37,7 @@ OPTIMA: list[tuple[str, str, int]] = [
     ("existential", "p02", 2),
     ("universal", "p01", 3),
     ("universal", "p02", 3),
+    ("universal", "p03", 5),
     ("conditional-effects", "p01", 2),
     ("conditional-effects", "p02", 3),
     ("universal-effects", "p01", 4),
