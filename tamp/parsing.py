@@ -11,7 +11,7 @@ from __future__ import annotations
 import itertools
 import re
 
-from fast_downward.translate import pddl
+from fast_downward.translate import options, pddl
 from fast_downward.translate.pddl_parser import parsing_functions
 from fast_downward.translate.pddl_parser.parse_error import ParseError
 
@@ -127,6 +127,10 @@ def parse_task(domain: Block, problem: Block) -> pddl.Task:
     """Parse both files; raise ``InputError`` with a location on any mistake."""
     check_requirements(domain)
     check_requirements(problem)
+    # Fast Downward's parser reads its global options for an action without effects; in a
+    # fresh process none are set yet and it raises RuntimeError.  Keep such actions here:
+    # grounding sets its own options and drops no-ops unless asked to keep them.
+    options.set_options(["domain.pddl", "problem.pddl", "--keep-no-ops"])
     context = LocatingContext()
     try:
         context.where = domain.where
