@@ -21,13 +21,15 @@ Two differences are legitimate and accounted for explicitly:
 from __future__ import annotations
 
 import itertools
+import subprocess
+import sys
 from collections import Counter
 from dataclasses import dataclass
 from pathlib import Path
 
 import pytest
 
-from helpers import BENCHMARKS, CLASSICAL
+from helpers import BENCHMARKS, CLASSICAL, REPO
 from tamp.grounding import GOAL_ACTION
 from tamp.loading import load
 from tamp.task import Task
@@ -248,15 +250,25 @@ def test_no_ops_are_dropped_and_kept_on_request() -> None:
 
     domain_path, problem_path = _paths(CLASSICAL, "no-ops", "p01")
     expected = reference(domain_path, problem_path)
-    assert expected.no_ops == {("clean", "hall"), ("wave",)}
+    assert expected.no_ops == {("clean", "hall"), ("wave",), ("rest",)}
     assert expected.reachable == {("go", "kitchen", "hall"), ("go", "hall", "kitchen"),
-                                  ("clean", "kitchen"), ("clean", "hall"), ("wave",)}
+                                  ("clean", "kitchen"), ("clean", "hall"), ("wave",), ("rest",)}
     assert set(_our_names(load(domain_path, problem_path).task)) == expected.reachable - expected.no_ops
 
     fd_task = parsing.parse_task(*read_files(domain_path, problem_path))
     grounding.prepare(fd_task)
     kept = grounding.ground(fd_task, keep_no_ops=True)
     assert set(_our_names(kept)) == expected.reachable
+
+
+def test_action_without_effects_loads_in_a_fresh_process() -> None:
+    """Fast Downward's parser asks its global options about effect-free actions like (rest);
+    a new process has none set until grounding, which once made ``tamp solve`` crash."""
+    domain_path, problem_path = _paths(CLASSICAL, "no-ops", "p01")
+    completed = subprocess.run([sys.executable, "-m", "cli.main", "solve", str(domain_path), str(problem_path),
+                                "--quiet"], cwd=REPO, capture_output=True, text=True, timeout=120)
+    assert completed.returncode == 0, completed.stderr
+    assert "(clean kitchen)" in completed.stdout
 
 
 def test_split_preconditions_give_operators_of_one_name() -> None:
