@@ -56,9 +56,13 @@ class LocatingContext(parsing_functions.Context):
             text = f"{text}: {explanation}"
         if syntax is not None:
             text = f"{text} (expected {syntax})"
-        raise LocatedParseError(text, location_of(item) or self.where)
+        where = location_of(item)
+        if where is None and self.block is not None:  # no item: the part of the file it is in
+            where = location_of(_block_of_layers(self.block, list(self._traceback)))
+        raise LocatedParseError(text, where or self.where)
 
     where: Location | None = None
+    block: Block | None = None  # the file being parsed
 
 
 ARITY_MESSAGE = re.compile(r"Predicate '(?P<name>.+)' of arity (?P<arity>\d+) used with (?P<given>\d+) arguments")
@@ -74,6 +78,9 @@ def _reworded(message: str, item: object) -> tuple[str, str]:
                 f"it takes {arity['arity']}, {arity['given']} given")
     if word is None:
         return message, ""
+    if word in NUMERIC_WORDS and message in ("Expected logical operator or predicate name", "Undefined predicate"):
+        return (f"'{word}' is not supported",
+                "numeric conditions and effects other than (increase (total-cost) ...) need numeric fluents")
     if message == "Expected logical operator or predicate name":
         return f"undefined predicate '{word}'", "it is neither declared in :predicates nor a logical operator"
     if message in ("Undefined predicate", "Undeclared predicate"):
@@ -83,6 +90,29 @@ def _reworded(message: str, item: object) -> tuple[str, str]:
     if message == "Undefined variable":
         return f"undefined variable '{word}'", "it is not a parameter or quantified variable there"
     return f"{message}: {word}", ""
+
+
+NUMERIC_WORDS = frozenset({">", "<", ">=", "<=", "assign", "decrease", "scale-up", "scale-down"})
+
+
+def _block_of_layers(block: Block, layers: list[str]) -> object:
+    """The block of ``block`` (a parsed file) that Fast Downward's innermost known layer names."""
+    action = next((layer[len("Parsing action '"):-1] for layer in layers
+                   if layer.startswith("Parsing action '")), None)
+    if action is not None:
+        return next((part for part in block if isinstance(part, list) and len(part) > 1
+                     and part[0] == ":action" and part[1] == action), None)
+    element = next((layer for layer in layers if layer.endswith("in init block")), None)
+    init = _section(block, ":init")
+    if element is not None and init is not None:
+        number = int(element.split("#")[1].split()[0])
+        return init[number] if number < len(init) else init
+    for layer, section in (("Parsing goal", ":goal"), ("Parsing metric", ":metric"),
+                           ("Parsing objects", ":objects"), ("Parsing types", ":types"),
+                           ("Parsing predicates", ":predicates"), ("Parsing functions", ":functions")):
+        if layer in layers:
+            return _section(block, section)
+    return None
 
 
 def _part_of_file(layers: list[str]) -> str:
@@ -133,11 +163,11 @@ def parse_task(domain: Block, problem: Block) -> pddl.Task:
     options.set_options(["domain.pddl", "problem.pddl", "--keep-no-ops"])
     context = LocatingContext()
     try:
-        context.where = domain.where
+        context.where, context.block = domain.where, domain
         (domain_name, domain_requirements, types, type_dict, constants, predicates,
          predicate_dict, functions, actions, axioms) = parsing_functions.parse_domain_pddl(
             context, expand_either(domain))
-        context.where = problem.where
+        context.where, context.block = problem.where, problem
         (problem_name, problem_domain_name, problem_requirements, objects, init, goal,
          use_metric) = parsing_functions.parse_problem_pddl(
             context, expand_either(problem), type_dict, predicate_dict, {c.name for c in constants})
@@ -146,6 +176,7 @@ def parse_task(domain: Block, problem: Block) -> pddl.Task:
     except ParseError as error:  # raised without our context (e.g. by a helper that makes its own)
         raise InputError(str(error).strip(), context.where) from None
     _check_declared_types(domain, problem, type_dict)
+    _check_declared_functions(domain, problem, {function.name for function in functions})
     if domain_name != problem_domain_name:
         raise InputError(f"the problem is for domain '{problem_domain_name}' but the domain file "
                          f"defines '{domain_name}'", _name_location(problem, ":domain"))
@@ -241,6 +272,34 @@ def _check_duplicates(problem: Block, names: list[str]) -> None:
                 where = next((w.where for w in objects if isinstance(w, Word) and w == name), None)
             raise InputError(f"object '{name}' is declared twice", where)
         seen.add(name)
+
+
+def _check_declared_functions(domain: Block, problem: Block, declared: set[str]) -> None:
+    """Fast Downward silently makes an action unreachable whose cost uses an undeclared function."""
+    known = declared | {"total-cost"}
+
+    def check(item: object, numeric: bool) -> None:
+        if not isinstance(item, list) or not item:
+            return
+        if numeric and isinstance(item[0], Word):
+            if item[0] not in known:
+                raise InputError(f"undefined function '{item[0]}': it is not declared in :functions", item[0].where)
+            return
+        head = item[0]
+        if head in ("increase", "decrease", "assign", "scale-up", "scale-down") and len(item) == 3:
+            check(item[1], True)
+            check(item[2], True)
+            return
+        for part in item:
+            check(part, False)
+
+    for part in domain:
+        if isinstance(part, list) and part and part[0] == ":action":
+            check(part, False)
+    init = _section(problem, ":init")
+    for fact in (init[1:] if init is not None else []):
+        if isinstance(fact, list) and len(fact) == 3 and fact[0] == "=" and isinstance(fact[1], list):
+            check(fact[1], True)
 
 
 def _check_declared_types(domain: Block, problem: Block, type_dict: dict) -> None:
