@@ -4,8 +4,8 @@ The small domains live in ``pddl/classical/<feature>/``.  Every problem is built
 mishandling its feature changes the answer: the comment at the top of each problem file
 says what the optimum is and what it would become if the feature were ignored or
 misread.  So each problem is checked three ways: the default configuration finds a plan
-that our task and unified-planning both accept at the cost we report; A* with the blind
-heuristic finds the optimum written below; and that optimum is confirmed by a search over
+that our task and unified-planning both accept at the cost we report; A* with the
+admissible heuristics (blind, hmax) finds the optimum written below; and that optimum is confirmed by a search over
 unified-planning's own simulator (which shares nothing with our parser or grounder).
 """
 
@@ -97,10 +97,12 @@ def test_default_configuration_finds_a_valid_plan(feature: str, problem: str, op
     _validate(feature, domain_path, problem_path, task, result, tmp_path)
 
 
+@pytest.mark.parametrize("heuristic", ["blind", "hmax"])
 @pytest.mark.parametrize("feature, problem, optimum", CASES)
-def test_astar_finds_the_optimum(feature: str, problem: str, optimum: int, tmp_path: Path) -> None:
+def test_astar_finds_the_optimum(feature: str, problem: str, optimum: int, heuristic: str,
+                                 tmp_path: Path) -> None:
     domain_path, problem_path = _files(feature, problem)
-    result = solve(domain_path, problem_path, search="astar", heuristic="blind")
+    result = solve(domain_path, problem_path, search="astar", heuristic=heuristic)
     assert result.status == "solved"
     assert result.cost == optimum
     task = load(domain_path, problem_path).task
