@@ -87,11 +87,12 @@ def test_unknown_planner_or_domain_is_a_usage_error(small_bench: Path) -> None:
         assert "Error" in run.stderr
 
 
-def test_time_limit_kills_each_planner(small_bench: Path) -> None:
-    task = find_tasks(small_bench, ["logistics00"], 1)[0]
+def test_time_limit_kills_each_planner() -> None:
+    task = BenchmarkTask("visitall-sat11", "problem30", BENCHMARKS / "visitall-sat11" / "domain.pddl",
+                         BENCHMARKS / "visitall-sat11" / "problem30.pddl")  # no planner solves it in 0.3 s
     for planner in ("tamp", "fd", "pyperplan"):
         start = time.perf_counter()
-        record = run_planner(planner, task, 1, time_limit=0.05)
+        record = run_planner(planner, task, 1, time_limit=0.3)
         assert record.status == TIMEOUT, record
         assert time.perf_counter() - start < 5
 
