@@ -73,6 +73,8 @@ def prepare(task: pddl.Task) -> None:
         for effect in action.effects:
             _expand_effect_conditions(effect, objects)
     task.goal = _expand_universals(task.goal, objects)
+    if isinstance(task.goal, pddl.Truth):  # e.g. a forall over a type without objects
+        task.goal = pddl.Conjunction([])  # Fast Downward would compile a bare Truth into an axiom
     if not _is_literal_conjunction(task.goal):
         task.predicates.append(pddl.Predicate(GOAL_FACT, []))
         effect = pddl.Effect([], pddl.Truth(), pddl.Atom(GOAL_FACT, []))
