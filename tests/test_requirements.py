@@ -38,6 +38,7 @@ OPTIMA: list[tuple[str, str, int]] = [
     ("universal", "p01", 3),
     ("universal", "p02", 3),
     ("universal", "p03", 5),
+    ("universal", "p04", 0),
     ("conditional-effects", "p01", 2),
     ("conditional-effects", "p02", 3),
     ("universal-effects", "p01", 4),
