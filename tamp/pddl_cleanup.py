@@ -11,7 +11,9 @@ so far, each handled here:
   mismatch, so repeated names are renamed (``?obj``, ``?obj2``); a declaration's parameter
   names mean nothing outside it, so this changes nothing else;
 * our ``(:modules ...)`` domain section (semantic attachments), which is no PDDL and which
-  UP does not know: dropped, since validation only needs the symbolic model.
+  UP does not know: dropped, and with it every atom of an external predicate (they are
+  top-level conjuncts of preconditions, effects and goals), so that UP checks the symbolic
+  plan with the geometry taken as decided by the attachments.
 """
 
 from __future__ import annotations
@@ -22,16 +24,32 @@ DROPPED_DOMAIN_SECTIONS = frozenset({":modules"})
 DECLARATION_SECTIONS = frozenset({":predicates", ":functions"})
 
 
-def up_readable_text(block: Block | list) -> str:
-    """The domain or problem ``block`` (from ``tamp.sexpr.parse_file``) as UP-readable PDDL."""
+def up_readable_text(block: Block | list, external: frozenset[str] = frozenset()) -> str:
+    """The domain or problem ``block`` (from ``tamp.sexpr.parse_file``) as UP-readable PDDL.
+
+    ``external`` names the predicates that attachments decide; their atoms are left out.
+    """
     cleaned: list = []
     for part in block:
         if _is_section(part, DROPPED_DOMAIN_SECTIONS):
             continue
         if _is_section(part, DECLARATION_SECTIONS):
             part = [part[0], *(_distinct_parameters(item) for item in part[1:])]
+        if external:
+            part = _without_atoms(part, external)
         cleaned.append(part)
     return to_text(cleaned) + "\n"
+
+
+def _without_atoms(item: object, external: frozenset[str]) -> object:
+    """``item`` with every block headed by an external predicate removed (declarations too)."""
+    if not isinstance(item, list):
+        return item
+    kept = [_without_atoms(part, external) for part in item
+            if not (isinstance(part, list) and part and isinstance(part[0], str) and part[0] in external)]
+    if kept and kept[0] == "and" and len(kept) == 1:
+        return []  # an empty conjunction: "()" is PDDL's empty precondition or effect
+    return kept
 
 
 def _is_section(part: object, names: frozenset[str]) -> bool:

@@ -83,8 +83,12 @@ def _read_cached(domain_key: tuple[str, int, int], problem_key: tuple[str, int, 
     from unified_planning.environment import get_environment
     from unified_planning.io import PDDLReader
 
-    domain_text = up_readable_text(parse_file(domain_key[0]))
-    problem_text = up_readable_text(parse_file(problem_key[0]))
+    from tamp.modules import split_modules
+
+    domain_block = parse_file(domain_key[0])
+    external = frozenset(declaration.predicate for declaration in split_modules(domain_block)[1])
+    domain_text = up_readable_text(domain_block, external)
+    problem_text = up_readable_text(parse_file(problem_key[0]), external)
     environment = get_environment()
     strict = environment.error_used_name
     environment.error_used_name = False

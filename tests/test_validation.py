@@ -229,3 +229,17 @@ def test_costs_left_undefined_for_unused_actions(tmp_path: Path) -> None:
     assert verdict.valid and verdict.cost == 7.0
     undefined = validate_plan(domain, problem, [("drive", "x", "y"), ("drive", "y", "z"), ("drive", "z", "w")])
     assert not undefined.valid and "toll(z, w)" in undefined.reason
+
+
+TRAYS = Path(__file__).resolve().parents[1] / "pddl" / "trays"
+
+
+def test_attachment_plans_validate_with_external_atoms_left_to_the_attachments() -> None:
+    """A trays plan is valid symbolically; a step that repeats a placement is not."""
+    domain, problem = TRAYS / "domain.pddl", TRAYS / "tight-3.pddl"
+    result = solve(domain, problem)
+    assert result.status == "solved"
+    verdict = validate_plan(domain, problem, result.plan)
+    assert verdict.valid, verdict.reason
+    broken = validate_plan(domain, problem, result.plan[:1] + result.plan[:1] + result.plan[1:])
+    assert not broken.valid
