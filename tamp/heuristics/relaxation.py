@@ -1,7 +1,7 @@
 """Delete-relaxation heuristics: hmax, hadd and hFF over unary operators.
 
 Every operator (and each of its conditional effects) becomes one relaxed operator.  An
-evaluation is a generalised Dijkstra over facts with a counter of unreached preconditions
+evaluation is a generalised Dijkstra over facts (with a bucket queue) with a counter of unreached preconditions
 per relaxed operator, as in Fast Downward's relaxation heuristics; it stops as
 soon as every goal fact has its final cost.  Arrays are flat Python lists copied from
 templates, which is the cheapest reset Python has.  Negative preconditions and negative
@@ -10,7 +10,6 @@ goals are ignored by the relaxation.
 
 from __future__ import annotations
 
-import heapq
 import math
 
 from tamp.task import Operator, Task, bits
@@ -72,45 +71,58 @@ class _Relaxation:
         watchers, add_lists, op_costs = self.watchers, self.add_lists, self.op_costs
         is_goal_fact = self.is_goal_fact
         true_facts = bits(state)
-        heap: list[tuple[float, int]] = []
+        # A bucket queue: costs are integers, and first-in first-out order within a cost
+        # decides between supporters of equal cost (as in Fast Downward), which matters for
+        # the relaxed plans hFF reads off.
+        first: list[int] = list(true_facts)
         for fact in true_facts:
             cost[fact] = 0
-            heap.append((0, fact))
+        buckets: dict[int, list[int]] = {0: first}
         for relaxed in self.free_operators:
             new_cost = op_costs[relaxed]
             for effect in add_lists[relaxed]:
                 if new_cost < cost[effect]:
                     cost[effect] = new_cost
                     supporter[effect] = relaxed
-                    heap.append((new_cost, effect))
-        heapq.heapify(heap)
+                    buckets.setdefault(new_cost, []).append(effect)
         goals_left = len(self.goal_facts)
-        pop, push = heapq.heappop, heapq.heappush
         combine_max = self.combine_max
-        while heap:
-            fact_cost, fact = pop(heap)
-            if fact_cost > cost[fact]:
-                continue
-            if is_goal_fact[fact]:
-                goals_left -= 1
-                if not goals_left:
-                    break
-                is_goal_fact[fact] = 0  # count each goal fact once; restored below
-            for relaxed in watchers[fact]:
-                if combine_max:
-                    if fact_cost > accumulated[relaxed]:
-                        accumulated[relaxed] = fact_cost
-                else:
-                    accumulated[relaxed] += fact_cost
-                remaining[relaxed] -= 1
-                if remaining[relaxed]:
-                    continue
-                new_cost = accumulated[relaxed] + op_costs[relaxed]
-                for effect in add_lists[relaxed]:
-                    if new_cost < cost[effect]:
-                        cost[effect] = new_cost
-                        supporter[effect] = relaxed
-                        push(heap, (new_cost, effect))
+        while buckets and goals_left:
+            level = min(buckets)
+            bucket = buckets.pop(level)
+            position = 0
+            while position < len(bucket):  # the bucket may grow through zero-cost operators
+                fact = bucket[position]
+                position += 1
+                if cost[fact] != level:
+                    continue  # a stale entry: the fact was reached more cheaply
+                if is_goal_fact[fact]:
+                    goals_left -= 1
+                    if not goals_left:
+                        break
+                    is_goal_fact[fact] = 0  # count each goal fact once; restored below
+                for relaxed in watchers[fact]:
+                    if combine_max:
+                        if level > accumulated[relaxed]:
+                            accumulated[relaxed] = level
+                    else:
+                        accumulated[relaxed] += level
+                    remaining[relaxed] -= 1
+                    if remaining[relaxed]:
+                        continue
+                    new_cost = accumulated[relaxed] + op_costs[relaxed]
+                    for effect in add_lists[relaxed]:
+                        if new_cost < cost[effect]:
+                            cost[effect] = new_cost
+                            supporter[effect] = relaxed
+                            if new_cost == level:
+                                bucket.append(effect)
+                            else:
+                                target = buckets.get(new_cost)
+                                if target is None:
+                                    buckets[new_cost] = [effect]
+                                else:
+                                    target.append(effect)
         for fact in self.goal_facts:
             is_goal_fact[fact] = 1
         return cost, supporter, true_facts
