@@ -7,6 +7,7 @@ misread.  So each problem is checked three ways: the default configuration finds
 that our task and unified-planning both accept at the cost we report; A* with the
 admissible heuristics (blind, hmax) finds the optimum written below; and that optimum is confirmed by a search over
 unified-planning's own simulator (which shares nothing with our parser or grounder).
+Randomly generated ADL tasks are checked the same way, against that simulator.
 """
 
 from __future__ import annotations
@@ -245,3 +246,128 @@ def test_logistics00_with_a_repeated_predicate_parameter_solves(problem: str) ->
     result = solve(domain_path, problem_path)
     assert result.status == "solved"
     assert_valid(domain_path, problem_path, load(domain_path, problem_path).task, result.plan, result.cost)
+
+
+# --- random ADL tasks: our answer and unified-planning's agree --------------------------------
+
+RANDOM_OBJECTS = {"t1": ["a", "b"], "t2": ["c", "d"]}
+RANDOM_PREDICATES = {"p": ["t1"], "q": ["t1", "t2"], "r": ["t2"], "s": []}
+
+
+def _random_atom(rng, variables: dict[str, list[str]], constants: bool = True) -> str:
+    name = rng.choice(list(RANDOM_PREDICATES))
+    arguments = []
+    for kind in RANDOM_PREDICATES[name]:
+        pool = list(variables.get(kind, []))
+        if constants or not pool:
+            pool += RANDOM_OBJECTS[kind]
+        arguments.append(rng.choice(pool))
+    return "(" + " ".join([name, *arguments]) + ")"
+
+
+def _random_condition(rng, variables: dict[str, list[str]], depth: int) -> str:
+    """Literals, and/or/imply/not, forall/exists and (in)equalities, nested up to ``depth``."""
+    roll = rng.random()
+    if depth <= 0 or roll < 0.35:
+        atom = _random_atom(rng, variables)
+        return atom if rng.random() < 0.7 else f"(not {atom})"
+    if roll < 0.5:
+        return f"(and {_random_condition(rng, variables, depth - 1)} {_random_condition(rng, variables, depth - 1)})"
+    if roll < 0.62:
+        return f"(or {_random_condition(rng, variables, depth - 1)} {_random_condition(rng, variables, depth - 1)})"
+    if roll < 0.7:
+        return f"(imply {_random_condition(rng, variables, depth - 1)} {_random_condition(rng, variables, depth - 1)})"
+    if roll < 0.85:
+        kind, variable = rng.choice(list(RANDOM_OBJECTS)), f"?v{depth}{rng.randint(0, 9)}"
+        inner = {**variables, kind: variables.get(kind, []) + [variable]}
+        quantifier = rng.choice(["forall", "exists"])
+        return f"({quantifier} ({variable} - {kind}) {_random_condition(rng, inner, depth - 1)})"
+    if roll < 0.93:
+        kind = rng.choice(list(RANDOM_OBJECTS))
+        pool = variables.get(kind, []) + RANDOM_OBJECTS[kind]
+        equality = f"(= {rng.choice(pool)} {rng.choice(pool)})"
+        return equality if rng.random() < 0.5 else f"(not {equality})"
+    return f"(not {_random_condition(rng, variables, depth - 1)})"
+
+
+def _random_effect(rng, variables: dict[str, list[str]]) -> str:
+    parts = []
+    for _ in range(rng.randint(1, 3)):
+        roll = rng.random()
+        atom = _random_atom(rng, variables)
+        literal = atom if rng.random() < 0.6 else f"(not {atom})"
+        if roll < 0.6:
+            parts.append(literal)
+        elif roll < 0.8:
+            parts.append(f"(when {_random_condition(rng, variables, 1)} {literal})")
+        else:
+            kind, variable = rng.choice(list(RANDOM_OBJECTS)), f"?w{rng.randint(0, 9)}"
+            inner = {**variables, kind: variables.get(kind, []) + [variable]}
+            atom = _random_atom(rng, inner, constants=False)
+            literal = atom if rng.random() < 0.6 else f"(not {atom})"
+            parts.append(f"(forall ({variable} - {kind}) (when {_random_condition(rng, inner, 1)} {literal}))")
+    return "(and " + " ".join(parts) + ")"
+
+
+def random_task(seed: int) -> tuple[str, str]:
+    """A small random ADL domain and problem (text), the same for the same seed."""
+    import random
+
+    rng = random.Random(seed)
+    actions = []
+    for number in range(rng.randint(3, 6)):
+        parameters, variables = [], {}
+        for position in range(rng.randint(0, 2)):
+            kind = rng.choice(list(RANDOM_OBJECTS))
+            parameters.append(f"?x{position} - {kind}")
+            variables.setdefault(kind, []).append(f"?x{position}")
+        actions.append(f"  (:action act{number} :parameters ({' '.join(parameters)})\n"
+                       f"    :precondition {_random_condition(rng, variables, rng.randint(0, 2))}\n"
+                       f"    :effect {_random_effect(rng, variables)})")
+    predicates = " ".join("(" + " ".join([name, *(f"?a{i} - {kind}" for i, kind in enumerate(kinds))]) + ")"
+                          for name, kinds in RANDOM_PREDICATES.items())
+    domain = ("(define (domain random-adl)\n  (:requirements :adl)\n  (:types t1 t2)\n"
+              "  (:constants a b - t1 c d - t2)\n"
+              f"  (:predicates {predicates})\n" + "\n".join(actions) + ")\n")
+    facts = sorted({_random_atom(rng, {}) for _ in range(rng.randint(0, 4))})
+    goals = " ".join(_random_condition(rng, {}, rng.randint(0, 1)) for _ in range(rng.randint(2, 3)))
+    problem = (f"(define (problem random-adl-{seed})\n  (:domain random-adl)\n"
+               f"  (:init {' '.join(facts)})\n  (:goal (and {goals})))\n")
+    return domain, problem
+
+
+def _check_random_task(seed: int, folder: Path) -> None:
+    domain_text, problem_text = random_task(seed)
+    domain_path, problem_path = folder / "domain.pddl", folder / "problem.pddl"
+    domain_path.write_text(domain_text)
+    problem_path.write_text(problem_text)
+    optimum = up_optimal_cost(domain_path, problem_path)
+    optimal = solve(domain_path, problem_path, search="astar", heuristic="blind")
+    assert optimal.cost == optimum, (optimal.status, domain_text, problem_text)
+    greedy = solve(domain_path, problem_path)
+    assert (greedy.status == "solved") == (optimum is not None)
+    task = load(domain_path, problem_path).task
+    for result in (optimal, greedy):
+        if result.status == "solved":
+            assert_valid(domain_path, problem_path, task, result.plan, result.cost)
+
+
+# Most random tasks are unsolvable or solved at once; these seeds (of the first 1040) give
+# tasks whose optimum takes 2 or 3 steps.  1 and 12 are solved by the empty plan, 0 and 2
+# are unsolvable.  The slow test runs all 1040.
+MULTI_STEP_SEEDS = [76, 87, 130, 161, 169, 222, 254, 263, 320, 321, 338, 381, 426, 427, 442, 460,
+                    506, 578, 611, 615, 637, 652, 672, 675, 687, 713, 753, 758, 761, 762, 805, 821,
+                    934, 937, 976, 1018, 1023, 1034]
+
+
+@pytest.mark.parametrize("seed", MULTI_STEP_SEEDS + [1, 12, 0, 2])
+def test_random_adl_task_agrees_with_unified_planning(seed: int, tmp_path: Path) -> None:
+    """Quantifiers, disjunction, imply, equality, conditional and forall effects, mixed at random:
+    the optimum matches unified-planning's simulator and every plan validates."""
+    _check_random_task(seed, tmp_path)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("seed", range(1040))
+def test_many_random_adl_tasks_agree_with_unified_planning(seed: int, tmp_path: Path) -> None:
+    _check_random_task(seed, tmp_path)
