@@ -112,27 +112,19 @@ class _Relaxed:
         raise NotImplementedError(f"relaxed truth of {node}")
 
 
-def _ground_effects(problem, effect) -> list:
-    """``effect`` with its ``forall`` variables (if any) replaced by every object combination."""
-    if not effect.is_forall():
-        return [effect]
-    variables = list(effect.forall)
-    result = []
+def _effect_parts(problem, effect) -> list[tuple]:
+    """``effect`` as (atom, value, condition) triples, its ``forall`` variables (if any) replaced
+    by every object combination; numeric effects (action costs) are left out."""
+    variables = list(effect.forall) if effect.is_forall() else []
+    parts = []
     for values in itertools.product(*(list(problem.objects(v.type)) for v in variables)):
         mapping = dict(zip(variables, values))
-        result.append((effect.fluent.substitute(mapping).simplify(), effect.value.substitute(mapping).simplify(),
-                       effect.condition.substitute(mapping).simplify()))
-    return result
-
-
-def _effect_parts(problem, effect) -> list[tuple]:
-    parts = []
-    for item in _ground_effects(problem, effect):
-        if isinstance(item, tuple):
-            parts.append(item)
-        else:
-            parts.append((item.fluent, item.value, item.condition))
-    return [(fluent, value, condition) for fluent, value, condition in parts if fluent.type.is_bool_type()]
+        fluent, value, condition = effect.fluent, effect.value, effect.condition
+        if mapping:
+            fluent, value, condition = (node.substitute(mapping).simplify() for node in (fluent, value, condition))
+        if fluent.type.is_bool_type():
+            parts.append((fluent, value, condition))
+    return parts
 
 
 def _splits(node) -> bool:
