@@ -90,7 +90,7 @@ def solve_command(domain: Path, problem: Path, search: str | None, heuristic: st
         if validate and result.status == "solved":
             from tamp.validation import validate_plan
             verdict = validate_plan(domain, problem, result.plan)
-            result.statistics["valid"] = verdict.valid
+            result.statistics["valid"] = verdict.valid if verdict.checked else None
             result.statistics["validation"] = verdict.reason
         if plan_file is not None and result.status == "solved":
             plan_file.write_text(result.ipc_text())
@@ -99,8 +99,8 @@ def solve_command(domain: Path, problem: Path, search: str | None, heuristic: st
         else:
             _print_human(result, quiet, verdict)
         code = exit_codes.BY_STATUS[result.status]
-        if verdict is not None and not verdict.valid:
-            code = exit_codes.INTERNAL_ERROR
+        if verdict is not None and verdict.checked and not verdict.valid:
+            code = exit_codes.INTERNAL_ERROR  # a plan we print must be valid: this is a bug
     sys.exit(code)
 
 
@@ -132,7 +132,9 @@ def _print_human(result: PlanResult, quiet: bool, verdict) -> None:
         click.echo("Time limit reached before a plan was found.")
     for line in result.statistics.get("outputs", []):
         click.echo(line)
-    if verdict is not None:
+    if verdict is not None and not verdict.checked:
+        click.echo(f"Plan not validated: {verdict.reason}")
+    elif verdict is not None:
         click.echo(f"Plan valid (unified-planning): {'yes' if verdict.valid else 'NO'}"
                    + ("" if verdict.valid else f" -- {verdict.reason}"))
     if quiet:

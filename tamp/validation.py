@@ -30,6 +30,7 @@ class Verdict:
     valid: bool
     reason: str
     cost: float | None = None  # plan cost by the problem's metric (plan length without one), if valid
+    checked: bool = True  # False when unified-planning could not read the task, so nothing was checked
 
 
 def validate_plan(domain_path: str | Path, problem_path: str | Path,
@@ -45,7 +46,8 @@ def validate_plan(domain_path: str | Path, problem_path: str | Path,
     except InputError:
         raise
     except Exception as error:  # UP's parser raises many types (SyntaxError, UPException, ...)
-        return Verdict(False, f"unified-planning cannot read the task: {type(error).__name__}: {error}")
+        return Verdict(False, f"unified-planning cannot read the task: {type(error).__name__}: {error}",
+                       checked=False)
     mapped = to_up_plan(problem, plan)
     if isinstance(mapped, str):
         return Verdict(False, mapped)

@@ -243,3 +243,12 @@ def test_attachment_plans_validate_with_external_atoms_left_to_the_attachments()
     assert verdict.valid, verdict.reason
     broken = validate_plan(domain, problem, result.plan[:1] + result.plan[:1] + result.plan[1:])
     assert not broken.valid
+
+
+def test_a_task_unified_planning_cannot_read_is_reported_unchecked_not_invalid() -> None:
+    """`either` parameters load here but not in unified-planning: the plan is not called invalid."""
+    typing = Path(__file__).resolve().parents[1] / "pddl" / "classical" / "typing"
+    done = subprocess.run([sys.executable, "-m", "cli.main", "solve", str(typing / "domain.pddl"),
+                           str(typing / "p01.pddl"), "--validate", "-q"], capture_output=True, text=True)
+    assert done.returncode == 0, done.stdout + done.stderr
+    assert "Plan not validated: unified-planning cannot read the task" in done.stdout
