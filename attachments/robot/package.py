@@ -1,0 +1,266 @@
+"""The attachment package "robot": the seed paper's geometric predicates for two arms.
+
+The symbolic domain (`pddl/robot/domain.pddl`) says *what* is picked and placed; these
+attachments decide *whether* it can be done and *how*: a grasp yaw, a pose in a region,
+and the collision-free arm paths, by inverse kinematics, straight TCP lines and
+RRT-Connect (`attachments.robot.primitives`).  Each action has one checker and one effect:
+
+=====================================  =======================================  ==========
+checker (precondition)                 effect                                   samples
+=====================================  =======================================  ==========
+``can-move-pick(h, g, o)``             ``is-picked(h, g, o)``                   grasp yaw
+``can-move-place(h, r, o)``            ``is-placed(h, r, o)``                   x, y in r
+``can-move-away(h, o)``                ``is-moved-away(h, o)``                  (none)
+=====================================  =======================================  ==========
+
+The default resolutions are the paper's 6 grasps and 60 poses ("6 x 60").
+
+Which scene: ``--scene FILE``; else a line ``; scene: NAME.toml`` in the problem file
+(NAME relative to the problem's folder, else one of the shipped scenes); else the shipped
+scene named like the problem (``pddl/robot/demo1.pddl`` -> ``tamp_scenes/demo1.toml``).
+The problem's hands, movable objects, regions and grasps must be the scene's (a mismatch
+is an input error naming the scene file and the entry).
+
+Seed: the environment variable ``TAMP_ROBOT_SEED`` (default 1) seeds IK restarts and
+OMPL.  A run is deterministic for a given seed: the same command gives the same plan and
+the same counters.  OMPL is seeded once per process, so one process uses one seed.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+from importlib.resources import files
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from attachments.robot.robot_state import RobotState
+from tamp.attachment import AttachmentPackage, ProblemContext, SolvedPlan
+from tamp.sampling import Cursor
+from tamp.sexpr import InputError
+
+if TYPE_CHECKING:  # PyBullet, FCL and OMPL load only when a robot problem is solved
+    from attachments.robot.scene import Scene
+    from attachments.robot.witnesses import MoveAwayWitness, PickWitness, PlaceWitness, PrimitiveStats
+    from attachments.robot.workcell import Workcell
+
+robot = AttachmentPackage("robot", description="two-arm pick, place and hand-over (PyBullet, FCL, OMPL)")
+
+SEED_VARIABLE = "TAMP_ROBOT_SEED"
+DEFAULT_SEED = 1
+PICK_RESOLUTION = 6  # the paper's Table 1: "6 x 60"
+PLACE_RESOLUTION = 60
+SCENE_COMMENT = re.compile(r"^\s*;+\s*scene\s*:\s*(\S+)\s*$", re.IGNORECASE | re.MULTILINE)
+
+# PDDL types of the domain and the scene entries they must name.
+HAND, GRASP, REGION, MOVABLE = "hand", "grasp", "region", "movable"
+
+# One workcell per (scene file, seed) and process: loading it costs a fraction of a second,
+# and OMPL's generator can be seeded only once per process anyway.
+_workcells: dict[tuple[Path, int], "Workcell"] = {}
+# Running tallies per workcell (calls, failures by reason), for diagnostics and tuning.
+_tallies: dict[int, "PrimitiveStats"] = {}
+
+
+# --- the initial state ---------------------------------------------------------------------
+
+@robot.initial_state
+def initial_state(context: ProblemContext) -> RobotState:
+    """The scene's workcell with the arms at home and the objects where the scene puts them."""
+    from attachments.robot.scene import SceneError, load_scene
+
+    path = scene_path(context)
+    seed = seed_from_environment()
+    try:
+        scene = load_scene(path)
+    except SceneError as error:
+        raise InputError(f"robot: {error}") from None
+    check_problem_against_scene(context, scene)
+    return RobotState(workcell(scene, seed), _initial_geometry(scene))
+
+
+def scene_path(context: ProblemContext) -> Path:
+    """``--scene``, else the problem's ``; scene: NAME`` line, else the scene named like the problem."""
+    if "scene" in context.options:
+        return Path(context.options["scene"])
+    shipped = Path(str(files("tamp_scenes")))
+    try:
+        text = context.problem_path.read_text(encoding="utf-8")
+    except OSError:
+        text = ""
+    comment = SCENE_COMMENT.search(text)
+    if comment:
+        name = comment.group(1)
+        for candidate in (context.problem_path.parent / name, shipped / name):
+            if candidate.is_file():
+                return candidate
+        raise InputError(f"robot: {context.problem_path}: the line '; scene: {name}' names no file (looked in "
+                         f"{context.problem_path.parent} and {shipped})")
+    candidate = shipped / (context.problem_path.stem + ".toml")
+    if candidate.is_file():
+        return candidate
+    raise InputError(f"robot: no scene for problem {context.problem_path}: give --scene FILE, add a line "
+                     f"'; scene: NAME.toml' to the problem, or name the problem like a scene in {shipped}")
+
+
+def seed_from_environment() -> int:
+    text = os.environ.get(SEED_VARIABLE, str(DEFAULT_SEED)).strip()
+    if not text.isdigit():
+        raise InputError(f"robot: {SEED_VARIABLE} must be a non-negative integer, not {text!r}")
+    return int(text)
+
+
+def workcell(scene: "Scene", seed: int) -> "Workcell":
+    """The process's workcell for this scene file and seed (built on first use)."""
+    from attachments.robot.witnesses import PrimitiveStats
+    from attachments.robot.workcell import Workcell
+
+    key = (scene.path.resolve(), seed)
+    cell = _workcells.get(key)
+    if cell is None or cell.scene != scene:  # a scene file edited since: build it again
+        try:
+            cell = Workcell(scene, seed=seed)
+        except RuntimeError as error:  # OMPL already seeded differently in this process
+            raise InputError(f"robot: {error}") from None
+        _workcells[key] = cell
+        _tallies[id(cell)] = PrimitiveStats()
+    return cell
+
+
+def tally(state: RobotState) -> "PrimitiveStats":
+    """What the predicates cost so far on this state's workcell: calls, failures by reason."""
+    return _tallies[id(state.cell)]
+
+
+def _initial_geometry(scene: "Scene"):
+    from attachments.robot.state import initial_state as geometric_initial_state
+
+    return geometric_initial_state(scene)
+
+
+def check_problem_against_scene(context: ProblemContext, scene: "Scene") -> None:
+    """Every hand, grasp, region and movable object of the problem is in the scene, and back.
+
+    Errors name the scene file and the entry that is missing, so that whoever edits one of
+    the two files sees at once what the other one expects.
+    """
+    where = f"robot: scene {scene.path}"
+    for name in [obj.name for obj in scene.objects] + [r.name for r in scene.regions] + list(scene.robot.hands) \
+            + [g.name for g in scene.grasps]:
+        if name != name.lower():
+            raise InputError(f"{where}: entry name '{name}' must be lower case (PDDL names are)")
+    by_type: dict[str, set[str]] = {}
+    for obj, kind in context.objects.items():
+        by_type.setdefault(kind, set()).add(obj)
+    expected = {
+        HAND: ({arm for arm in scene.robot.hands}, "[robot.arms.{}]"),
+        REGION: ({r.name for r in scene.regions}, "[regions.{}]"),
+        MOVABLE: ({o.name for o in scene.objects}, "[objects.{}]"),
+        GRASP: ({g.name for g in scene.grasps}, "[grasps.<kind>.{}]"),
+    }
+    for kind, (names, entry) in expected.items():
+        for obj in sorted(by_type.get(kind, ())):
+            if obj not in names:
+                raise InputError(f"{where} has no entry {entry.format(obj)} for the {kind} '{obj}' of problem "
+                                 f"{context.problem_path} (the scene has: {', '.join(sorted(names)) or 'none'})")
+    for obj in scene.objects:
+        if obj.name not in by_type.get(MOVABLE, set()):
+            raise InputError(f"{where}: entry [objects.{obj.name}] is not an object of type {MOVABLE} in problem "
+                             f"{context.problem_path}; declare it there or make it an obstacle in the scene")
+    for atom in sorted(context.init):
+        if atom[0] == "in" and len(atom) == 3:
+            _check_initially_in(where, context, scene, atom[1], atom[2])
+        elif atom[0] == "grasped":
+            raise InputError(f"{where}: problem {context.problem_path} starts with ({' '.join(atom)}), but scenes "
+                             f"start with every object resting and every hand empty")
+
+
+def _check_initially_in(where: str, context: ProblemContext, scene: "Scene", obj: str, region: str) -> None:
+    try:
+        spec, area = scene.object(obj), scene.region(region)
+    except KeyError:
+        return  # not a movable object and a region: the type checks above speak for these
+    pose = spec.initial_pose
+    if not (area.contains_disc(pose.x, pose.y, spec.radius) and abs(pose.z - area.z) < 0.01):
+        raise InputError(f"{where}: problem {context.problem_path} starts with (in {obj} {region}), but entry "
+                         f"[objects.{obj}] stands at ({pose.x}, {pose.y}), outside [regions.{region}]")
+
+
+# --- pick -----------------------------------------------------------------------------------
+
+@robot.checker("can-move-pick", arity=3, dimensions=1, resolution=PICK_RESOLUTION)
+def can_move_pick(state: RobotState, args: tuple[str, ...], cursor: Cursor) -> "PickWitness | None":
+    """A grasp of o by hand h at the sampled yaw, reachable by a collision-free arm path."""
+    from attachments.robot.primitives import plan_pick
+
+    hand, grasp, obj = args
+    scene = state.cell.scene
+    if grasp not in {g.name for g in scene.grasps_for(scene.object(obj).kind)}:
+        return None  # this grasp is not one of the object's kind: never true
+    return plan_pick(state.cell, state.geometry, hand, grasp, obj, cursor.sample(), tally(state))
+
+
+@robot.effect("is-picked", arity=3)
+def is_picked(state: RobotState, args: tuple[str, ...], witness: "PickWitness") -> RobotState:
+    """The arm is at the grasp configuration and the object follows the hand."""
+    from attachments.robot.primitives import apply_pick
+
+    return state.with_geometry(apply_pick(state.geometry, witness))
+
+
+# --- place ----------------------------------------------------------------------------------
+
+@robot.checker("can-move-place", arity=3, dimensions=2, resolution=PLACE_RESOLUTION)
+def can_move_place(state: RobotState, args: tuple[str, ...], cursor: Cursor) -> "PlaceWitness | None":
+    """A free spot for o at the sampled (x, y) of region r that hand h can carry it to.
+
+    The object keeps the heading it was picked at; the grasp yaw of the pick decides how
+    the fingers stand around it, so backtracking into the pick matters on a crowded tray.
+    """
+    from attachments.robot.primitives import plan_place
+
+    hand, region, obj = args
+    return plan_place(state.cell, state.geometry, hand, region, obj, cursor.sample(), tally(state))
+
+
+@robot.effect("is-placed", arity=3)
+def is_placed(state: RobotState, args: tuple[str, ...], witness: "PlaceWitness") -> RobotState:
+    """The object rests at the chosen pose; the empty hand waits just above it."""
+    from attachments.robot.primitives import apply_place
+
+    return state.with_geometry(apply_place(state.geometry, witness))
+
+
+# --- move the hand away ---------------------------------------------------------------------
+
+@robot.checker("can-move-away", arity=2, dimensions=1, resolution=1)
+def can_move_away(state: RobotState, args: tuple[str, ...], cursor: Cursor) -> "MoveAwayWitness | None":
+    """A collision-free path of the empty hand h from above o back to its home configuration."""
+    from attachments.robot.primitives import plan_move_hand_away
+
+    hand, obj = args
+    return plan_move_hand_away(state.cell, state.geometry, hand, obj, tally(state))
+
+
+@robot.effect("is-moved-away", arity=2)
+def is_moved_away(state: RobotState, args: tuple[str, ...], witness: "MoveAwayWitness") -> RobotState:
+    """The hand is back at home, clear of o, so that the other hand can take it."""
+    from attachments.robot.primitives import apply_move_hand_away
+
+    return state.with_geometry(apply_move_hand_away(state.geometry, witness))
+
+
+# --- after a plan is found ------------------------------------------------------------------
+
+@robot.plan_output
+def write_plan_outputs(plan: SolvedPlan) -> list[str]:
+    """The robot program and pictures (``--program``, ``--render``), by attachments.robot.outputs."""
+    try:
+        from attachments.robot.outputs import plan_outputs
+    except ModuleNotFoundError as error:
+        if error.name != "attachments.robot.outputs":
+            raise
+        wanted = [option for option in ("program", "render") if option in plan.context.options]
+        return [f"robot: --{option} is not available yet (no attachments.robot.outputs)" for option in wanted]
+    lines: Any = plan_outputs(plan)
+    return list(lines)

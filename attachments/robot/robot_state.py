@@ -1,0 +1,36 @@
+"""The robot package's geometric state: which workcell, and where everything is.
+
+The planner keeps thousands of states and compares and hashes them to detect duplicates,
+so the state must be an immutable value.  The `Workcell` (PyBullet client, FCL models,
+scene) is neither immutable nor cheap to compare, and there is one per scene per process,
+so it is carried along but compared and hashed by identity only (`cell_id`); the part that
+changes from state to state is the `GeometricState`.
+
+Plan outputs read `state.cell.scene` and `state.geometry`; keep those names.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
+
+from attachments.robot.state import GeometricState
+
+if TYPE_CHECKING:  # the workcell module pulls in PyBullet, FCL and OMPL
+    from attachments.robot.workcell import Workcell
+
+
+@dataclass(frozen=True)
+class RobotState:
+    """A workcell (by identity) and the arms' configurations and objects' placements."""
+
+    cell: "Workcell" = field(compare=False, repr=False)
+    geometry: GeometricState
+    cell_id: int = field(init=False)  # id(cell): equal states are states of one workcell
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "cell_id", id(self.cell))
+
+    def with_geometry(self, geometry: GeometricState) -> RobotState:
+        """The same workcell with a new geometric component (what every effect returns)."""
+        return RobotState(self.cell, geometry)
