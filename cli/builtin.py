@@ -6,7 +6,7 @@ from importlib.resources import files
 from pathlib import Path
 
 # (domain, problem, scene or None), relative to the installed pddl/ and scenes/ data.
-BUILTIN_EXAMPLE = ("trays/domain.pddl", "trays/tight-2.pddl", None)
+BUILTIN_EXAMPLE = ("robot/domain.pddl", "robot/demo1.pddl", "demo1.toml")
 
 
 def builtin_example() -> tuple[Path, Path, Path | None]:
