@@ -32,7 +32,7 @@ import os
 import re
 from importlib.resources import files
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 from attachments.robot.robot_state import RobotState
 from tamp.attachment import AttachmentPackage, ProblemContext, SolvedPlan
@@ -254,13 +254,10 @@ def is_moved_away(state: RobotState, args: tuple[str, ...], witness: "MoveAwayWi
 
 @robot.plan_output
 def write_plan_outputs(plan: SolvedPlan) -> list[str]:
-    """The robot program and pictures (``--program``, ``--render``), by attachments.robot.outputs."""
-    try:
-        from attachments.robot.outputs import plan_outputs
-    except ModuleNotFoundError as error:
-        if error.name != "attachments.robot.outputs":
-            raise
-        wanted = [option for option in ("program", "render") if option in plan.context.options]
-        return [f"robot: --{option} is not available yet (no attachments.robot.outputs)" for option in wanted]
-    lines: Any = plan_outputs(plan)
-    return list(lines)
+    """The robot program and pictures (``--program``, ``--render``) of attachments.robot.outputs.
+
+    Imported on call: the program writer and the renderer are not needed to plan.
+    """
+    from attachments.robot.outputs import plan_outputs
+
+    return plan_outputs(plan)
