@@ -1,0 +1,146 @@
+"""The seed paper's scenarios, solved by ``tamp solve`` in a fresh process with default settings.
+
+Real PyBullet, FCL and OMPL.  Each test checks the exit code, the plan's shape and the
+Table 1 counters' claims: the tight trays (P2-P4) need geometric backtracking, the roomy
+tray (P5) does not, and P2 without geometric backtracking has no plan.  P3 and P4 take
+tens of seconds to minutes and are marked slow.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+PDDL = ROOT / "pddl" / "robot"
+DOMAIN = PDDL / "domain.pddl"
+SEED = os.environ.get("ROBOT_TEST_SEED", "1")
+
+
+def tamp(*args: str | Path, timeout: float = 900) -> tuple[int, dict[str, Any]]:
+    """Run ``tamp ARGS --json`` in a new process; its exit code and JSON answer."""
+    env = {**os.environ, "TAMP_ROBOT_SEED": SEED}
+    done = subprocess.run([sys.executable, "-m", "cli.main", *map(str, args), "--json"], cwd=ROOT, env=env,
+                          capture_output=True, text=True, timeout=timeout)
+    assert done.stdout.strip(), done.stderr
+    return done.returncode, json.loads(done.stdout)
+
+
+def solve(problem: str, *options: str) -> tuple[int, dict[str, Any]]:
+    return tamp("solve", DOMAIN, PDDL / f"{problem}.pddl", *options)
+
+
+def plan_of(answer: dict[str, Any]) -> list[tuple[str, ...]]:
+    return [tuple(step.strip("()").split()) for step in answer["plan"]]
+
+
+def geometry(answer: dict[str, Any]) -> dict[str, Any]:
+    return answer["statistics"]["geometry"]
+
+
+def tray_plan(cans: int) -> list[tuple[str, ...]]:
+    """The paper's P3-style plan: the right arm picks and places each can in turn."""
+    steps: list[tuple[str, ...]] = []
+    for k in range(1, cans + 1):
+        steps += [("pick", "right", "top", f"can{k}"), ("place", "right", "tray", f"can{k}")]
+    return steps
+
+
+def test_demo1_two_cups_into_red_with_the_left_arm() -> None:
+    code, answer = solve("demo1")
+    assert code == 0
+    plan = plan_of(answer)
+    assert sorted(plan) == sorted([("pick", "left", "top", "cup1"), ("place", "left", "red-left", "cup1"),
+                                   ("pick", "left", "top", "cup2"), ("place", "left", "red-left", "cup2")])
+    assert [step[0] for step in plan] == ["pick", "place", "pick", "place"]
+    assert geometry(answer)["acts"] == 4
+
+
+def test_demo2_hands_cup1_over_through_grey() -> None:
+    code, answer = solve("demo2")
+    assert code == 0
+    plan = plan_of(answer)
+    assert len(plan) == 7
+    cup1 = [step for step in plan if step[-1] == "cup1"]
+    assert cup1 == [("pick", "right", "top", "cup1"), ("place", "right", "grey-front", "cup1"),
+                    ("move-hand-away", "right", "cup1"), ("pick", "left", "top", "cup1"),
+                    ("place", "left", "red-left", "cup1")]
+    assert [step for step in plan if step[-1] == "cup2"] == [("pick", "right", "top", "cup2"),
+                                                             ("place", "right", "green-right", "cup2")]
+
+
+def test_p1_the_cup_crosses_over_the_box_top() -> None:
+    """Carrying the cup straight across is allowed symbolically and fails geometrically."""
+    code, answer = solve("p1_box", "--trace")
+    assert code == 0
+    assert plan_of(answer) == [("pick", "right", "top", "cup1"), ("place", "right", "box-top", "cup1"),
+                               ("move-hand-away", "right", "cup1"), ("pick", "left", "top", "cup1"),
+                               ("place", "left", "red-left", "cup1")]
+    direct = [event for event in answer["statistics"]["trace"]
+              if event["action"] == "(place right red-left cup1)"]
+    assert direct and not any(event["success"] for event in direct)
+    assert geometry(answer)["fail_conf"] >= 60
+
+
+def test_p2_needs_geometric_backtracking() -> None:
+    code, answer = solve("p2_tray2")
+    assert code == 0
+    assert plan_of(answer) == tray_plan(2)
+    assert geometry(answer)["conf_bt"] > 0 and geometry(answer)["geometric_backtracks"] > 0
+
+
+def test_p2_without_geometric_backtracking_has_no_plan() -> None:
+    code, answer = solve("p2_tray2", "--no-geometric-backtracking")
+    assert code == 3 and answer["status"] == "unsolvable"
+    assert geometry(answer)["conf_bt"] == 0 and not geometry(answer)["geometric_backtracking"]
+
+
+def test_p5_roomy_tray_needs_no_backtracking() -> None:
+    code, answer = solve("p5_tray4")
+    assert code == 0
+    assert plan_of(answer) == tray_plan(2)
+    assert geometry(answer)["conf_bt"] == 0 and geometry(answer)["fail_conf_bt"] == 0
+
+
+def test_p6_three_cans_on_the_roomy_tray() -> None:
+    code, answer = solve("p6_tray4")
+    assert code == 0
+    assert plan_of(answer) == tray_plan(3)
+    assert geometry(answer)["acts"] == 6
+
+
+def test_same_run_twice_same_plan_and_counters() -> None:
+    runs = [solve("p1_box") for _ in range(2)]
+    counted = [{k: v for k, v in geometry(answer).items() if k not in ("time", "attachment_time")}
+               for _, answer in runs]
+    assert runs[0][1]["plan"] == runs[1][1]["plan"]
+    assert counted[0] == counted[1]
+    assert [s["cursor_index"] for s in runs[0][1]["steps"]] == [s["cursor_index"] for s in runs[1][1]["steps"]]
+
+
+def test_tamp_solve_without_files_runs_demo1() -> None:
+    code, answer = tamp("solve")
+    assert code == 0
+    assert {step[1] for step in plan_of(answer)} == {"left"} and len(answer["plan"]) == 4
+
+
+@pytest.mark.slow
+def test_p3_needs_geometric_backtracking() -> None:
+    code, answer = solve("p3_tray3")
+    assert code == 0
+    assert plan_of(answer) == tray_plan(3)
+    assert geometry(answer)["conf_bt"] > 0
+
+
+@pytest.mark.slow
+def test_p4_needs_geometric_backtracking() -> None:
+    code, answer = solve("p4_tray4")
+    assert code == 0
+    assert plan_of(answer) == tray_plan(4)
+    assert geometry(answer)["conf_bt"] > 0
