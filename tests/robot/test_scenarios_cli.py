@@ -2,7 +2,7 @@
 
 Real PyBullet, FCL and OMPL.  Each test checks the exit code, the plan's shape and the
 Table 1 counters' claims: the tight trays (P2-P4) need geometric backtracking, the roomy
-tray (P5) does not, and P2 without geometric backtracking has no plan.  P3 and P4 take
+tray (P5) does not, and without geometric backtracking the tight trays have no plan.  P3 and P4 take
 tens of seconds to minutes and are marked slow.
 """
 
@@ -95,8 +95,10 @@ def test_p2_needs_geometric_backtracking() -> None:
     assert geometry(answer)["conf_bt"] > 0 and geometry(answer)["geometric_backtracks"] > 0
 
 
-def test_p2_without_geometric_backtracking_has_no_plan() -> None:
-    code, answer = solve("p2_tray2", "--no-geometric-backtracking")
+@pytest.mark.parametrize("problem", ["p2_tray2", "p3_tray3", "p4_tray4"])
+def test_tight_trays_without_geometric_backtracking_have_no_plan(problem: str) -> None:
+    """The paper: "Without geometric backtracking, the problems could not be solved"."""
+    code, answer = solve(problem, "--no-geometric-backtracking")
     assert code == 3 and answer["status"] == "unsolvable"
     assert geometry(answer)["conf_bt"] == 0 and not geometry(answer)["geometric_backtracking"]
 
