@@ -11,7 +11,7 @@ import math
 from itertools import count
 
 from tamp.heuristics.base import Heuristic
-from tamp.search.base import (SOLVED, UNSOLVABLE, Deadline, SearchResult, SearchStatistics, Space,
+from tamp.search.base import (SOLVED, UNSOLVABLE, Deadline, SearchResult, SearchStatistics, Space, realized,
                               trace_back)
 
 
@@ -43,12 +43,7 @@ def search(space: Space, heuristic: Heuristic, deadline: Deadline, stats: Search
             stats.reopenings += 1
         expanded_g[key] = g
         stats.expansions += 1
-        for operator, symbolic in space.candidates(state):
-            child = space.realize(state, operator, symbolic)
-            if child is None:
-                stats.unrealized += 1
-                continue
-            stats.generations += 1
+        for operator, child in realized(space, state, space.candidates(state), stats):
             child_key = space.key(child)
             child_g = g + operator.cost
             known = best_g.get(child_key)

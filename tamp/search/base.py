@@ -9,7 +9,7 @@ symbolic bitset plus a geometric state (``tamp.hybrid``) -- the engines are the 
 from __future__ import annotations
 
 import time
-from collections.abc import Callable, Hashable, Iterable
+from collections.abc import Callable, Hashable, Iterable, Iterator
 from dataclasses import dataclass, field
 from typing import Any, Protocol
 
@@ -98,6 +98,18 @@ class Deadline:
         if self.progress is not None and now >= self.next_progress:
             self.next_progress = now + self.progress_every
             self.progress(now - self.start)
+
+
+def realized(space: Space, state: Any, candidates: Iterable[tuple[Operator, int]],
+             stats: SearchStatistics) -> Iterator[tuple[Operator, Any]]:
+    """The successors among ``candidates`` that can be made, counting those that cannot."""
+    for operator, symbolic in candidates:
+        child = space.realize(state, operator, symbolic)
+        if child is None:
+            stats.unrealized += 1
+            continue
+        stats.generations += 1
+        yield operator, child
 
 
 def trace_back(goal_key: Hashable, parents: dict, space: Space) -> tuple[list[Operator], list[Any]]:

@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 
 from tamp.heuristics.base import Heuristic
-from tamp.search.base import (SOLVED, UNSOLVABLE, Deadline, SearchResult, SearchStatistics, Space,
+from tamp.search.base import (SOLVED, UNSOLVABLE, Deadline, SearchResult, SearchStatistics, Space, realized,
                               trace_back)
 
 
@@ -32,14 +32,9 @@ def search(space: Space, heuristic: Heuristic, deadline: Deadline, stats: Search
     while stack:
         deadline.check()
         key, state, successors = stack[-1]
-        for operator, symbolic in successors:
-            if track_path and symbolic in on_path:
-                continue
-            child = space.realize(state, operator, symbolic)
-            if child is None:
-                stats.unrealized += 1
-                continue
-            stats.generations += 1
+        untried = ((op, symbolic) for op, symbolic in successors if not (track_path and symbolic in on_path))
+        for operator, child in realized(space, state, untried, stats):
+            symbolic = space.symbolic(child)
             child_key = space.key(child)
             if child_key in parents:
                 continue

@@ -1,22 +1,19 @@
 """Eager greedy best-first search, with a second open list for preferred successors.
 
 States are evaluated when generated.  When the heuristic names preferred operators,
-successors reached by them also go into a preferred open list; the two lists take turns,
-and each improvement of the best heuristic value gives the preferred list 1000 extra turns
-(Fast Downward's "boost").  Ties break first-in first-out, so runs are deterministic.
+successors reached by them also go into the preferred queue of an alternating open list
+(``tamp.search.open_list``), boosted whenever the best heuristic value improves.
 """
 
 from __future__ import annotations
 
-import heapq
 import math
 from itertools import count
 
 from tamp.heuristics.base import Heuristic
-from tamp.search.base import (SOLVED, UNSOLVABLE, Deadline, SearchResult, SearchStatistics, Space,
+from tamp.search.base import (SOLVED, UNSOLVABLE, Deadline, SearchResult, SearchStatistics, Space, realized,
                               trace_back)
-
-BOOST = 1000
+from tamp.search.open_list import AlternatingOpenList
 
 
 def search(space: Space, heuristic: Heuristic, deadline: Deadline, stats: SearchStatistics) -> SearchResult:
@@ -28,23 +25,14 @@ def search(space: Space, heuristic: Heuristic, deadline: Deadline, stats: Search
     if h == math.inf:
         return SearchResult(UNSOLVABLE, statistics=stats)
     tiebreak = count()
-    regular: list = [(h, next(tiebreak), start_key, initial_preferred)]
-    preferred: list = []
+    open_list = AlternatingOpenList()
+    # An entry: (h, tiebreak, key, the state's preferred operators).
+    open_list.push((h, next(tiebreak), start_key, initial_preferred), False)
     best_h = h
-    boost = 0
-    turn = 0
-    pop = heapq.heappop
-    push = heapq.heappush
     closed: set = set()
-    while regular or preferred:
+    while open_list:
         deadline.check()
-        use_preferred = preferred and (boost > 0 or turn % 2 == 1 or not regular)
-        turn += 1
-        if use_preferred:
-            boost = max(0, boost - 1)
-            _, _, key, preferred_ops = pop(preferred)
-        else:
-            _, _, key, preferred_ops = pop(regular)
+        _, _, key, preferred_ops = open_list.pop()
         if key in closed:
             continue
         closed.add(key)
@@ -54,12 +42,7 @@ def search(space: Space, heuristic: Heuristic, deadline: Deadline, stats: Search
             return SearchResult(SOLVED, plan, path, stats)
         stats.expansions += 1
         preferred_set = {op.index for op in preferred_ops} if preferred_ops else ()
-        for operator, symbolic in space.candidates(state):
-            child = space.realize(state, operator, symbolic)
-            if child is None:
-                stats.unrealized += 1
-                continue
-            stats.generations += 1
+        for operator, child in realized(space, state, space.candidates(state), stats):
             child_key = space.key(child)
             if child_key in parents:
                 continue
@@ -72,12 +55,9 @@ def search(space: Space, heuristic: Heuristic, deadline: Deadline, stats: Search
             if space.is_goal(child):
                 plan, path = trace_back(child_key, parents, space)
                 return SearchResult(SOLVED, plan, path, stats)
-            entry = (child_h, next(tiebreak), child_key, child_preferred)
-            push(regular, entry)
-            if operator.index in preferred_set:
-                push(preferred, entry)
+            open_list.push((child_h, next(tiebreak), child_key, child_preferred), operator.index in preferred_set)
             if child_h < best_h:
                 best_h = child_h
                 if preferred_set:
-                    boost += BOOST
+                    open_list.boost()
     return SearchResult(UNSOLVABLE, statistics=stats)

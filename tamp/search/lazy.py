@@ -8,15 +8,12 @@ first and is boosted whenever the best heuristic value improves.
 
 from __future__ import annotations
 
-import heapq
 import math
 from itertools import count
 
 from tamp.heuristics.base import Heuristic
-from tamp.search.base import (SOLVED, UNSOLVABLE, Deadline, SearchResult, SearchStatistics, Space,
-                              trace_back)
-
-BOOST = 1000
+from tamp.search.base import SOLVED, UNSOLVABLE, Deadline, SearchResult, SearchStatistics, Space, trace_back
+from tamp.search.open_list import AlternatingOpenList
 
 
 def search(space: Space, heuristic: Heuristic, deadline: Deadline, stats: SearchStatistics) -> SearchResult:
@@ -28,21 +25,12 @@ def search(space: Space, heuristic: Heuristic, deadline: Deadline, stats: Search
     tiebreak = count()
     # An entry: (parent's h, tiebreak, parent key, parent state, operator, symbolic successor).
     # The successor state is made only when the entry is taken.
-    regular: list = [(0.0, next(tiebreak), None, None, None, 0)]
-    preferred: list = []
+    open_list = AlternatingOpenList()
+    open_list.push((0.0, next(tiebreak), None, None, None, 0), False)
     best_h = math.inf
-    boost = 0
-    turn = 0
-    pop, push = heapq.heappop, heapq.heappush
-    while regular or preferred:
+    while open_list:
         deadline.check()
-        use_preferred = preferred and (boost > 0 or turn % 2 == 1 or not regular)
-        turn += 1
-        if use_preferred:
-            boost = max(0, boost - 1)
-            _, _, parent_key, parent, operator, symbolic = pop(preferred)
-        else:
-            _, _, parent_key, parent, operator, symbolic = pop(regular)
+        _, _, parent_key, parent, operator, symbolic = open_list.pop()
         if operator is None:
             state = initial
         else:
@@ -69,15 +57,13 @@ def search(space: Space, heuristic: Heuristic, deadline: Deadline, stats: Search
             continue
         if h < best_h:
             if best_h != math.inf and preferred_ops is not None:
-                boost += BOOST
+                open_list.boost()
             best_h = h
         stats.expansions += 1
         preferred_indices = {op.index for op in preferred_ops} if preferred_ops else ()
         for child_operator, child_symbolic in space.candidates(state):
             if child_symbolic in closed_symbolic:
                 continue
-            entry = (h, next(tiebreak), key, state, child_operator, child_symbolic)
-            push(regular, entry)
-            if child_operator.index in preferred_indices:
-                push(preferred, entry)
+            open_list.push((h, next(tiebreak), key, state, child_operator, child_symbolic),
+                           child_operator.index in preferred_indices)
     return SearchResult(UNSOLVABLE, statistics=stats)
