@@ -37,7 +37,7 @@ class ExternalCall:
 class Bindings:
     checkers: dict[str, list[ExternalCall]] = field(default_factory=dict)
     effects: dict[str, list[ExternalCall]] = field(default_factory=dict)
-    goal: list[tuple[Attachment, tuple[str, ...]]] = field(default_factory=list)
+    goal: list[ExternalCall] = field(default_factory=list)  # checkers of the goal (constant arguments)
     packages: list[AttachmentPackage] = field(default_factory=list)
     attachments: dict[str, Attachment] = field(default_factory=dict)  # by predicate
 
@@ -89,7 +89,7 @@ def bind(task: pddl.Task, declarations: list[ModuleDeclaration], registry: Regis
             bindings.effects[action.name] = effect_calls
     goal_calls, task.goal = _take_checkers(task.goal, external, [], lambda n: _find_word(problem, ":goal", n),
                                            "the goal")
-    bindings.goal = [(call.attachment, call.arguments(())) for call in goal_calls]
+    bindings.goal = goal_calls
     return bindings
 
 

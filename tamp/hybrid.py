@@ -11,7 +11,7 @@ along the parent's action sequence before the action is given up.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 from tamp.attachment import Attachment, ProblemContext
@@ -84,13 +84,9 @@ class HybridSpace:
         self.trace: list[TraceEvent] | None = [] if trace else None
         self.resolutions = resolutions
         self.geometry_of = [self._operator_geometry(op) for op in task.operators]
-        self.goal_checks = [(attachment, args, self._resolution(attachment, predicate))
-                            for (attachment, args), predicate in zip(bindings.goal, self._goal_predicates())]
+        self.goal_checks = [(call.attachment, call.arguments(()), self._resolution(call.attachment, call.predicate))
+                            for call in bindings.goal]
         self.initial_state = HybridState(task.init, initial_geometry)
-
-    def _goal_predicates(self) -> list[str]:
-        by_attachment = {id(a): p for p, a in self.bindings.attachments.items()}
-        return [by_attachment.get(id(attachment), attachment.name) for attachment, _ in self.bindings.goal]
 
     def _resolution(self, attachment: Attachment, predicate: str) -> int:
         return self.resolutions.get(predicate, attachment.resolution)
@@ -221,11 +217,3 @@ def _depth(state: HybridState) -> int:
 
 def _call_text(args: tuple[str, ...]) -> str:
     return "(" + ", ".join(args) + ")"
-
-
-@dataclass
-class HybridRun:
-    """Everything ``planner.solve`` needs to report on a hybrid run."""
-
-    space: HybridSpace
-    resolutions: dict[str, int] = field(default_factory=dict)

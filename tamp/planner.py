@@ -88,13 +88,14 @@ def solve(domain: str | Path, problem: str | Path, search: str | None = None,
     estimator = make_heuristic(heuristic, task)
     remaining = None if time_limit is None else max(0.0, time_limit - (search_start - start))
     stats = SearchStatistics()
-    report = None
-    if progress is not None:
-        def report(elapsed: float) -> None:
-            progress(f"[{elapsed:7.1f} s] {stats.expansions} expanded, {stats.evaluations} evaluated, "
-                     f"{stats.generations} generated")
+
+    def report(elapsed: float) -> None:
+        progress(f"[{elapsed:7.1f} s] {stats.expansions} expanded, {stats.evaluations} evaluated, "
+                 f"{stats.generations} generated")
+
+    deadline = Deadline(remaining, progress=report if progress is not None else None)
     try:
-        result = run_engine(search, space, estimator, Deadline(remaining, progress=report), stats, weight)
+        result = run_engine(search, space, estimator, deadline, stats, weight)
     except SearchTimeout:
         result = SearchResult(TIMEOUT, statistics=stats)
     end = time.perf_counter()

@@ -145,7 +145,7 @@ def parse_text(text: str, file: str) -> Block:
             block, word = unclosed
             raise InputError(f"missing ')': the block opened here is not closed before '{word}' at "
                              f"{word.where.line}:{word.where.column}", block.where)
-        raise InputError(f"missing ')': the block opened here is never closed", stack[-1].where)
+        raise InputError("missing ')': the block opened here is never closed", stack[-1].where)
     if top is None:
         raise InputError("the file holds no PDDL block", Location(file, max(line_number, 1), 1))
     return top
