@@ -10,6 +10,7 @@ import click
 
 from cli import exit_codes
 from cli.errors import reported_errors
+from tamp.backtracking import BACKTRACKERS, DEFAULT_BACKTRACKING
 from tamp.heuristics import HEURISTICS
 from tamp.planner import DEFAULT_HEURISTIC, DEFAULT_SEARCH, HYBRID_SEARCH, PlanResult, solve
 from tamp.sexpr import InputError
@@ -45,8 +46,11 @@ def _choices_help(table: dict) -> str:
 @click.option("--resolution", "resolution_text", default="", metavar="PRED=N,...",
               help="Samples per action for each condition checker, e.g. can-move-pick=6,can-move-place=60 "
                    "(the seed paper's '6 x 60'); others keep their attachment's default.")
+@click.option("--backtracking", "backtracking", default=None, type=click.Choice(list(BACKTRACKERS)),
+              help=f"Geometric backtracking [default: {DEFAULT_BACKTRACKING}]. " + _choices_help(BACKTRACKERS))
 @click.option("--no-geometric-backtracking", is_flag=True,
-              help="Give an action up as soon as its own samples fail (the seed paper's ablation).")
+              help="Same as --backtracking off: give an action up as soon as its own samples fail (the seed "
+                   "paper's ablation).")
 @click.option("--scene", type=click.Path(dir_okay=False, path_type=Path), default=None,
               help="Geometric scene file for the attachments (default: the problem's own, if any).")
 @click.option("--render", "render_dir", type=click.Path(file_okay=False, path_type=Path), default=None,
@@ -60,7 +64,7 @@ def _choices_help(table: dict) -> str:
 def solve_command(domain: Path, problem: Path, search: str | None, heuristic: str, weight: float,
                   time_limit: float | None, plan_file: Path | None, as_json: bool, validate: bool,
                   quiet: bool, attachment_sources: tuple[str, ...], resolution_text: str,
-                  no_geometric_backtracking: bool, scene: Path | None, render_dir: Path | None,
+                  backtracking: str | None, no_geometric_backtracking: bool, scene: Path | None, render_dir: Path | None,
                   program_file: Path | None, trace: bool, debug: bool) -> None:
     """Solve the PDDL problem PROBLEM of the domain DOMAIN.
 
@@ -85,7 +89,8 @@ def solve_command(domain: Path, problem: Path, search: str | None, heuristic: st
         result = solve(domain, problem, search=search, heuristic=heuristic, time_limit=time_limit,
                        weight=weight, progress=progress, attachments=attachment_sources,
                        resolutions=parse_resolutions(resolution_text),
-                       geometric_backtracking=not no_geometric_backtracking, options=options, trace=trace)
+                       backtracking=_backtracking(backtracking, no_geometric_backtracking), options=options,
+                       trace=trace)
         verdict = None
         if validate and result.status == "solved":
             from tamp.validation import validate_plan
@@ -102,6 +107,14 @@ def solve_command(domain: Path, problem: Path, search: str | None, heuristic: st
         if verdict is not None and verdict.checked and not verdict.valid:
             code = exit_codes.INTERNAL_ERROR  # a plan we print must be valid: this is a bug
     sys.exit(code)
+
+
+def _backtracking(name: str | None, no_geometric_backtracking: bool) -> str | None:
+    if no_geometric_backtracking:
+        if name not in (None, "off"):
+            raise InputError(f"--no-geometric-backtracking contradicts --backtracking {name}")
+        return "off"
+    return name
 
 
 def parse_resolutions(text: str) -> dict[str, int]:
@@ -170,8 +183,10 @@ def statistics_block(stats: dict) -> str:
             f"  #plans {geometry['plans']}, #sym bt {geometry['sym_bt']}, #acts {geometry['acts']}",
             f"  #conf {geometry['conf']}, #fail conf {geometry['fail_conf']}, #conf bt {geometry['conf_bt']}, "
             f"#fail c bt {geometry['fail_conf_bt']}",
-            f"  resolution {geometry['resolution']}, geometric backtracking "
-            f"{'on' if geometry['geometric_backtracking'] else 'off'} ({geometry['geometric_backtracks']} episodes)",
+            f"  resolution {geometry['resolution']}, geometric backtracking {geometry['backtracking']} "
+            f"({geometry['geometric_backtracks']} episodes, {geometry['backjumps']} backjumps)",
+            f"  memoised: {geometry['cache_hits']} cache hits, {geometry['nogood_hits']} explained failures; "
+            f"deferred motion plans: {geometry['deferred_completed']} computed, {geometry['deferred_failed']} failed",
         ]
     lines.append(f"Total time: {stats['total_time']:.4f}s")
     return "\n".join(lines)

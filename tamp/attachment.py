@@ -16,7 +16,29 @@ An *attachment package* is a module holding an ``AttachmentPackage``.  It declar
   ``plan_output(solved_plan) -> [lines]``: write files about a found plan.
 
 Geometric states are immutable, hashable values (a frozen dataclass, a tuple): search
-nodes share them freely and use them for duplicate detection.
+nodes share them freely and use them for duplicate detection, and the planner memoises
+checks on them.
+
+Informed geometric backtracking (``--backtracking informed``, the default) works better
+the more an attachment says about its geometry; all of it is optional:
+
+* a checker may return a ``Failure(reason, culprits)`` instead of ``None``.  ``culprits``
+  names the *entities* of the state that made this sample fail; the promise is that any
+  state in which those entities have the same values fails this sample too.  An empty set
+  means no earlier choice can help (the sample is out of reach whatever happens before);
+  ``None`` (or plain ``None`` as the checker's answer) means "unknown": every earlier
+  choice is a suspect;
+* a state may expose its entities: a method ``entities() -> Mapping[str, Hashable]`` giving
+  the value of each named part (an arm's configuration, an object's pose);
+* an effect may declare what it changes: ``changes={position: reads}`` maps the argument
+  positions whose entities it sets to the argument positions whose old entities the new value
+  is computed from (beside the action's own sample), or to ``None`` when the new value may
+  depend on anything in the state.  Without a declaration the planner compares
+  ``entities()`` before and after; without either, an effect may change everything;
+* a checker may return ``Deferred(witness, complete)``: a witness whose costly part (a
+  motion plan) is computed by ``complete()`` only once every cheaper test along the action
+  sequence has passed.  ``complete()`` returns the full witness or a failure, and must not
+  change what the effect applier reads from the witness.
 """
 
 from __future__ import annotations
@@ -43,11 +65,65 @@ class Attachment:
     resolution: int = 10  # default number of samples per action (checkers)
     origin: str = ""  # where it came from: entry point, file or module
     package: "AttachmentPackage | None" = field(default=None, compare=False, repr=False)
+    # Effects: argument position changed -> argument positions read (None: anything); None: undeclared.
+    changes: "tuple[tuple[int, tuple[int, ...] | None], ...] | None" = None
 
     @property
     def summary(self) -> str:
         doc = (self.function.__doc__ or "").strip()
         return doc.splitlines()[0] if doc else ""
+
+
+@dataclass(frozen=True)
+class Failure:
+    """Why a checker said no for one sample, and which entities of the state are to blame.
+
+    ``culprits`` None: unknown (anything may be to blame).  An empty set: nothing that an
+    earlier action changes can help.  Otherwise the entity names (as in ``entities()``);
+    any state where they have the same values fails this sample as well.
+    """
+
+    reason: str
+    culprits: frozenset[str] | None = None
+
+    def __post_init__(self) -> None:
+        if self.culprits is not None and not isinstance(self.culprits, frozenset):
+            object.__setattr__(self, "culprits", frozenset(self.culprits))
+
+    def __bool__(self) -> bool:  # a failure is never a witness
+        return False
+
+
+UNKNOWN_FAILURE = Failure("unknown")
+
+
+class Deferred:
+    """A witness whose costly part is computed later, once, by ``complete()``.
+
+    ``witness`` is what the effect applier gets meanwhile; ``complete()`` returns the full
+    witness, or a ``Failure`` (or None) when the costly part fails.
+    """
+
+    __slots__ = ("witness", "_complete", "_result")
+
+    def __init__(self, witness: Any, complete: Callable[[], Any]) -> None:
+        self.witness = witness
+        self._complete = complete
+        self._result: Any = _PENDING
+
+    @property
+    def done(self) -> bool:
+        return self._result is not _PENDING
+
+    def result(self) -> Any:
+        """The completed witness or failure (computed on the first call only)."""
+        if self._result is _PENDING:
+            self._result = self._complete()
+            self._complete = None  # type: ignore[assignment]  # let the closure's state go
+        return self._result
+
+
+_PENDING = object()
 
 
 @dataclass(frozen=True)
@@ -104,9 +180,29 @@ class AttachmentPackage:
             return function
         return register
 
-    def effect(self, predicate: str, arity: int | None = None) -> Callable[[EffectApplier], EffectApplier]:
+    def effect(self, predicate: str, arity: int | None = None,
+               changes: "dict[int, tuple[int, ...] | None] | None" = None
+               ) -> Callable[[EffectApplier], EffectApplier]:
+        """Register an effect applier.
+
+        ``changes`` (optional) declares which argument positions' entities the effect sets and
+        what each new value is computed from: ``{0: None, 2: ()}`` says argument 0's entity
+        may get a value that depends on the whole state, and argument 2's entity a value that
+        depends on the action's sample alone.  Informed backtracking uses it to tell which
+        earlier choice can change a culprit.
+        """
+        declared = None if changes is None else tuple(sorted(
+            (int(position), None if reads is None else tuple(int(r) for r in reads))
+            for position, reads in changes.items()))
+        if declared is not None and arity is not None:
+            for position, reads in declared:
+                if not 0 <= position < arity or any(not 0 <= r < arity for r in reads or ()):
+                    raise ValueError(f"effect {self.name}.{predicate}: 'changes' names an argument position "
+                                     f"outside 0..{arity - 1}")
+
         def register(function: EffectApplier) -> EffectApplier:
-            self._add(Attachment(f"{self.name}.{predicate}", EFFECT, function, arity, package=self))
+            self._add(Attachment(f"{self.name}.{predicate}", EFFECT, function, arity, package=self,
+                                 changes=declared))
             return function
         return register
 

@@ -53,12 +53,15 @@ def solve(domain: str | Path, problem: str | Path, search: str | None = None,
           weight: float = 2.0, progress: "Callable[[str], None] | None" = None,
           attachments: tuple[str, ...] = (), resolutions: dict[str, int] | None = None,
           geometric_backtracking: bool = True, options: dict[str, str] | None = None,
-          trace: bool = False) -> PlanResult:
+          trace: bool = False, backtracking: str | None = None) -> PlanResult:
     """Load, ground and search.  Raises ``tamp.sexpr.InputError`` on bad input or options.
 
     ``search`` None picks the default: lazy GBFS for classical tasks, depth-first search
-    (the seed paper's progressive search) for tasks with attachments.
+    (the seed paper's progressive search) for tasks with attachments.  ``backtracking``
+    names the geometric backtracker (``tamp.backtracking``; default informed);
+    ``geometric_backtracking=False`` is the older spelling of ``backtracking="off"``.
     """
+    from tamp.backtracking import BACKTRACKERS, DEFAULT_BACKTRACKING
     from tamp.grounding import GOAL_ACTION
     from tamp.heuristics import HEURISTICS, make_heuristic
     from tamp.loading import load
@@ -67,6 +70,9 @@ def solve(domain: str | Path, problem: str | Path, search: str | None = None,
 
     if search is not None and search not in ENGINES:
         raise InputError(f"unknown search '{search}'; choose one of {', '.join(ENGINES)}")
+    backtracking = backtracking or (DEFAULT_BACKTRACKING if geometric_backtracking else "off")
+    if backtracking not in BACKTRACKERS:
+        raise InputError(f"unknown backtracking '{backtracking}'; choose one of {', '.join(BACKTRACKERS)}")
     if heuristic not in HEURISTICS:
         raise InputError(f"unknown heuristic '{heuristic}'; choose one of {', '.join(HEURISTICS)}")
     start = time.perf_counter()
@@ -80,7 +86,7 @@ def solve(domain: str | Path, problem: str | Path, search: str | None = None,
         raise InputError(f"{option} was given but the domain declares no external predicates "
                          f"(no (:modules ...) section)")
     if hybrid:
-        space = _hybrid_space(loaded, Path(domain), Path(problem), resolutions or {}, geometric_backtracking,
+        space = _hybrid_space(loaded, Path(domain), Path(problem), resolutions or {}, backtracking,
                               options or {}, trace)
     else:
         from tamp.classical import ClassicalSpace
@@ -94,6 +100,8 @@ def solve(domain: str | Path, problem: str | Path, search: str | None = None,
                  f"{stats.generations} generated")
 
     deadline = Deadline(remaining, progress=report if progress is not None else None)
+    if hybrid:
+        space.calls.deadline = deadline
     try:
         result = run_engine(search, space, estimator, deadline, stats, weight)
     except SearchTimeout:
@@ -128,9 +136,10 @@ def solve(domain: str | Path, problem: str | Path, search: str | None = None,
     return PlanResult(result.status, steps, result.cost if solved else None, statistics, result, details)
 
 
-def _hybrid_space(loaded, domain: Path, problem: Path, resolutions: dict[str, int], backtracking: bool,
+def _hybrid_space(loaded, domain: Path, problem: Path, resolutions: dict[str, int], backtracking: str,
                   options: dict[str, str], trace: bool):
     from tamp.attachment import ProblemContext
+    from tamp.backtracking import make_backtracker
     from tamp.hybrid import HybridSpace
     from tamp.sexpr import InputError
 
@@ -151,7 +160,7 @@ def _hybrid_space(loaded, domain: Path, problem: Path, resolutions: dict[str, in
                 raise InputError(f"attachment package {package.name} could not build the initial geometric "
                                  f"state: {type(error).__name__}: {error}") from error
             break
-    return HybridSpace(loaded.task, bindings, geometry, resolutions, backtracking, trace, context)
+    return HybridSpace(loaded.task, bindings, geometry, resolutions, make_backtracker(backtracking), trace, context)
 
 
 def _plan_outputs(space, states: list, kept: list) -> list[str]:
@@ -181,7 +190,10 @@ def _table1_columns(space, stats: SearchStatistics, statistics: dict[str, Any], 
         "acts": acts, "attachment_time": round(geo.attachment_time, 6), "conf": geo.configurations,
         "fail_conf": geo.failed_configurations, "conf_bt": geo.backtrack_configurations,
         "fail_conf_bt": geo.backtrack_failures, "geometric_backtracks": geo.geometric_backtracks,
-        "resolution": resolution, "geometric_backtracking": space.backtracking,
+        "resolution": resolution, "backtracking": space.backtracking,
+        "geometric_backtracking": space.backtracking != "off",
+        "cache_hits": geo.cache_hits, "nogood_hits": geo.nogood_hits, "backjumps": geo.backjumps,
+        "deferred_completed": geo.deferred_completed, "deferred_failed": geo.deferred_failed,
     }
 
 

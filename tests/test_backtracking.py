@@ -37,7 +37,7 @@ Event = tuple[int, int, bool, bool]
 def run(problem: str, domain: Path = DOMAIN, resolution: int | None = None, backtracking: bool = True,
         scene: Path | None = None) -> PlanResult:
     return solve(domain, TRAYS / problem, resolutions={"can-place": resolution} if resolution else None,
-                 geometric_backtracking=backtracking, trace=True,
+                 backtracking="chronological" if backtracking else "off", trace=True,
                  options={"scene": str(scene)} if scene else None)
 
 
@@ -381,6 +381,7 @@ SHORT_TRAY_TRACE: list[Event] = [
 def test_backtracking_keeps_the_unchanged_prefix(tmp_path: Path) -> None:
     from attachments.trays import initial_state
     from tamp.attachment import ProblemContext
+    from tamp.backtracking.chronological import ChronologicalBacktracker
     from tamp.hybrid import HybridSpace
     from tamp.loading import load
 
@@ -391,7 +392,8 @@ def test_backtracking_keeps_the_unchanged_prefix(tmp_path: Path) -> None:
     loaded = load(DOMAIN, problem)
     context = ProblemContext(DOMAIN, problem, loaded.objects, loaded.init_atoms, loaded.goal_atoms,
                              {"scene": str(scene)})
-    space = HybridSpace(loaded.task, loaded.bindings, initial_state(context), {"can-place": 4}, trace=True)
+    space = HybridSpace(loaded.task, loaded.bindings, initial_state(context), {"can-place": 4},
+                        ChronologicalBacktracker(), trace=True)
     operators = {op.name: op for op in loaded.task.operators}
 
     def step(state, disc: str):

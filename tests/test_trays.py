@@ -101,7 +101,7 @@ def test_tight_problem_is_unsolvable_without_geometric_backtracking(domain: Path
 def test_tight_problem_exit_codes(domain: Path, problem: str, discs: int, resolution: int | None) -> None:
     code, output = tamp("solve", domain, TRAYS / problem, *resolution_args(resolution))
     assert code == 0, output
-    assert "Solution found." in output and "geometric backtracking on" in output
+    assert "Solution found." in output and "geometric backtracking informed" in output
     code, output = tamp("solve", domain, TRAYS / problem, *resolution_args(resolution), "--no-geometric-backtracking")
     assert code == 3, output
     assert "No plan exists" in output and "geometric backtracking off" in output
@@ -163,7 +163,7 @@ def test_a_physically_impossible_tray_is_unsolvable_even_with_backtracking(tmp_p
                      + "".join(f"[discs.d{k}]\nradius = 1.0\n" for k in (1, 2, 3)))
     code, output = tamp("solve", DOMAIN, TRAYS / "tight-3.pddl", "--scene", scene)
     assert code == 3, output
-    assert "geometric backtracking on" in output
+    assert "geometric backtracking informed" in output
 
 
 def test_json_output_reports_the_backtracked_choices() -> None:
@@ -173,8 +173,17 @@ def test_json_output_reports_the_backtracked_choices() -> None:
     assert payload["plan"] == ["(place d1 t1)", "(place d2 t1)"]
     assert payload["steps"] == [{"action": "(place d1 t1)", "cursor_index": 3, "witness": [1.3125]},
                                 {"action": "(place d2 t1)", "cursor_index": 14, "witness": [3.34375]}]
-    assert len(payload["statistics"]["trace"]) == 5 + 62  # one entry per checker call
-    assert payload["statistics"]["geometry"]["resolution"] == "16"
+    trace, geometry = payload["statistics"]["trace"], payload["statistics"]["geometry"]
+    calls = [event for event in trace if event["source"] == "call"]
+    assert len(calls) == geometry["conf"] + geometry["fail_conf"]  # one "call" entry per checker call
+    assert len(trace) == len(calls) + geometry["cache_hits"] + geometry["nogood_hits"]
+    assert geometry["resolution"] == "16"
+    # The paper's odometer: the same choices, with every attempt a call (5 found, 62 failed).
+    code, output = tamp("solve", DOMAIN, TRAYS / "tight-2.pddl", "--json", "--trace", "--backtracking",
+                        "chronological")
+    payload = json.loads(output)
+    assert len(payload["statistics"]["trace"]) == 5 + 62
+    assert all(event["source"] == "call" for event in payload["statistics"]["trace"])
 
 
 def _solve_in_process(problem: str, domain: Path, seed: str) -> dict:

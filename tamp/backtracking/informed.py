@@ -1,0 +1,205 @@
+"""Informed geometric backtracking: conflict-directed backjumping along the action sequence.
+
+The chronological odometer (``chronological.py``) treats every earlier choice as a suspect
+for every failure.  Here a failed sample is explained: the checker's ``Failure`` names the
+entities of the state that made it fail, and each effect is known to change certain
+entities (declared by the attachment, or seen by comparing ``entities()`` before and
+after).  The *provenance* of an entity at a position is the set of earlier choices that can
+change its value there: the newest step that set it, plus the provenance of whatever that
+step computed the new value from.  So every failure yields a *conflict set* of positions,
+and when a position has tried all its samples the search jumps straight to the newest
+position of its conflict set (Prosser's conflict-directed backjumping), merging the rest of
+the set into that position's own.  Positions in between are skipped; when the search comes
+down again they first try the sample that worked for them before (their witness is kept if
+their check still holds), then the others.
+
+Completeness relative to the resolution: the jump from position p to h = max(conflict(p))
+skips only assignments of positions after h, none of which can change a culprit of any of
+p's failures (otherwise it would be in the conflict set), and a failure's culprits decide
+it.  So every skipped combination fails as p did, and the search visits, for each surviving
+prefix, every sample of every position: it finds a working assignment of the sequence
+exactly when the chronological odometer does.  Memoised answers and stored failure
+explanations (``tamp.geometric.Memo``) only replace calls whose answers are known, and
+deferred motion plans are computed before a sequence is accepted, failing like any check.
+
+Assumption (documented in the attachment API): the set of entities an action changes does
+not depend on the sample it took, and a failure's culprits are sufficient for it.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+from tamp.backtracking.chain import Chain
+from tamp.geometric import Failure, GeometricCalls, HybridState, Success, entity_values
+from tamp.sexpr import InputError
+from tamp.task import Operator
+
+
+class InformedBacktracker:
+    name = "informed"
+    memoise = True
+
+    def backtrack(self, space, parent: HybridState, operator: Operator, symbolic: int) -> HybridState | None:
+        return Episode(space.calls, Chain.for_action(parent, space.spec_of, operator, symbolic)).run()
+
+    def fix_goal(self, space, state: HybridState) -> HybridState | None:
+        return Episode(space.calls, Chain.for_goal(state, space.spec_of, space.goal_geometry)).run()
+
+
+Changes = dict[str, frozenset[str] | None]  # entity -> entities its new value reads (None: anything)
+
+
+class Episode:
+    """One run of conflict-directed backjumping over one chain."""
+
+    def __init__(self, calls: GeometricCalls, chain: Chain) -> None:
+        self.calls = calls
+        self.chain = chain
+        self.geometric = chain.geometric()
+        self.is_geometric = set(self.geometric)
+        self.conflicts: dict[int, set[int]] = {k: set() for k in self.geometric}
+        self.tried: dict[int, set[int]] = {k: set() for k in self.geometric}
+        self.kept: dict[int, int] = {}  # the sample that last worked for a position: tried first
+        for k in self.geometric[:-1]:
+            self.tried[k].add(chain.indices[k])
+            self.kept[k] = chain.indices[k]
+        self.pending: dict[int, tuple[int, Success]] = {}
+        self.first_changed = chain.last + 1
+
+    def run(self) -> HybridState | None:
+        if len(self.geometric) < 2:
+            return None
+        self.calls.statistics.geometric_backtracks += 1
+        current = self.chain.last
+        while True:
+            if self._try_values(current):
+                failed, exhausted = self._extend(current)
+                if failed is None:
+                    return self.chain.rebuild(self.first_changed)
+                current = failed
+                if not exhausted:  # a deferred part failed: that position tries its next sample
+                    continue
+            conflict = self.conflicts[current]
+            if not conflict:
+                return None
+            target = max(conflict)
+            self.conflicts[target] |= conflict - {target}
+            if any(target < k < current for k in self.geometric):
+                self.calls.statistics.backjumps += 1
+            self._forget_after(target)
+            current = target
+
+    # --- moving along the chain -------------------------------------------------------------
+    def _try_values(self, k: int) -> bool:
+        """Give position k its next untried sample that passes its checks (deferred parts pending)."""
+        chain = self.chain
+        tried = self.tried[k]
+        for index in self._order(k):
+            tried.add(index)
+            outcome = chain.attempt(self.calls, k, index, backtracking=True, complete=False)
+            if isinstance(outcome, Success):
+                chain.assign(self.calls, k, index, outcome)
+                self.kept[k] = index
+                if outcome.pending:
+                    self.pending[k] = (index, outcome)
+                else:
+                    self.pending.pop(k, None)
+                self.first_changed = min(self.first_changed, k)
+                return True
+            self.conflicts[k] |= self._explain(k, outcome)
+        return False
+
+    def _order(self, k: int):
+        """The sample that worked last first, then the others in sequence order."""
+        tried = self.tried[k]
+        kept = self.kept.get(k)
+        if kept is not None and kept not in tried:
+            yield kept
+        for index in range(self.chain.resolution(k)):
+            if index not in tried:
+                yield index
+
+    def _extend(self, k: int) -> tuple[int | None, bool]:
+        """Descend after k, then compute deferred parts: (None, _) when the whole chain holds.
+
+        Otherwise the position that failed, and whether it has no sample left (True) or only
+        its current sample's deferred part failed (False).
+        """
+        chain = self.chain
+        for position in range(k + 1, chain.last + 1):
+            if position not in self.is_geometric:
+                chain.replay(self.calls, position)
+            elif not self._try_values(position):
+                return position, True
+        for position in sorted(self.pending):
+            index, success = self.pending.pop(position)
+            outcome = self.calls.complete(chain.specs[position], success, position + 1, index, backtracking=True)
+            if isinstance(outcome, Failure):
+                self.conflicts[position] |= self._explain(position, outcome)
+                self._forget_after(position)
+                return position, False
+            self._check_completion(position, outcome)
+            chain.witnesses[position] = outcome.witness
+        return None, False
+
+    def _check_completion(self, k: int, outcome: Success) -> None:
+        chain = self.chain
+        if chain.ends_in_goal and k == chain.last:
+            return
+        after = self.calls.apply(chain.specs[k], chain.before[k], outcome.witness)
+        if after != chain.before[k + 1]:
+            labels = ", ".join(call.attachment.name for call in chain.specs[k].checkers)
+            raise InputError(f"{labels}: a completed (Deferred) witness changed the state its effect makes "
+                             f"(in action {chain.specs[k].label}); complete() may only add what effects do not read")
+
+    def _forget_after(self, k: int) -> None:
+        """Positions after k start afresh: their samples are all untried again, their conflicts empty."""
+        for position in self.geometric:
+            if position > k:
+                self.tried[position] = set()
+                self.conflicts[position] = set()
+                self.pending.pop(position, None)
+
+    # --- explanations -----------------------------------------------------------------------
+    def _explain(self, k: int, failure: Failure) -> set[int]:
+        """The earlier positions whose choices can change the outcome of this failure at k."""
+        if failure.culprits is None:
+            return {p for p in self.geometric if p < k}
+        found: set[int] = set()
+        for entity in failure.culprits:
+            found |= self._provenance(entity, k)
+        return found
+
+    def _provenance(self, entity: str, k: int) -> set[int]:
+        """The positions before k whose choices can change ``entity``'s value in the state before k."""
+        for position in range(k - 1, -1, -1):
+            changes = self._changes(position)
+            own = {position} if position in self.is_geometric else set()
+            if changes is None:  # may have changed anything, computed from anything
+                return own | {p for p in self.geometric if p < position}
+            if entity not in changes:
+                continue
+            reads = changes[entity]
+            if reads is None:
+                return own | {p for p in self.geometric if p < position}
+            for read in reads:
+                own |= self._provenance(read, position)
+            return own
+        return set()
+
+    def _changes(self, k: int) -> Changes | None:
+        """What step k's effects change: declared, else seen in the entities, else unknown (None)."""
+        spec = self.chain.specs[k]
+        declared = spec.changes()
+        if declared is not None:
+            return dict(declared)
+        before, after = _entities(self.calls, self.chain.before[k]), _entities(self.calls, self.chain.before[k + 1])
+        if before is None or after is None:
+            return None
+        return {name: None for name in set(before) | set(after) if before.get(name) != after.get(name)}
+
+
+def _entities(calls: GeometricCalls, geometry: Any) -> Mapping[str, Any] | None:
+    return calls.memo.entities(geometry) if calls.memo is not None else entity_values(geometry)

@@ -1,0 +1,405 @@
+"""Running the attachments of one action step: checkers at a cursor index, then effects.
+
+Both the hybrid space (``tamp.hybrid``) and the geometric backtrackers
+(``tamp.backtracking``) go through ``GeometricCalls``, so that counting (the seed paper's
+Table 1 columns), tracing, memoisation, time limits and error reporting happen in one
+place.  An action with several checkers has one *joint* cursor: index ``i`` stands for the
+combination of per-checker indices in mixed radix, the first checker's index running
+fastest, so that indices ``0 .. product of resolutions - 1`` cover every combination once.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections import OrderedDict
+from collections.abc import Hashable, Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+from tamp.attachment import UNKNOWN_FAILURE, Attachment, Deferred, Failure
+from tamp.sampling import Cursor
+from tamp.sexpr import InputError
+from tamp.task import Operator
+
+CACHE_ENTRIES = 200_000  # memoised checker results kept (least recently used go first)
+
+
+class AttachmentFailure(InputError):
+    """An attachment raised or broke the API: the run stops and says which call it was."""
+
+
+@dataclass(frozen=True, eq=False)
+class HybridState:
+    symbolic: int
+    geometry: Any
+    parent: "HybridState | None" = None
+    operator: Operator | None = None
+    index: int = -1  # the (joint) cursor index whose sample realised ``operator``; -1 without checkers
+    witness: Any = None
+
+
+@dataclass
+class GeometricStatistics:
+    """The geometric columns of the seed paper's Table 1 (same meanings as its caption), and more."""
+
+    partial_plans: int = 0  # '#plans': partial plans (hybrid states) made
+    configurations: int = 0  # '#conf': checker calls that found a configuration
+    failed_configurations: int = 0  # '#fail conf': checker calls that failed
+    backtrack_configurations: int = 0  # '#conf bt': of '#conf', made during geometric backtracking
+    backtrack_failures: int = 0  # '#fail c bt': of '#fail conf', made during geometric backtracking
+    geometric_backtracks: int = 0  # backtracking episodes started
+    attachment_time: float = 0.0  # seconds spent inside attachments
+    cache_hits: int = 0  # attempts answered from memoised checker results (no call)
+    nogood_hits: int = 0  # attempts answered by a stored failure explanation (no call)
+    deferred_completed: int = 0  # deferred witness parts (motion plans) computed
+    deferred_failed: int = 0  # ... of which failed (each also counted in '#fail conf')
+    backjumps: int = 0  # informed backtracking: jumps over actions that cannot help
+
+
+@dataclass(frozen=True)
+class TraceEvent:
+    """One checker attempt: plan position (1 = first action), action, cursor index, outcome."""
+
+    step: int
+    action: str
+    index: int
+    success: bool
+    backtracking: bool
+    source: str = "call"  # "call", "cache" (memoised), "nogood" (stored explanation), "deferred"
+
+
+@dataclass(frozen=True)
+class CheckerCall:
+    attachment: Attachment
+    arguments: tuple[str, ...]
+    resolution: int
+
+
+@dataclass(frozen=True)
+class EffectCall:
+    attachment: Attachment
+    arguments: tuple[str, ...]
+
+
+@dataclass(frozen=True)
+class StepGeometry:
+    """The attachments of one ground action (or of the goal): what a geometric step runs."""
+
+    label: str  # the action's name, or "the goal"
+    checkers: tuple[CheckerCall, ...]
+    effects: tuple[EffectCall, ...]
+
+    @property
+    def resolution(self) -> int:
+        """Joint cursor size: every combination of the checkers' indices (1 without checkers)."""
+        return math.prod(call.resolution for call in self.checkers)
+
+    def split(self, index: int) -> tuple[int, ...]:
+        """The per-checker indices of joint index ``index`` (the first checker's runs fastest)."""
+        parts = []
+        for call in self.checkers:
+            index, part = divmod(index, call.resolution)
+            parts.append(part)
+        return tuple(parts)
+
+    def changes(self) -> "tuple[tuple[str, frozenset[str] | None], ...] | None":
+        """Entities this step's effects set, each with the entities its new value reads.
+
+        None when some effect does not declare what it changes.
+        """
+        changed: dict[str, frozenset[str] | None] = {}
+        for call in self.effects:
+            declared = call.attachment.changes
+            if declared is None:
+                return None
+            for position, reads in declared:
+                name = call.arguments[position]
+                new = None if reads is None else frozenset(call.arguments[r] for r in reads)
+                old = changed.get(name, frozenset())
+                changed[name] = None if new is None or old is None else old | new
+        return tuple(changed.items())
+
+
+@dataclass(frozen=True)
+class Success:
+    """Checkers passed: ``witness`` is what the effects get; ``pending`` parts are not computed yet."""
+
+    witness: Any
+    pending: tuple[tuple[int, Deferred], ...] = ()  # (checker position, deferred part)
+
+
+Outcome = Success | Failure
+
+
+def entity_values(geometry: Any) -> Mapping[str, Hashable] | None:
+    """The state's named entities, if it exposes them."""
+    entities = getattr(geometry, "entities", None)
+    return entities() if callable(entities) else None
+
+
+@dataclass
+class Memo:
+    """Memoised checker answers: exact ones, and failures by their explanations.
+
+    A check is a pure function of (checker, arguments, cursor index, geometric state), so
+    its answer is kept under that key.  A failure that names its culprits holds in every
+    state where the culprits have the same values; those are kept as *nogoods* under
+    (checker, arguments, index), grouped by culprit names, and asked before calling.
+    """
+
+    capacity: int = CACHE_ENTRIES
+    answers: "OrderedDict[tuple, Any]" = field(default_factory=OrderedDict)
+    nogoods: dict[tuple, dict[tuple[str, ...], dict[tuple, Failure]]] = field(default_factory=dict)
+    _entities: "OrderedDict[int, tuple[Any, Mapping[str, Hashable] | None]]" = field(default_factory=OrderedDict)
+
+    def entities(self, geometry: Any) -> Mapping[str, Hashable] | None:
+        key = id(geometry)
+        known = self._entities.get(key)
+        if known is not None and known[0] is geometry:
+            return known[1]
+        values = entity_values(geometry)
+        self._entities[key] = (geometry, values)
+        if len(self._entities) > 4096:
+            self._entities.popitem(last=False)
+        return values
+
+    def answer(self, key: tuple) -> Any:
+        found = self.answers.get(key, _MISSING)
+        if found is not _MISSING:
+            self.answers.move_to_end(key)
+        return found
+
+    def remember(self, key: tuple, answer: Any) -> None:
+        self.answers[key] = answer
+        if len(self.answers) > self.capacity:
+            self.answers.popitem(last=False)
+
+    def nogood(self, check: tuple, geometry: Any) -> Failure | None:
+        """A stored failure of this check whose culprits have the same values in ``geometry``."""
+        groups = self.nogoods.get(check)
+        if not groups:
+            return None
+        values = self.entities(geometry)
+        if values is None:
+            return None
+        for names, seen in groups.items():
+            found = seen.get(tuple(values.get(name) for name in names))
+            if found is not None:
+                return found
+        return None
+
+    def learn(self, check: tuple, geometry: Any, failure: Failure) -> None:
+        if failure.culprits is None:
+            return
+        values = self.entities(geometry)
+        if values is None:
+            return
+        names = tuple(sorted(failure.culprits))
+        self.nogoods.setdefault(check, {}).setdefault(names, {})[tuple(values.get(n) for n in names)] = failure
+
+
+_MISSING = object()
+
+
+class GeometricCalls:
+    """Calls a step's checkers and effects, counting, tracing and (optionally) memoising."""
+
+    def __init__(self, memoise: bool, trace: bool) -> None:
+        self.statistics = GeometricStatistics()
+        self.trace: list[TraceEvent] | None = [] if trace else None
+        self.memo = Memo() if memoise else None
+        self.deadline: Any = None  # a tamp.search.base.Deadline, set by whoever runs the search
+
+    # --- checkers -----------------------------------------------------------------------------
+    def attempt(self, spec: StepGeometry, geometry: Any, index: int, step: int, backtracking: bool,
+                complete: bool = True) -> Outcome:
+        """Run ``spec``'s checkers at joint index ``index`` in ``geometry``.
+
+        With ``complete`` False, deferred witness parts stay pending in the ``Success``.
+        """
+        if not spec.checkers:
+            return Success(None)
+        witnesses: list[Any] = []
+        pending: list[tuple[int, Deferred]] = []
+        called = False
+        source = "call"
+        for position, (call, part) in enumerate(zip(spec.checkers, spec.split(index))):
+            answer, how = self._check(call, geometry, part, spec.label)
+            called = called or how == "call"
+            if how != "call":
+                source = how
+            if isinstance(answer, Deferred) and answer.done:  # completed before (memoised)
+                answer = normal_answer(answer.result())
+            if isinstance(answer, Deferred):
+                if complete:
+                    answer = self._complete(answer, call)
+                    if isinstance(answer, Failure):
+                        self._count(False, backtracking, step, spec.label, index, "call" if called else source,
+                                    real=True)
+                        return answer
+                else:
+                    pending.append((position, answer))
+                    answer = answer.witness
+            if isinstance(answer, Failure):
+                self._count(False, backtracking, step, spec.label, index, "call" if called else source, real=called)
+                return answer
+            witnesses.append(answer)
+        self._count(True, backtracking, step, spec.label, index, "call" if called else source, real=called)
+        witness = witnesses[0] if len(witnesses) == 1 else tuple(witnesses)
+        return Success(witness, tuple(pending))
+
+    def goal_outcome(self, spec: StepGeometry, geometry: Any) -> Outcome:
+        """Whether each goal checker succeeds at some index of its own (not counted, as before).
+
+        Goal checkers have no effects, so they hold together as soon as each holds alone.  A
+        failure blames the culprits of every sample of the first checker that fails.
+        """
+        for call in spec.checkers:
+            culprits: frozenset[str] | None = frozenset()
+            for index in range(call.resolution):
+                answer, _ = self._check(call, geometry, index, spec.label)
+                if isinstance(answer, Deferred):
+                    answer = self._complete(answer, call)
+                if not isinstance(answer, Failure):
+                    break
+                culprits = None if culprits is None or answer.culprits is None else culprits | answer.culprits
+            else:
+                return Failure("goal", culprits)
+        return Success(None)
+
+    def complete(self, spec: StepGeometry, success: Success, step: int, index: int,
+                 backtracking: bool) -> Outcome:
+        """Compute a success's pending parts: the full witness, or the failure of one of them."""
+        if not success.pending:
+            return success
+        witnesses = list(success.witness) if len(spec.checkers) > 1 else [success.witness]
+        for position, deferred in success.pending:
+            answer = self._complete(deferred, spec.checkers[position])
+            if isinstance(answer, Failure):
+                self._count(False, backtracking, step, spec.label, index, "deferred", real=True)
+                return answer
+            witnesses[position] = answer
+        return Success(witnesses[0] if len(witnesses) == 1 else tuple(witnesses))
+
+    def _check(self, call: CheckerCall, geometry: Any, index: int, label: str) -> tuple[Any, str]:
+        memo = self.memo
+        if memo is None:
+            return self._call_checker(call, geometry, index, label), "call"
+        key = (call.attachment.name, call.arguments, index, geometry)
+        try:
+            found = memo.answer(key)
+        except TypeError as error:
+            raise _unhashable(call.attachment, error) from None
+        if found is not _MISSING:
+            self.statistics.cache_hits += 1
+            return found, "cache"
+        check = key[:3]
+        explained = memo.nogood(check, geometry)
+        if explained is not None:
+            self.statistics.nogood_hits += 1
+            return explained, "nogood"
+        answer = self._call_checker(call, geometry, index, label)
+        memo.remember(key, answer)
+        if isinstance(answer, Failure):
+            memo.learn(check, geometry, answer)
+        return answer, "call"
+
+    def _call_checker(self, call: CheckerCall, geometry: Any, index: int, label: str) -> Any:
+        if self.deadline is not None:
+            self.deadline.check()
+        attachment = call.attachment
+        cursor = Cursor(call.resolution, attachment.dimensions, index)
+        start = time.perf_counter()
+        try:
+            answer = attachment.function(geometry, call.arguments, cursor)
+        except Exception as error:
+            raise AttachmentFailure(f"condition checker {attachment.name}{_call_text(call.arguments)} raised "
+                                    f"{type(error).__name__}: {error} (checking {label}, cursor index "
+                                    f"{index})") from error
+        finally:
+            self.statistics.attachment_time += time.perf_counter() - start
+        return normal_answer(answer)
+
+    def _complete(self, deferred: Deferred, call: CheckerCall) -> Any:
+        if deferred.done:
+            return deferred.result()
+        if self.deadline is not None:
+            self.deadline.check()
+        start = time.perf_counter()
+        try:
+            answer = normal_answer(deferred.result())
+        except Exception as error:
+            raise AttachmentFailure(f"completing the witness of {call.attachment.name}"
+                                    f"{_call_text(call.arguments)} raised {type(error).__name__}: {error}") from error
+        finally:
+            self.statistics.attachment_time += time.perf_counter() - start
+        self.statistics.deferred_completed += 1
+        if isinstance(answer, Failure):
+            self.statistics.deferred_failed += 1
+        elif isinstance(answer, Deferred):
+            raise AttachmentFailure(f"completing the witness of {call.attachment.name}"
+                                    f"{_call_text(call.arguments)} returned another Deferred")
+        return answer
+
+    # --- effects ------------------------------------------------------------------------------
+    def apply(self, spec: StepGeometry, geometry: Any, witness: Any) -> Any:
+        for call in spec.effects:
+            attachment = call.attachment
+            start = time.perf_counter()
+            try:
+                geometry = attachment.function(geometry, call.arguments, witness)
+            except Exception as error:
+                raise AttachmentFailure(f"effect applier {attachment.name}{_call_text(call.arguments)} raised "
+                                        f"{type(error).__name__}: {error} (in action {spec.label})") from error
+            finally:
+                self.statistics.attachment_time += time.perf_counter() - start
+            try:
+                hash(geometry)
+            except TypeError as error:
+                raise _unhashable(attachment, error, f"effect applier {attachment.name}") from None
+        return geometry
+
+    # --- counting -----------------------------------------------------------------------------
+    def _count(self, success: bool, backtracking: bool, step: int, label: str, index: int, source: str,
+               real: bool) -> None:
+        if real:
+            stats = self.statistics
+            if success:
+                stats.configurations += 1
+                stats.backtrack_configurations += backtracking
+            else:
+                stats.failed_configurations += 1
+                stats.backtrack_failures += backtracking
+        if self.trace is not None:
+            self.trace.append(TraceEvent(step, label, index, success, backtracking, source))
+
+
+def normal_answer(answer: Any) -> Any:
+    """A checker's answer as a witness, a ``Deferred`` or a ``Failure``.
+
+    ``None`` and ``False`` are failures with an unknown cause (anything else is a witness,
+    however falsy: 0 or an empty tuple can be a legitimate sample).
+    """
+    if answer is None or answer is False:
+        return UNKNOWN_FAILURE
+    return answer
+
+
+def check_hashable(geometry: Any, who: str) -> None:
+    try:
+        hash(geometry)
+    except TypeError as error:
+        raise AttachmentFailure(f"{who} returned a geometric state that is not hashable ({error}); geometric "
+                                f"states must be immutable values (a frozen dataclass, a tuple)") from None
+
+
+def _unhashable(attachment: Attachment, error: TypeError, who: str | None = None) -> AttachmentFailure:
+    package = attachment.package.name if attachment.package is not None else attachment.origin or attachment.name
+    return AttachmentFailure(f"{who or 'attachment package ' + package}: the geometric state is not hashable "
+                             f"({error}); package {package} must use immutable values (a frozen dataclass, "
+                             f"a tuple) for its states")
+
+
+def _call_text(args: tuple[str, ...]) -> str:
+    return "(" + ", ".join(args) + ")"
