@@ -22,9 +22,31 @@ from tamp.task import Operator, Task
 
 REPO = Path(__file__).resolve().parents[1]
 CLASSICAL = REPO / "pddl" / "classical"
-BENCHMARKS = Path("/work/shared/benchmarks/classical/dev")
+# Small IPC-style domains the project ships (blocks, gripper, delivery): the default set.
+EXAMPLES = CLASSICAL / "examples"
+
+# The IPC classical benchmark set is optional and lives outside the project: tests/conftest.py
+# sets it from --benchmarks DIR or $TAMP_BENCHMARKS (use_benchmarks).  Until then BENCHMARKS
+# names a placeholder folder that does not exist, so that a test that reaches for the set
+# anyway fails with a path that says what is missing (conftest reports that as a skip).
+BENCHMARKS_VARIABLE = "TAMP_BENCHMARKS"
+BENCHMARKS_NOT_GIVEN = REPO / "benchmarks-not-given"
+MISSING_BENCHMARKS = (f"needs the IPC classical benchmark set (<domain>/domain.pddl and its problems: blocks, "
+                      f"depot, gripper, logistics00, ...), which was not given: run pytest with --benchmarks DIR "
+                      f"or set {BENCHMARKS_VARIABLE}=DIR")
+BENCHMARKS = BENCHMARKS_NOT_GIVEN
 
 Step = tuple[str, ...]
+
+
+def use_benchmarks(folder: Path) -> None:
+    """Point BENCHMARKS at the given set (before the test modules import it)."""
+    global BENCHMARKS
+    BENCHMARKS = Path(folder)
+
+
+def benchmarks_given() -> bool:
+    return BENCHMARKS != BENCHMARKS_NOT_GIVEN
 
 
 def feature_files(feature: str) -> tuple[Path, list[Path]]:
@@ -33,8 +55,32 @@ def feature_files(feature: str) -> tuple[Path, list[Path]]:
     return folder / "domain.pddl", sorted(folder.glob("p*.pddl"))
 
 
+def example(domain: str, problem: str) -> tuple[Path, Path]:
+    """A shipped example: ``pddl/classical/examples/<domain>/domain.pddl`` and ``<problem>.pddl``."""
+    return EXAMPLES / domain / "domain.pddl", EXAMPLES / domain / f"{problem}.pddl"
+
+
 def benchmark(domain: str, problem: str) -> tuple[Path, Path]:
-    return BENCHMARKS / domain / "domain.pddl", BENCHMARKS / domain / f"{problem}.pddl"
+    """A domain and problem (file stem) of the benchmark set; inside a test, skips it with the
+    reason when the set was not given or lacks these files."""
+    import pytest
+
+    if not benchmarks_given():
+        pytest.skip(MISSING_BENCHMARKS)
+    paths = BENCHMARKS / domain / "domain.pddl", BENCHMARKS / domain / f"{problem}.pddl"
+    missing = [str(path) for path in paths if not path.is_file()]
+    if missing:
+        pytest.skip(f"the benchmark set {BENCHMARKS} has no {', '.join(missing)}")
+    return paths
+
+
+def benchmark_param(domain: str, problem: str, *values: object, id: str | None = None):
+    """``pytest.param(domain_path, problem_path, *values)`` for a benchmark problem, marked
+    ``benchmarks`` (skipped without the set)."""
+    import pytest
+
+    paths = BENCHMARKS / domain / "domain.pddl", BENCHMARKS / domain / f"{problem}.pddl"
+    return pytest.param(*paths, *values, marks=pytest.mark.benchmarks, id=id or f"{domain}/{problem}")
 
 
 def replay_on_task(task: Task, steps: list[Step]) -> int:

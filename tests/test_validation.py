@@ -8,12 +8,13 @@ from pathlib import Path
 
 import pytest
 
+import helpers
+from helpers import EXAMPLES, benchmark_param, example
 from tamp.pddl_cleanup import up_readable_text
 from tamp.planner import solve
 from tamp.sexpr import parse_file, parse_text
 from tamp.validation import Verdict, validate_plan
 
-BENCHMARKS = Path("/work/shared/benchmarks/classical/dev")
 FAST_PROBLEMS_PER_SLOW_DOMAIN = 2  # UP needs seconds per visitall problem
 
 # Every feature the validator must follow: typing, negative preconditions, equality,
@@ -68,14 +69,23 @@ FEATURES_PLAN = [("move", "a", "b"), ("switch", "b"), ("pick", "k", "b"), ("unlo
 
 
 def benchmark_cases() -> list:
+    """Every problem of the shipped examples, and of the IPC benchmark set when it is given
+    (``--benchmarks DIR`` / ``TAMP_BENCHMARKS``; without it one skipped case says so)."""
     cases = []
-    for domain in sorted(path for path in BENCHMARKS.iterdir() if path.is_dir()):
-        problems = sorted(path for path in domain.glob("*.pddl") if path.name != "domain.pddl")
-        for number, problem in enumerate(problems):
-            slow = domain.name.startswith("visitall") and number >= FAST_PROBLEMS_PER_SLOW_DOMAIN
-            marks = [pytest.mark.slow] if slow else []
-            cases.append(pytest.param(domain / "domain.pddl", problem, marks=marks,
-                                      id=f"{domain.name}/{problem.stem}"))
+    sets = [(EXAMPLES, [], "examples/")]
+    if helpers.benchmarks_given():
+        sets.append((helpers.BENCHMARKS, [pytest.mark.benchmarks], ""))
+    else:
+        cases.append(pytest.param(helpers.BENCHMARKS / "domain.pddl", helpers.BENCHMARKS / "problem.pddl",
+                                  marks=pytest.mark.benchmarks, id="ipc-benchmarks"))
+    for folder, marks, prefix in sets:
+        for domain in sorted(path for path in folder.iterdir() if (path / "domain.pddl").is_file()):
+            problems = sorted(path for path in domain.glob("*.pddl") if path.name != "domain.pddl")
+            for number, problem in enumerate(problems):
+                slow = domain.name.startswith("visitall") and number >= FAST_PROBLEMS_PER_SLOW_DOMAIN
+                cases.append(pytest.param(domain / "domain.pddl", problem,
+                                          marks=marks + ([pytest.mark.slow] if slow else []),
+                                          id=f"{prefix}{domain.name}/{problem.stem}"))
     return cases
 
 
@@ -135,18 +145,22 @@ def test_up_reads_a_domain_with_modules() -> None:
 
 # --- tamp.validation --------------------------------------------------------------------
 
-def test_our_plan_for_logistics_is_valid() -> None:
-    domain = BENCHMARKS / "logistics00" / "domain.pddl"
-    problem = BENCHMARKS / "logistics00" / "probLOGISTICS-4-0.pddl"
+@pytest.mark.parametrize("domain, problem", [
+    pytest.param(*example("delivery", "p02"), id="examples/delivery/p02"),
+    benchmark_param("logistics00", "probLOGISTICS-4-0"),  # declares (in ?obj ?obj): see pddl_cleanup
+])
+def test_our_plan_for_a_transport_task_is_valid(domain: Path, problem: Path) -> None:
     result = solve(domain, problem)
     assert result.status == "solved"
     verdict = validate_plan(domain, problem, result.plan)
     assert verdict == Verdict(True, verdict.reason, float(len(result.plan)))
 
 
-def test_broken_plans_are_rejected_with_a_reason() -> None:
-    domain = BENCHMARKS / "blocks" / "domain.pddl"
-    problem = BENCHMARKS / "blocks" / "probBLOCKS-4-0.pddl"
+@pytest.mark.parametrize("domain, problem", [
+    pytest.param(*example("blocks", "p01"), id="examples/blocks/p01"),
+    benchmark_param("blocks", "probBLOCKS-4-0"),
+])
+def test_broken_plans_are_rejected_with_a_reason(domain: Path, problem: Path) -> None:
     plan = solve(domain, problem).plan
     assert validate_plan(domain, problem, plan).valid
 
@@ -204,9 +218,11 @@ def test_a_type_and_a_predicate_may_share_a_name(tmp_path: Path) -> None:
     assert get_environment().error_used_name  # the global flag is restored after reading
 
 
-def test_tamp_solve_validate_reports_the_verdict() -> None:
-    domain = BENCHMARKS / "gripper" / "domain.pddl"
-    problem = BENCHMARKS / "gripper" / "prob01.pddl"
+@pytest.mark.parametrize("domain, problem", [
+    pytest.param(*example("gripper", "p01"), id="examples/gripper/p01"),
+    benchmark_param("gripper", "prob01"),
+])
+def test_tamp_solve_validate_reports_the_verdict(domain: Path, problem: Path) -> None:
     run = subprocess.run([sys.executable, "-m", "cli.main", "solve", str(domain), str(problem),
                           "--validate", "--quiet"], capture_output=True, text=True, timeout=120)
     assert run.returncode == 0, run.stderr

@@ -1,0 +1,85 @@
+"""Test-suite options: where the optional IPC benchmark set is.
+
+The default tests use only what the project ships (``pddl/``, ``scenes/``) or problems they
+write themselves, so they pass on a fresh clone with nothing beside it.  Tests that need
+the IPC classical benchmark set (``<domain>/domain.pddl`` and its problems, e.g. the
+Fast Downward benchmark collection's blocks, depot, gripper, logistics00, miconic,
+rovers, satellite and visitall-sat11) find it through
+
+    python -m pytest --benchmarks DIR        or        TAMP_BENCHMARKS=DIR python -m pytest
+
+and are skipped, with a reason saying so, when neither is given (``-rs`` lists them; the
+summary counts them).  A test asks for the set with the ``benchmarks`` marker or
+``helpers.benchmark(domain, problem)``; as a safety net, a test that fails only because it
+reached for a file of the set that was not given is reported as skipped for that reason.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import pytest
+
+import helpers
+
+# Node ids of the tests skipped for want of the benchmark set, for the closing summary line.
+_SKIPPED_FOR_BENCHMARKS: set[str] = set()
+
+
+def pytest_addoption(parser: pytest.Parser) -> None:
+    parser.addoption("--benchmarks", metavar="DIR", default=None,
+                     help=f"folder of the IPC classical benchmark set (<domain>/domain.pddl and problems); "
+                          f"default: the environment variable {helpers.BENCHMARKS_VARIABLE}; without either, "
+                          f"the tests that need it are skipped")
+
+
+def pytest_configure(config: pytest.Config) -> None:
+    config.addinivalue_line("markers", "benchmarks: needs the IPC benchmark set (--benchmarks DIR or "
+                                       f"{helpers.BENCHMARKS_VARIABLE}); skipped without it")
+    given = config.getoption("--benchmarks")
+    source = "--benchmarks"
+    if not given:
+        given, source = os.environ.get(helpers.BENCHMARKS_VARIABLE) or None, helpers.BENCHMARKS_VARIABLE
+    if given:
+        folder = Path(given).expanduser().resolve()
+        if not folder.is_dir():
+            raise pytest.UsageError(f"{source} {given}: no such folder (it should hold <domain>/domain.pddl "
+                                    f"and the problems)")
+        helpers.use_benchmarks(folder)
+
+
+def pytest_runtest_setup(item: pytest.Item) -> None:
+    if item.get_closest_marker("benchmarks") is None:
+        return
+    if not helpers.benchmarks_given():
+        pytest.skip(helpers.MISSING_BENCHMARKS)
+    callspec = getattr(item, "callspec", None)
+    wanted = [value for value in (callspec.params.values() if callspec else ())
+              if isinstance(value, Path) and value.is_relative_to(helpers.BENCHMARKS)]
+    missing = [str(path) for path in wanted if not path.exists()]
+    if missing:
+        pytest.skip(f"the benchmark set {helpers.BENCHMARKS} has no {', '.join(missing)}")
+
+
+@pytest.hookimpl(wrapper=True)
+def pytest_runtest_makereport(item: pytest.Item, call: pytest.CallInfo):
+    """The safety net of the module docstring: without the benchmark set, a failure whose
+    report names a file under the placeholder folder is that missing set, not a bug."""
+    report = yield
+    if (report.failed and call.excinfo is not None and not helpers.benchmarks_given()
+            and str(helpers.BENCHMARKS_NOT_GIVEN) in report.longreprtext):
+        report.outcome = "skipped"
+        report.longrepr = (str(item.path), item.location[1] or 0, f"Skipped: {helpers.MISSING_BENCHMARKS}")
+    return report
+
+
+def pytest_runtest_logreport(report: pytest.TestReport) -> None:
+    if report.skipped and isinstance(report.longrepr, tuple) and helpers.MISSING_BENCHMARKS in str(report.longrepr[2]):
+        _SKIPPED_FOR_BENCHMARKS.add(report.nodeid)
+
+
+def pytest_terminal_summary(terminalreporter, exitstatus: int, config: pytest.Config) -> None:
+    if _SKIPPED_FOR_BENCHMARKS:
+        terminalreporter.write_line(f"{len(_SKIPPED_FOR_BENCHMARKS)} test(s) skipped: {helpers.MISSING_BENCHMARKS}",
+                                    yellow=True)
