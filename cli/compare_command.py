@@ -7,11 +7,13 @@ imports this module, and ``tamp solve`` must start fast.
 from __future__ import annotations
 
 import shlex
+import sys
 from pathlib import Path
 
 import click
 
 DEFAULT_PLANNERS = "tamp,fd,pyperplan"
+RUN_ERROR_EXIT = 1  # some run ended in an error; click's usage errors exit 2
 
 
 def _names(value: str | None) -> list[str] | None:
@@ -43,14 +45,20 @@ def compare_command(bench_dir: Path, time_limit: float, planners: str, domains: 
     Each run is a separate process, timed from launch to exit; each plan is checked with
     unified-planning's validator and counts only if valid.  Progress goes to stderr, the
     table per domain and the summary to stdout.
+
+    Exit status: 0 when every run ended with a plan, a proof that none exists or at the time
+    limit; 1 when some run ended in an error (it could not read its input, crashed, ...);
+    2 for bad options.
     """
-    from tamp.comparison import PLANNERS, ComparisonConfig, run_comparison
+    from tamp.comparison import PLANNERS, ComparisonConfig, error_records, run_comparison
 
     chosen = _names(planners) or []
     unknown = [name for name in chosen if name not in PLANNERS]
     if unknown or not chosen:
         raise click.BadParameter(f"choose from {', '.join(PLANNERS)}", param_hint="--planners")
     passthrough = [word for option in tamp_options for word in shlex.split(option)]
+    # Every run starts in a temporary directory of its own: relative paths must be resolved here.
+    bench_dir = bench_dir.absolute()
     config = ComparisonConfig(bench_dir=bench_dir, time_limit=time_limit, planners=chosen,
                               domains=_names(domains), max_problems=max_problems, repeat=repeat,
                               tamp_options=passthrough, out_dir=out_dir)
@@ -61,3 +69,10 @@ def compare_command(bench_dir: Path, time_limit: float, planners: str, domains: 
     click.echo(result.report())
     if out_dir is not None:
         click.echo(f"\nResults: {out_dir / 'results.csv'} and {out_dir / 'results.json'}")
+    errors = error_records(result)
+    if errors:
+        first = errors[0]
+        click.echo(f"error: {len(errors)} of {len(result.records)} runs ended in an error, so the comparison is "
+                   f"incomplete; the first: {first.planner} on {first.domain}/{first.problem}: "
+                   f"{first.note or 'exit code ' + str(first.exit_code)}", err=True)
+        sys.exit(RUN_ERROR_EXIT)

@@ -122,8 +122,12 @@ def natural_key(text: str) -> list:
 
 def find_tasks(bench_dir: Path, domains: Sequence[str] | None = None,
                max_problems: int | None = None) -> list[BenchmarkTask]:
-    """Every ``<domain>/domain.pddl`` with the other ``.pddl`` files of its folder as problems."""
-    bench_dir = Path(bench_dir)
+    """Every ``<domain>/domain.pddl`` with the other ``.pddl`` files of its folder as problems.
+
+    The paths are absolute (resolved against the current directory now): every run starts
+    in a temporary working directory of its own, where a relative path would name nothing.
+    """
+    bench_dir = Path(bench_dir).absolute()
     if not bench_dir.is_dir():
         raise ValueError(f"{bench_dir} is not a folder")
     folders = sorted((path for path in bench_dir.iterdir() if (path / "domain.pddl").is_file()),
@@ -167,7 +171,12 @@ def fast_downward_driver() -> Path:
 
 def planner_command(planner: str, task: BenchmarkTask, work_dir: Path, plan_file: Path,
                     time_limit: float, tamp_options: Sequence[str] = ()) -> list[str]:
-    """The command line of one run; it runs in ``work_dir`` and leaves its plan in ``plan_file``."""
+    """The command line of one run; it runs in ``work_dir`` and leaves its plan in ``plan_file``.
+
+    The task's files are named by absolute paths: ``work_dir`` is not the caller's directory.
+    """
+    task = BenchmarkTask(task.domain, task.problem, Path(task.domain_file).absolute(),
+                         Path(task.problem_file).absolute())
     if planner == "tamp":
         script = _console_script("tamp")
         start = [str(script)] if script else [sys.executable, "-m", "cli.main"]
@@ -278,7 +287,11 @@ def run_planner(planner: str, task: BenchmarkTask, run: int, time_limit: float,
     with tempfile.TemporaryDirectory(prefix=f"tamp-compare-{planner}-") as folder:
         work_dir = Path(folder)
         plan_file = _plan_file_of(planner, task, work_dir)
-        command = planner_command(planner, task, work_dir, plan_file, time_limit, tamp_options)
+        try:
+            command = planner_command(planner, task, work_dir, plan_file, time_limit, tamp_options)
+        except OSError as error:  # pyperplan's copies of the task files could not be made
+            return RunRecord(task.domain, task.problem, planner, run, ERROR, 0.0,
+                             note=f"cannot read {error.filename}: {error.strerror}")
         outcome = run_process(command, work_dir, time_limit)
         record = RunRecord(task.domain, task.problem, planner, run, ERROR, round(outcome.wall_time, 4),
                            exit_code=outcome.exit_code)
@@ -424,6 +437,20 @@ def _number(value: float | None, digits: int = 2) -> str:
     return f"{value:.{digits}f}"
 
 
+def _seconds(value: float | None, digits: int = 2) -> str:
+    """A time in seconds, or "n/a" when there is none (a median over no solved problem)."""
+    return "n/a" if value is None else f"{value:.{digits}f} s"
+
+
+def error_records(result: ComparisonResult) -> list[RunRecord]:
+    """The runs that ended in an error: no plan, no proof of unsolvability, no timeout.
+
+    A planner that could not read its input, crashed or was given a bad option belongs
+    here; such a comparison measured nothing for those runs.
+    """
+    return [record for record in result.records if record.status == ERROR]
+
+
 def format_report(result: ComparisonResult) -> str:
     config = result.config
     planners = list(config.planners)
@@ -461,6 +488,14 @@ def format_report(result: ComparisonResult) -> str:
         lines.append("")
         lines.append("Plans rejected by validation: " + ", ".join(
             f"{s.planner} {s.domain}/{s.problem}" for s in flagged))
+    errors = error_records(result)
+    if errors:
+        lines.append("")
+        lines.append(f"Runs that ended in an error ({len(errors)} of {len(result.records)}; not counted as solved):")
+        lines.extend(f"  {r.planner} {r.domain}/{r.problem} run {r.run}: {r.note or 'exit code ' + str(r.exit_code)}"
+                     for r in errors[:20])
+        if len(errors) > 20:
+            lines.append(f"  ... and {len(errors) - 20} more (see results.csv)")
     lines.append("")
     lines.extend(summary_lines(result))
     return "\n".join(lines)
@@ -487,11 +522,11 @@ def summary_lines(result: ComparisonResult) -> list[str]:
     else:
         lines.append(f"(a) No problem that both solve takes pyperplan >= {SLOW_REFERENCE_SECONDS:g} s.")
     if small:
-        times = [ours.time for ours, _ in small]
+        # Over the problems tamp solved: an unsolved run's time is the time limit, no measurement.
+        times = [ours.time for ours, _ in small if ours.solved]
         lines.append(f"(b) Small problems (pyperplan solves in < {SLOW_REFERENCE_SECONDS:g} s): tamp median "
-                     f"whole-process time {statistics.median(times):.3f} s over {len(small)} problem(s) "
-                     f"(tamp solved {sum(ours.solved for ours, _ in small)}; "
-                     f"pyperplan median {statistics.median(t.time for _, t in small):.3f} s).")
+                     f"whole-process time {_seconds(_median(times), 3)} over the {len(times)} of {len(small)} "
+                     f"problem(s) tamp solved (pyperplan median {statistics.median(t.time for _, t in small):.3f} s).")
     else:
         lines.append(f"(b) No problem that pyperplan solves in < {SLOW_REFERENCE_SECONDS:g} s.")
     coverage = []

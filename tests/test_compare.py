@@ -12,12 +12,12 @@ from pathlib import Path
 
 import pytest
 
+from helpers import EXAMPLES
 from tamp.comparison import (INVALID, SOLVED, TIMEOUT, BenchmarkTask, RunRecord, find_tasks, read_plan_file,
                              run_planner, run_process, summarize)
 
-BENCHMARKS = Path("/work/shared/benchmarks/classical/dev")
-DOMAINS = {"blocks": ["probBLOCKS-4-0.pddl", "probBLOCKS-4-1.pddl"],
-           "logistics00": ["probLOGISTICS-4-0.pddl", "probLOGISTICS-4-1.pddl"]}
+# Two of the shipped examples (pddl/classical/examples), two problems each.
+DOMAINS = {"blocks": ["p01.pddl", "p02.pddl"], "delivery": ["p01.pddl", "p02.pddl"]}
 
 
 @pytest.fixture
@@ -27,8 +27,32 @@ def small_bench(tmp_path: Path) -> Path:
     for domain, problems in DOMAINS.items():
         (bench / domain).mkdir(parents=True)
         for name in ["domain.pddl", *problems]:
-            shutil.copyfile(BENCHMARKS / domain / name, bench / domain / name)
+            shutil.copyfile(EXAMPLES / domain / name, bench / domain / name)
     return bench
+
+
+def compare(*args: str | Path, cwd: Path | None = None) -> subprocess.CompletedProcess[str]:
+    """``tamp compare ARGS`` as a user runs it, in a fresh process."""
+    return subprocess.run([sys.executable, "-m", "cli.main", "compare", *map(str, args)], cwd=cwd,
+                          capture_output=True, text=True, timeout=600)
+
+
+def grid_visit_task(folder: Path, side: int = 40) -> BenchmarkTask:
+    """A visit-every-cell task on a side x side grid: grounding alone takes any of the three
+    planners well over a second, and plans are side*side - 1 steps long."""
+    cells = [f"c{x}-{y}" for x in range(side) for y in range(side)]
+    roads = [f"(road c{x}-{y} c{x + dx}-{y + dy})" for x in range(side) for y in range(side)
+             for dx, dy in ((1, 0), (-1, 0), (0, 1), (0, -1)) if 0 <= x + dx < side and 0 <= y + dy < side]
+    folder.mkdir(parents=True, exist_ok=True)
+    domain, problem = folder / "domain.pddl", folder / "p01.pddl"
+    domain.write_text("(define (domain grid-visit) (:requirements :strips)"
+                      " (:predicates (at ?c) (road ?a ?b) (visited ?c))"
+                      " (:action move :parameters (?a ?b) :precondition (and (at ?a) (road ?a ?b))"
+                      " :effect (and (at ?b) (visited ?b) (not (at ?a)))))")
+    problem.write_text(f"(define (problem grid-{side}) (:domain grid-visit) (:objects {' '.join(cells)})"
+                       f" (:init (at c0-0) (visited c0-0) {' '.join(roads)})"
+                       f" (:goal (and {' '.join(f'(visited {cell})' for cell in cells)})))")
+    return BenchmarkTask("grid-visit", "p01", domain, problem)
 
 
 def files_under(folder: Path) -> set[Path]:
@@ -38,8 +62,7 @@ def files_under(folder: Path) -> set[Path]:
 def test_compare_runs_all_planners_and_writes_results(small_bench: Path, tmp_path: Path) -> None:
     out = tmp_path / "out"
     before = files_under(small_bench)
-    run = subprocess.run([sys.executable, "-m", "cli.main", "compare", str(small_bench), "--time-limit", "20",
-                          "--out", str(out)], capture_output=True, text=True, timeout=600)
+    run = compare(small_bench, "--time-limit", "20", "--out", out)
     assert run.returncode == 0, run.stderr
     assert files_under(small_bench) == before  # pyperplan's .soln files went to temporary folders
 
@@ -57,22 +80,20 @@ def test_compare_runs_all_planners_and_writes_results(small_bench: Path, tmp_pat
     progress = [line for line in run.stderr.splitlines() if line.startswith("[")]
     assert len(progress) == 12
     assert progress[0].startswith("[ 1/12] tamp") and progress[0].endswith("valid")
-    for expected in ("domain", "blocks", "logistics00", "all", "2/2", "4/4", "(a)", "(b)", "(c)", "Machine:"):
+    for expected in ("domain", "blocks", "delivery", "all", "2/2", "4/4", "(a)", "(b)", "(c)", "Machine:"):
         assert expected in run.stdout
     assert "blocks 2/2 vs 2/2" in run.stdout
 
 
 def test_options_select_planners_domains_problems_and_repeats(small_bench: Path, tmp_path: Path) -> None:
     out = tmp_path / "out"
-    run = subprocess.run([sys.executable, "-m", "cli.main", "compare", str(small_bench), "--planners", "tamp,fd",
-                          "--domains", "blocks", "--max-problems", "1", "--repeat", "2", "--time-limit", "20",
-                          "--tamp-option", "--search gbfs", "--out", str(out)],
-                         capture_output=True, text=True, timeout=600)
+    run = compare(small_bench, "--planners", "tamp,fd", "--domains", "blocks", "--max-problems", "1",
+                  "--repeat", "2", "--time-limit", "20", "--tamp-option", "--search gbfs", "--out", out)
     assert run.returncode == 0, run.stderr
     rows = list(csv.DictReader((out / "results.csv").open()))
     assert [(row["planner"], row["problem"], row["run"]) for row in rows] == [
-        ("tamp", "probBLOCKS-4-0", "1"), ("tamp", "probBLOCKS-4-0", "2"),
-        ("fd", "probBLOCKS-4-0", "1"), ("fd", "probBLOCKS-4-0", "2")]
+        ("tamp", "p01", "1"), ("tamp", "p01", "2"), ("fd", "p01", "1"), ("fd", "p01", "2")]
+    assert all(row["status"] == SOLVED for row in rows), rows
     document = json.loads((out / "results.json").read_text())
     assert document["config"]["tamp_options"] == ["--search", "gbfs"]
     assert len(document["problems"]) == 2  # one median per planner and problem
@@ -81,15 +102,13 @@ def test_options_select_planners_domains_problems_and_repeats(small_bench: Path,
 
 def test_unknown_planner_or_domain_is_a_usage_error(small_bench: Path) -> None:
     for option in (["--planners", "tamp,ff"], ["--domains", "nowhere"]):
-        run = subprocess.run([sys.executable, "-m", "cli.main", "compare", str(small_bench), *option],
-                             capture_output=True, text=True, timeout=120)
+        run = compare(small_bench, *option)
         assert run.returncode == 2, run.stderr
         assert "Error" in run.stderr
 
 
-def test_time_limit_kills_each_planner() -> None:
-    task = BenchmarkTask("visitall-sat11", "problem30", BENCHMARKS / "visitall-sat11" / "domain.pddl",
-                         BENCHMARKS / "visitall-sat11" / "problem30.pddl")  # no planner solves it in 0.3 s
+def test_time_limit_kills_each_planner(tmp_path: Path) -> None:
+    task = grid_visit_task(tmp_path / "grid")  # no planner solves it in 0.3 s
     for planner in ("tamp", "fd", "pyperplan"):
         start = time.perf_counter()
         record = run_planner(planner, task, 1, time_limit=0.3)
@@ -147,3 +166,47 @@ def test_median_over_repeats_needs_a_majority(small_bench: Path) -> None:
 def test_benchmark_task_label() -> None:
     task = BenchmarkTask("depot", "p03", Path("d"), Path("p"))
     assert task.label == "depot/p03"
+
+
+# --- paths and failed runs through the real command ----------------------------------------
+
+def test_a_relative_bench_dir_works_from_any_directory(small_bench: Path, tmp_path: Path) -> None:
+    """Every run starts in a temporary directory; relative paths are resolved before that."""
+    work = tmp_path / "somewhere"
+    work.mkdir()
+    run = compare("../bench", "--domains", "blocks", "--max-problems", "1", "--time-limit", "20", "--out", "out",
+                  cwd=work)
+    assert run.returncode == 0, run.stdout + run.stderr
+    rows = list(csv.DictReader((work / "out" / "results.csv").open()))
+    assert [(row["planner"], row["status"]) for row in rows] == [
+        ("tamp", SOLVED), ("fd", SOLVED), ("pyperplan", SOLVED)], rows
+    assert "cannot read" not in run.stderr and "error" not in run.stderr.lower()
+
+
+def test_a_run_that_cannot_read_its_input_makes_the_command_fail(small_bench: Path) -> None:
+    (small_bench / "blocks" / "p03.pddl").symlink_to(small_bench / "blocks" / "gone.pddl")  # names no file
+    run = compare(small_bench, "--domains", "blocks", "--time-limit", "20")
+    assert run.returncode == 1, run.stdout + run.stderr
+    progress = [line for line in run.stderr.splitlines() if line.startswith("[")]
+    assert len(progress) == 9
+    assert all(" error " in line for line in progress if "blocks/p03" in line)
+    assert all(" solved " in line for line in progress if "blocks/p03" not in line)
+    assert "error: 3 of 9 runs ended in an error, so the comparison is incomplete" in run.stderr
+    assert "Runs that ended in an error (3 of 9; not counted as solved):" in run.stdout
+    assert "tamp blocks/p03 run 1: " in run.stdout and "p03.pddl" in run.stdout
+
+
+def test_summaries_over_no_solved_problem_print_no_number(small_bench: Path) -> None:
+    """Every tamp run fails (a bad option): its medians are over nothing, so no number."""
+    run = compare(small_bench, "--planners", "tamp,pyperplan", "--time-limit", "7",
+                  "--tamp-option=--search no-such-engine")
+    assert run.returncode == 1, run.stdout + run.stderr
+    table = {line.split()[0]: line for line in run.stdout.splitlines() if "|" in line}
+    for row in ("blocks", "delivery", "all"):
+        tamp_cells = table[row].split("|")[1].split()
+        assert tamp_cells[1:] == ["-", "-"], table[row]  # coverage 0/N, then no time and no length
+        assert tamp_cells[0].startswith("0/")
+    summary = next(line for line in run.stdout.splitlines() if line.startswith("(b)"))
+    assert "tamp median whole-process time n/a over the 0 of 4 problem(s) tamp solved" in summary
+    assert "7.000" not in summary and " 7.00" not in run.stdout  # the time limit is no measurement
+    assert "Invalid value for '--search'" in run.stdout
