@@ -10,10 +10,9 @@ from pathlib import Path
 import pytest
 
 import tamp  # noqa: F401 - registers the engine
+from helpers import benchmark_param, example
 from tamp.pddl_cleanup import up_readable_text
 from tamp.sexpr import parse_file
-
-BENCHMARKS = Path("/work/shared/benchmarks/classical/dev")
 
 # Builds a small problem with UP's Python API, solves it with the engine and validates
 # the plan with UP's validator; {imports} decides the order in which tamp and UP load.
@@ -84,12 +83,60 @@ def test_import_tamp_does_not_import_unified_planning() -> None:
     assert float(run.stdout) < 0.1  # a few ms normally; generous for a busy machine
 
 
-def read_benchmark(domain: str, problem: str):
+def read_task(domain: Path, problem: Path):
+    """A PDDL task read by unified-planning (after tamp's cleanup of IPC quirks)."""
     from unified_planning.io import PDDLReader
 
-    folder = BENCHMARKS / domain
-    return PDDLReader().parse_problem_string(up_readable_text(parse_file(folder / "domain.pddl")),
-                                             up_readable_text(parse_file(folder / problem)))
+    return PDDLReader().parse_problem_string(up_readable_text(parse_file(domain)),
+                                             up_readable_text(parse_file(problem)))
+
+
+def read_example(domain: str, problem: str):
+    return read_task(*example(domain, problem))
+
+
+def gripper_task(balls: int):
+    """Gripper with many balls, built in unified-planning: blind A* cannot finish it in a second."""
+    from unified_planning.shortcuts import BoolType, Fluent, InstantaneousAction, Object, Problem, UserType
+
+    room, ball, hand = UserType("room"), UserType("ball"), UserType("hand")
+    robby, at, free, carry = (Fluent("robby", BoolType(), r=room), Fluent("at", BoolType(), b=ball, r=room),
+                              Fluent("free", BoolType(), h=hand), Fluent("carry", BoolType(), b=ball, h=hand))
+    move = InstantaneousAction("move", a=room, b=room)
+    move.add_precondition(robby(move.parameter("a")))
+    move.add_effect(robby(move.parameter("a")), False)
+    move.add_effect(robby(move.parameter("b")), True)
+    pick = InstantaneousAction("pick", b=ball, r=room, h=hand)
+    b, r, h = pick.parameters
+    pick.add_precondition(at(b, r))
+    pick.add_precondition(robby(r))
+    pick.add_precondition(free(h))
+    pick.add_effect(carry(b, h), True)
+    pick.add_effect(at(b, r), False)
+    pick.add_effect(free(h), False)
+    drop = InstantaneousAction("drop", b=ball, r=room, h=hand)
+    b, r, h = drop.parameters
+    drop.add_precondition(carry(b, h))
+    drop.add_precondition(robby(r))
+    drop.add_effect(at(b, r), True)
+    drop.add_effect(free(h), True)
+    drop.add_effect(carry(b, h), False)
+    problem = Problem(f"gripper-{balls}")
+    for fluent in (robby, at, free, carry):
+        problem.add_fluent(fluent, default_initial_value=False)
+    for action in (move, pick, drop):
+        problem.add_action(action)
+    rooms = [Object("a", room), Object("b", room)]
+    hands = [Object("left", hand), Object("right", hand)]
+    balls_ = [Object(f"ball{i}", ball) for i in range(balls)]
+    problem.add_objects(rooms + hands + balls_)
+    problem.set_initial_value(robby(rooms[0]), True)
+    for gripper in hands:
+        problem.set_initial_value(free(gripper), True)
+    for item in balls_:
+        problem.set_initial_value(at(item, rooms[0]), True)
+        problem.add_goal(at(item, rooms[1]))
+    return problem
 
 
 def solve_with(problem, params: dict | None = None, timeout: float | None = 60):
@@ -111,12 +158,17 @@ def assert_valid(problem, plan, undefined_costs: bool = False) -> None:
     assert result.status == ValidationResultStatus.VALID, result
 
 
-@pytest.mark.parametrize("domain, problem", [("gripper", "prob01.pddl"), ("logistics00", "probLOGISTICS-4-0.pddl"),
-                                             ("depot", "p01.pddl")])
-def test_engine_solves_a_benchmark_read_by_up(domain: str, problem: str) -> None:
+@pytest.mark.parametrize("domain, problem", [
+    pytest.param(*example("gripper", "p02"), id="examples/gripper/p02"),
+    pytest.param(*example("delivery", "p02"), id="examples/delivery/p02"),
+    pytest.param(*example("blocks", "p03"), id="examples/blocks/p03"),
+    benchmark_param("gripper", "prob01"), benchmark_param("logistics00", "probLOGISTICS-4-0"),
+    benchmark_param("depot", "p01"),
+])
+def test_engine_solves_a_pddl_task_read_by_up(domain: Path, problem: Path) -> None:
     from unified_planning.engines import PlanGenerationResultStatus
 
-    task = read_benchmark(domain, problem)
+    task = read_task(domain, problem)
     result = solve_with(task)
     assert result.status == PlanGenerationResultStatus.SOLVED_SATISFICING
     assert result.engine_name == "tamp"
@@ -127,11 +179,13 @@ def test_engine_solves_a_benchmark_read_by_up(domain: str, problem: str) -> None
 def test_search_and_heuristic_come_from_params() -> None:
     from unified_planning.engines import PlanGenerationResultStatus
 
-    task = read_benchmark("blocks", "probBLOCKS-4-0.pddl")
+    task = read_example("blocks", "p02")
     result = solve_with(task, {"search": "astar", "heuristic": "hmax"})
     assert result.status == PlanGenerationResultStatus.SOLVED_OPTIMALLY
     assert (result.metrics["search"], result.metrics["heuristic"]) == ("astar", "hmax")
-    assert len(result.plan.actions) == 6  # the optimal length of this instance
+    assert len(result.plan.actions) == 10  # the optimal length of this instance (see its first line)
+    greedy = solve_with(task, {"search": "gbfs", "heuristic": "goalcount"})
+    assert (greedy.metrics["search"], greedy.metrics["heuristic"]) == ("gbfs", "goalcount")
     assert_valid(task, result.plan)
 
 
@@ -139,9 +193,9 @@ def test_unknown_params_are_refused() -> None:
     from unified_planning.exceptions import UPUsageError
 
     with pytest.raises(UPUsageError, match="unknown search"):
-        solve_with(read_benchmark("blocks", "probBLOCKS-4-0.pddl"), {"search": "bogus"})
+        solve_with(read_example("blocks", "p01"), {"search": "bogus"})
     with pytest.raises(UPUsageError, match="unknown option"):
-        solve_with(read_benchmark("blocks", "probBLOCKS-4-0.pddl"), {"colour": "red"})
+        solve_with(read_example("blocks", "p01"), {"colour": "red"})
 
 
 def test_unsolvable_problem_is_proven_unsolvable() -> None:
@@ -168,7 +222,7 @@ def test_timeout_is_honoured() -> None:
 
     from unified_planning.engines import PlanGenerationResultStatus
 
-    task = read_benchmark("logistics00", "probLOGISTICS-6-9.pddl")
+    task = gripper_task(balls=14)
     start = time.perf_counter()
     result = solve_with(task, {"search": "astar", "heuristic": "blind"}, timeout=0.3)
     elapsed = time.perf_counter() - start
