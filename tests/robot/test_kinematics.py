@@ -20,15 +20,33 @@ def test_joint_limits_come_from_the_urdf(demo_cell: Workcell) -> None:
     assert all(lo < hi for lo, hi in zip(lower, upper))
 
 
+def _tcp_as_it_stands(world: RobotWorld, hand: str) -> tuple[float, ...]:
+    """The TCP position from PyBullet's current joint values (nothing is set first)."""
+    arm = world.arms[hand]
+    state = pybullet.getLinkState(arm.body, arm.tcp_link, computeForwardKinematics=True,
+                                  physicsClientId=world.client)
+    return tuple(state[4])
+
+
 def test_each_world_has_its_own_client(demo_cell: Workcell) -> None:
+    ours = demo_cell.world
+    ours.set_arm("left", ours.home("left"))
+    before = _tcp_as_it_stands(ours, "left")
+    bodies = pybullet.getNumBodies(physicsClientId=ours.client)
     with RobotWorld(demo_cell.scene) as other:
-        assert other.client != demo_cell.world.client
+        assert other.client != ours.client
+        client = other.client
+        # The other world's bodies went into its own client, not ours.
+        assert pybullet.getNumBodies(physicsClientId=ours.client) == bodies
+        other_before = _tcp_as_it_stands(other, "left")
         other.set_arm("left", (0.5,) * 7)
-        # Moving the other world's arm does not move ours.
-        assert demo_cell.world.tcp_pose("left", demo_cell.world.home("left")) == demo_cell.world.tcp_pose(
-            "left", demo_cell.world.home("left")
-        )
-    assert not pybullet.isConnected(physicsClientId=other.client) or other.client == -1
+        # The other world's arm moved ...
+        assert math.dist(_tcp_as_it_stands(other, "left"), other_before) > 0.05
+        # ... and ours did not.
+        assert _tcp_as_it_stands(ours, "left") == before
+    assert other.client == -1
+    assert not pybullet.isConnected(physicsClientId=client)
+    assert pybullet.isConnected(physicsClientId=ours.client)
 
 
 def test_home_tcp_points_down_in_front_of_the_arm(demo_cell: Workcell) -> None:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -54,10 +55,72 @@ def test_rrt_connect_finds_a_collision_free_path(box_cell: Workcell) -> None:
     assert path_is_collision_free(finer, waypoints)
 
 
-def test_node_limit_is_exact(box_cell: Workcell) -> None:
-    segments, start, goal = either_side_of_the_box(box_cell)
-    outcome = run_rrt_connect(box_cell.world, segments, start, goal, MotionSettings(max_nodes=6))
-    assert outcome.tree_nodes <= 6
+class _Wall:
+    """A small 7-D test problem for OMPL: the slab -0.1 <= q0 <= 0.1 is blocked except
+    where |q1| > `hole`; straight segments are checked at 50 points."""
+
+    def __init__(self, hole: float) -> None:
+        self.hole = hole
+
+    def state_free(self, q: Configuration) -> bool:
+        return not (-0.1 <= q[0] <= 0.1 and abs(q[1]) <= self.hole)
+
+    def segment_free(self, a: Configuration, b: Configuration) -> bool:
+        return all(self.state_free(tuple(x + k / 50 * (y - x) for x, y in zip(a, b))) for k in range(51))
+
+
+def _grow_limited_rrt_connect(max_nodes: int, hole: float) -> tuple[int, int, bool]:
+    """RRT-Connect across the wall, limited as run_rrt_connect limits it (its motion validator
+    refuses motions once the trees are full; the termination condition reads the same count).
+    Returns the trees' vertex count as OMPL's PlannerData reports it, the limiter's own
+    count + 2 (start and goal) and whether a path was found."""
+    import ompl.base as ob
+    import ompl.geometric as og
+
+    from attachments.robot.motion import _CountingMotionValidator, seed_ompl
+
+    seed_ompl(int(os.environ.get("ROBOT_TEST_SEED", "1")))  # the session's seed (OMPL takes one per process)
+    space = ob.RealVectorStateSpace(7)
+    bounds = ob.RealVectorBounds(7)
+    bounds.setLow(-1.0)
+    bounds.setHigh(1.0)
+    space.setBounds(bounds)
+    si = ob.SpaceInformation(space)
+    wall = _Wall(hole)
+    si.setStateValidityChecker(lambda s: wall.state_free(tuple(s[i] for i in range(7))))
+    validator = _CountingMotionValidator(si, wall, max_nodes - 2)
+    si.setMotionValidator(validator)
+    si.setup()
+    start, goal = si.allocState(), si.allocState()
+    for i in range(7):
+        start[i] = goal[i] = 0.0
+    start[0], goal[0] = -0.9, 0.9
+    problem = ob.ProblemDefinition(si)
+    problem.setStartAndGoalStates(start, goal)
+    planner = og.RRTConnect(si)
+    planner.setRange(0.3)
+    planner.setProblemDefinition(problem)
+    planner.setup()
+    planner.solve(ob.PlannerTerminationCondition(
+        lambda: validator.valid_motions >= validator.max_valid_motions or validator.checked_motions >= 5000))
+    data = ob.PlannerData(si)
+    planner.getPlannerData(data)
+    return data.numVertices(), validator.valid_motions + 2, problem.hasExactSolution()
+
+
+@pytest.mark.parametrize("max_nodes", [6, 40, 200])
+def test_node_limit_is_exact(max_nodes: int) -> None:
+    """OMPL's own count of the trees' vertices, not the limiter's: with a hole too narrow to
+    find in time the trees grow exactly to the limit, and no further."""
+    vertices, counted, solved = _grow_limited_rrt_connect(max_nodes, hole=0.8)
+    assert vertices == max_nodes and not solved
+    assert counted == vertices  # the limiter's premise: one vertex per valid motion
+
+
+def test_node_limit_leaves_an_easy_query_alone() -> None:
+    vertices, counted, solved = _grow_limited_rrt_connect(500, hole=0.2)
+    assert solved and 2 < vertices < 500
+    assert counted == vertices
 
 
 def test_direct_segment_needs_no_tree(demo_cell: Workcell) -> None:

@@ -168,33 +168,55 @@ def test_demo2_handover_plan(demo_cell: Workcell) -> None:
 
 
 @pytest.mark.slow
-def test_median_times_of_successful_picks_and_places(demo_cell: Workcell) -> None:
-    """Prints the figures quoted in the docs (not an assertion on speed)."""
+def test_median_times_of_successful_picks_and_places(demo_cell: Workcell, capsys: pytest.CaptureFixture[str]) -> None:
+    """Prints the figures quoted in the docs (not an assertion on speed), and checks that
+    they are what they claim: every call counted once, successes and failures adding up,
+    medians over the successful calls, every hand able to pick every cup."""
     cell = demo_cell
     start = cell.initial_state()
     pick_times, place_times = [], []
     pick_stats, place_stats = PrimitiveStats(), PrimitiveStats()
+    picked_by: dict[tuple[str, str], int] = {}
+    pick_calls = place_calls = 0
     for hand in ("left", "right"):
         for obj in ("cup1", "cup2"):
             for i in range(1, 17):
                 began = time.process_time()
                 pick = plan_pick(cell, start, hand, "top", obj, (van_der_corput(i),), pick_stats)
+                pick_calls += 1
                 if pick is None:
                     continue
                 pick_times.append(time.process_time() - began)
+                picked_by[(hand, obj)] = picked_by.get((hand, obj), 0) + 1
                 picked = apply_pick(start, pick)
+                assert picked.held_object(hand) == obj
                 for region in ("red-left", "green-right", "grey-front"):
                     for j in range(1, 4):
                         began = time.process_time()
-                        if plan_place(cell, picked, hand, region, obj, halton(j + 4 * i), place_stats):
+                        place = plan_place(cell, picked, hand, region, obj, halton(j + 4 * i), place_stats)
+                        place_calls += 1
+                        if place is not None:
                             place_times.append(time.process_time() - began)
+                            assert cell.scene.region(region).contains_disc(place.pose.x, place.pose.y, 0.035)
     print(
         f"\nplan_pick: {pick_stats.successes}/{pick_stats.calls} succeeded, median CPU "
         f"{statistics.median(pick_times) * 1000:.1f} ms; failures {dict(pick_stats.failures)}"
         f"\nplan_place: {place_stats.successes}/{place_stats.calls} succeeded, median CPU "
         f"{statistics.median(place_times) * 1000:.1f} ms; failures {dict(place_stats.failures)}"
     )
-    assert pick_times and place_times
+    printed = capsys.readouterr().out
+    for stats, calls, times in ((pick_stats, pick_calls, pick_times), (place_stats, place_calls, place_times)):
+        assert stats.calls == calls  # every call counted once
+        assert stats.successes == len(times)  # a success is a witness returned
+        assert sum(stats.failures.values()) == stats.failed  # every failure has a reason
+        assert all(t > 0.0 for t in times)
+    assert pick_calls == 64 and place_calls == 9 * len(pick_times)
+    assert set(picked_by) == {(h, o) for h in ("left", "right") for o in ("cup1", "cup2")}, picked_by
+    assert place_times, "no place succeeded"
+    assert f"plan_pick: {len(pick_times)}/64 succeeded, median CPU {statistics.median(pick_times) * 1000:.1f} ms" \
+        in printed
+    assert f"plan_place: {len(place_times)}/{place_calls} succeeded" in printed
+    print(printed, end="")  # captured again: shown with -s, as before
 
 
 def test_place_heading_from_the_third_sample_coordinate(demo_cell: Workcell) -> None:

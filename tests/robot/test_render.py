@@ -8,12 +8,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from PIL import Image  # a dependency (pyproject.toml): a broken install fails here, it is not skipped
 
 from attachments.robot.outputs import plan_outputs
 from attachments.robot.workcell import Workcell
 from test_program import build_demo_plan  # the same demo plan (tests/robot is on sys.path)
-
-Image = pytest.importorskip("PIL.Image")
 
 
 @pytest.fixture(scope="module")
