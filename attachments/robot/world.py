@@ -15,9 +15,10 @@ from dataclasses import dataclass, replace
 from typing import Callable
 
 import numpy as np
-import pybullet
 
+from attachments.robot import quiet
 from attachments.robot.pose import Pose, UprightPose, quaternion_angle
+from attachments.robot.quiet import pybullet  # imported with its C-level build-time line silenced
 from attachments.robot.scene import ARM_DOF, ArmSpec, BoxSpec, ObjectSpec, Scene
 
 Configuration = tuple[float, ...]
@@ -135,8 +136,9 @@ class RobotWorld:
 
     def _load_arm(self, spec: ArmSpec) -> ArmModel:
         c = self.client
-        body = pybullet.loadURDF(
-            str(self.scene.robot.urdf_path),
+        body = quiet.load_urdf(  # silent; a failure is a SceneError naming the scene and the URDF
+            self.scene.path,
+            self.scene.robot.urdf_path,
             basePosition=spec.base.position,
             baseOrientation=spec.base.orientation,
             useFixedBase=True,
