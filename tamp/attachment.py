@@ -35,10 +35,9 @@ the more an attachment says about its geometry; all of it is optional:
   is computed from (beside the action's own sample), or to ``None`` when the new value may
   depend on anything in the state.  Without a declaration the planner compares
   ``entities()`` before and after; without either, an effect may change everything;
-* a checker may return ``Deferred(witness, complete)``: a witness whose costly part (a
-  motion plan) is computed by ``complete()`` only once every cheaper test along the action
-  sequence has passed.  ``complete()`` returns the full witness or a failure, and must not
-  change what the effect applier reads from the witness.
+* a checker may return ``Deferred(witness, finish)`` after its cheap tests: the costly part
+  (IK, motion plans) is run by ``finish(state)`` only once the cheap tests along the whole
+  action sequence have passed (see ``Deferred``).
 """
 
 from __future__ import annotations
@@ -98,32 +97,23 @@ UNKNOWN_FAILURE = Failure("unknown")
 
 
 class Deferred:
-    """A witness whose costly part is computed later, once, by ``complete()``.
+    """A witness whose costly part is computed later by ``finish(state)``.
 
-    ``witness`` is what the effect applier gets meanwhile; ``complete()`` returns the full
-    witness, or a ``Failure`` (or None) when the costly part fails.
+    A checker returns it after its cheap tests passed (regions, overlaps, reach): ``witness``
+    is what the effect applier gets meanwhile, and ``finish(state)`` runs the costly tests (IK,
+    motion plans) and returns the full witness, or a ``Failure`` (or None).  ``state`` is the
+    state in which the action really happens.  It agrees with the state the checker saw on
+    everything the cheap tests read, but entities that earlier deferred actions had not yet
+    settled (an arm's configuration, say) may have their real values only now; so the cheap
+    tests must not read what a partial witness leaves unsettled, and the effect applier must
+    accept both the partial and the full witness.
     """
 
-    __slots__ = ("witness", "_complete", "_result")
+    __slots__ = ("witness", "finish")
 
-    def __init__(self, witness: Any, complete: Callable[[], Any]) -> None:
+    def __init__(self, witness: Any, finish: Callable[[Any], Any]) -> None:
         self.witness = witness
-        self._complete = complete
-        self._result: Any = _PENDING
-
-    @property
-    def done(self) -> bool:
-        return self._result is not _PENDING
-
-    def result(self) -> Any:
-        """The completed witness or failure (computed on the first call only)."""
-        if self._result is _PENDING:
-            self._result = self._complete()
-            self._complete = None  # type: ignore[assignment]  # let the closure's state go
-        return self._result
-
-
-_PENDING = object()
+        self.finish = finish
 
 
 @dataclass(frozen=True)

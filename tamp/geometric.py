@@ -67,6 +67,7 @@ class TraceEvent:
     success: bool
     backtracking: bool
     source: str = "call"  # "call", "cache" (memoised), "nogood" (stored explanation), "deferred"
+    reason: str = ""  # why it failed, when the checker said
 
 
 @dataclass(frozen=True)
@@ -229,20 +230,18 @@ class GeometricCalls:
             called = called or how == "call"
             if how != "call":
                 source = how
-            if isinstance(answer, Deferred) and answer.done:  # completed before (memoised)
-                answer = normal_answer(answer.result())
             if isinstance(answer, Deferred):
                 if complete:
-                    answer = self._complete(answer, call)
-                    if isinstance(answer, Failure):
-                        self._count(False, backtracking, step, spec.label, index, "call" if called else source,
-                                    real=True)
-                        return answer
+                    answer, how = self._finish(call, answer, geometry, part, spec.label)
+                    called = called or how == "call"
+                    if how != "call":
+                        source = how
                 else:
                     pending.append((position, answer))
                     answer = answer.witness
             if isinstance(answer, Failure):
-                self._count(False, backtracking, step, spec.label, index, "call" if called else source, real=called)
+                self._count(False, backtracking, step, spec.label, index, "call" if called else source, real=called,
+                            reason=answer.reason)
                 return answer
             witnesses.append(answer)
         self._count(True, backtracking, step, spec.label, index, "call" if called else source, real=called)
@@ -260,7 +259,7 @@ class GeometricCalls:
             for index in range(call.resolution):
                 answer, _ = self._check(call, geometry, index, spec.label)
                 if isinstance(answer, Deferred):
-                    answer = self._complete(answer, call)
+                    answer, _ = self._finish(call, answer, geometry, index, spec.label)
                 if not isinstance(answer, Failure):
                     break
                 culprits = None if culprits is None or answer.culprits is None else culprits | answer.culprits
@@ -268,16 +267,18 @@ class GeometricCalls:
                 return Failure("goal", culprits)
         return Success(None)
 
-    def complete(self, spec: StepGeometry, success: Success, step: int, index: int,
+    def complete(self, spec: StepGeometry, success: Success, geometry: Any, step: int, index: int,
                  backtracking: bool) -> Outcome:
-        """Compute a success's pending parts: the full witness, or the failure of one of them."""
+        """Finish a success's pending parts in ``geometry``: the full witness, or the first failure."""
         if not success.pending:
             return success
         witnesses = list(success.witness) if len(spec.checkers) > 1 else [success.witness]
+        parts = spec.split(index)
         for position, deferred in success.pending:
-            answer = self._complete(deferred, spec.checkers[position])
+            answer, how = self._finish(spec.checkers[position], deferred, geometry, parts[position], spec.label)
             if isinstance(answer, Failure):
-                self._count(False, backtracking, step, spec.label, index, "deferred", real=True)
+                self._count(False, backtracking, step, spec.label, index, "deferred" if how == "call" else how,
+                            real=how == "call", reason=answer.reason)
                 return answer
             witnesses[position] = answer
         return Success(witnesses[0] if len(witnesses) == 1 else tuple(witnesses))
@@ -321,26 +322,42 @@ class GeometricCalls:
             self.statistics.attachment_time += time.perf_counter() - start
         return normal_answer(answer)
 
-    def _complete(self, deferred: Deferred, call: CheckerCall) -> Any:
-        if deferred.done:
-            return deferred.result()
+    def _finish(self, call: CheckerCall, deferred: Deferred, geometry: Any, index: int,
+                label: str) -> tuple[Any, str]:
+        """The costly part of a deferred witness, run in ``geometry`` (memoised like a check)."""
+        memo = self.memo
+        if memo is not None:
+            key = ("finish", call.attachment.name, call.arguments, index, geometry)
+            found = memo.answer(key)
+            if found is not _MISSING:
+                self.statistics.cache_hits += 1
+                return found, "cache"
+            explained = memo.nogood(key[:4], geometry)
+            if explained is not None:
+                self.statistics.nogood_hits += 1
+                return explained, "nogood"
         if self.deadline is not None:
             self.deadline.check()
         start = time.perf_counter()
         try:
-            answer = normal_answer(deferred.result())
+            answer = normal_answer(deferred.finish(geometry))
         except Exception as error:
-            raise AttachmentFailure(f"completing the witness of {call.attachment.name}"
-                                    f"{_call_text(call.arguments)} raised {type(error).__name__}: {error}") from error
+            raise AttachmentFailure(f"finishing the witness of {call.attachment.name}{_call_text(call.arguments)} "
+                                    f"raised {type(error).__name__}: {error} (checking {label}, cursor index "
+                                    f"{index})") from error
         finally:
             self.statistics.attachment_time += time.perf_counter() - start
+        if isinstance(answer, Deferred):
+            raise AttachmentFailure(f"finishing the witness of {call.attachment.name}{_call_text(call.arguments)} "
+                                    f"returned another Deferred")
         self.statistics.deferred_completed += 1
         if isinstance(answer, Failure):
             self.statistics.deferred_failed += 1
-        elif isinstance(answer, Deferred):
-            raise AttachmentFailure(f"completing the witness of {call.attachment.name}"
-                                    f"{_call_text(call.arguments)} returned another Deferred")
-        return answer
+        if memo is not None:
+            memo.remember(key, answer)
+            if isinstance(answer, Failure):
+                memo.learn(key[:4], geometry, answer)
+        return answer, "call"
 
     # --- effects ------------------------------------------------------------------------------
     def apply(self, spec: StepGeometry, geometry: Any, witness: Any) -> Any:
@@ -362,7 +379,7 @@ class GeometricCalls:
 
     # --- counting -----------------------------------------------------------------------------
     def _count(self, success: bool, backtracking: bool, step: int, label: str, index: int, source: str,
-               real: bool) -> None:
+               real: bool, reason: str = "") -> None:
         if real:
             stats = self.statistics
             if success:
@@ -372,7 +389,7 @@ class GeometricCalls:
                 stats.failed_configurations += 1
                 stats.backtrack_failures += backtracking
         if self.trace is not None:
-            self.trace.append(TraceEvent(step, label, index, success, backtracking, source))
+            self.trace.append(TraceEvent(step, label, index, success, backtracking, source, reason))
 
 
 def normal_answer(answer: Any) -> Any:

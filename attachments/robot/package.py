@@ -35,7 +35,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from attachments.robot.robot_state import RobotState
-from tamp.attachment import AttachmentPackage, ProblemContext, SolvedPlan
+from tamp.attachment import AttachmentPackage, Deferred, Failure, ProblemContext, SolvedPlan
 from tamp.sampling import Cursor
 from tamp.sexpr import InputError
 
@@ -186,21 +186,31 @@ def _check_initially_in(where: str, context: ProblemContext, scene: "Scene", obj
                          f"[objects.{obj}] stands at ({pose.x}, {pose.y}), outside [regions.{region}]")
 
 
+def _in_robot_states(answer):
+    """The primitives' deferred parts take a GeometricState; the planner hands a RobotState."""
+    if isinstance(answer, Deferred):
+        finish = answer.finish
+        return Deferred(answer.witness, lambda state: finish(state.geometry))
+    return answer
+
+
 # --- pick -----------------------------------------------------------------------------------
 
 @robot.checker("can-move-pick", arity=3, dimensions=1, resolution=PICK_RESOLUTION)
-def can_move_pick(state: RobotState, args: tuple[str, ...], cursor: Cursor) -> "PickWitness | None":
+def can_move_pick(state: RobotState, args: tuple[str, ...], cursor: Cursor) -> "PickWitness | Failure | Deferred":
     """A grasp of o by hand h at the sampled yaw, reachable by a collision-free arm path."""
-    from attachments.robot.primitives import plan_pick
+    from attachments.robot.primitives import check_pick
 
     hand, grasp, obj = args
     scene = state.cell.scene
     if grasp not in {g.name for g in scene.grasps_for(scene.object(obj).kind)}:
-        return None  # this grasp is not one of the object's kind: never true
-    return plan_pick(state.cell, state.geometry, hand, grasp, obj, cursor.sample(), tally(state))
+        return Failure("wrong-grasp", frozenset())  # not one of the object's kind: never true
+    return _in_robot_states(check_pick(state.cell, state.geometry, hand, grasp, obj, cursor.sample(), tally(state)))
 
 
-@robot.effect("is-picked", arity=3)
+# The hand's configuration after a pick comes from IK seeded where the hand was (it may depend on
+# anything); the object's grasp from the sample and where the object rested.
+@robot.effect("is-picked", arity=3, changes={0: None, 2: (2,)})
 def is_picked(state: RobotState, args: tuple[str, ...], witness: "PickWitness") -> RobotState:
     """The arm is at the grasp configuration and the object follows the hand."""
     from attachments.robot.primitives import apply_pick
@@ -211,19 +221,22 @@ def is_picked(state: RobotState, args: tuple[str, ...], witness: "PickWitness") 
 # --- place ----------------------------------------------------------------------------------
 
 @robot.checker("can-move-place", arity=3, dimensions=2, resolution=PLACE_RESOLUTION)
-def can_move_place(state: RobotState, args: tuple[str, ...], cursor: Cursor) -> "PlaceWitness | None":
+def can_move_place(state: RobotState, args: tuple[str, ...], cursor: Cursor) -> "PlaceWitness | Failure | Deferred":
     """A free spot for o at the sampled (x, y) of region r that hand h can carry it to.
 
     The object keeps the heading it was picked at; the grasp yaw of the pick decides how
     the fingers stand around it, so backtracking into the pick matters on a crowded tray.
     """
-    from attachments.robot.primitives import plan_place
+    from attachments.robot.primitives import check_place
 
     hand, region, obj = args
-    return plan_place(state.cell, state.geometry, hand, region, obj, cursor.sample(), tally(state))
+    return _in_robot_states(check_place(state.cell, state.geometry, hand, region, obj, cursor.sample(),
+                                        tally(state)))
 
 
-@robot.effect("is-placed", arity=3)
+# The object's new pose is the sample's spot in the region (its heading is the scene's): it depends on
+# the sample alone.  The hand's configuration after the retreat may depend on anything.
+@robot.effect("is-placed", arity=3, changes={0: None, 2: ()})
 def is_placed(state: RobotState, args: tuple[str, ...], witness: "PlaceWitness") -> RobotState:
     """The object rests at the chosen pose; the empty hand waits just above it."""
     from attachments.robot.primitives import apply_place
@@ -234,15 +247,16 @@ def is_placed(state: RobotState, args: tuple[str, ...], witness: "PlaceWitness")
 # --- move the hand away ---------------------------------------------------------------------
 
 @robot.checker("can-move-away", arity=2, dimensions=1, resolution=1)
-def can_move_away(state: RobotState, args: tuple[str, ...], cursor: Cursor) -> "MoveAwayWitness | None":
+def can_move_away(state: RobotState, args: tuple[str, ...], cursor: Cursor) -> "MoveAwayWitness | Failure | Deferred":
     """A collision-free path of the empty hand h from above o back to its home configuration."""
-    from attachments.robot.primitives import plan_move_hand_away
+    from attachments.robot.primitives import check_move_hand_away
 
     hand, obj = args
-    return plan_move_hand_away(state.cell, state.geometry, hand, obj, tally(state))
+    return _in_robot_states(check_move_hand_away(state.cell, state.geometry, hand, obj, tally(state)))
 
 
-@robot.effect("is-moved-away", arity=2)
+# The hand ends at its home configuration, whatever happened before.
+@robot.effect("is-moved-away", arity=2, changes={0: ()})
 def is_moved_away(state: RobotState, args: tuple[str, ...], witness: "MoveAwayWitness") -> RobotState:
     """The hand is back at home, clear of o, so that the other hand can take it."""
     from attachments.robot.primitives import apply_move_hand_away

@@ -2,8 +2,22 @@
 
 `plan_*` evaluates a precondition (can-move-pick, can-move-place,
 move-hand-away) in a geometric state for a sample u in [0, 1]^n and returns
-a witness, or None when this sample does not work; `apply_*` is the matching
+a witness, or a `Failure` saying why this sample does not work and which
+entities (hands, movable objects) are to blame; `apply_*` is the matching
 effect (is-picked, is-placed, ...) and returns the successor state.
+
+The last step of each, the RRT-Connect transit, is returned as a
+`Deferred` part of the witness: the planner computes it at once in its
+chronological mode, and only after every cheaper test along the action
+sequence has passed in its informed mode. The effects never read it.
+
+Culprits: a failure names the entities whose values decide it, so that any
+state agreeing on them fails this sample too. Region and size tests blame
+nothing; an overlap blames the object overlapped; reach blames the object
+(its pose, or for a place its grasp); IK and straight lines blame the hand
+(its configuration seeds IK and starts the line), the object, and every
+entity the rejected configurations touched; a failed RRT-Connect blames
+everything (its answer depends on the whole scene).
 
 Each plan function runs its steps cheapest first, so that most failing
 samples are rejected before any path planning: region and overlap tests,
@@ -28,9 +42,11 @@ from attachments.robot.motion import ArmPath, SegmentChecker, interpolate_cartes
 from attachments.robot.placement import overlapping_object, pose_in_region
 from attachments.robot.pose import Pose, UprightPose
 from attachments.robot.state import Configuration, GeometricState, HeldPlacement
-from attachments.robot.witnesses import MoveAwayWitness, PickWitness, PlaceWitness, PrimitiveStats, QueryCounters
+from attachments.robot.witnesses import (MoveAwayWitness, PickGrip, PickWitness, PlaceSpot, PlaceWitness,
+                                         PrimitiveStats, QueryCounters)
 from attachments.robot.workcell import Workcell
 from attachments.robot.world import IkCounter
+from tamp.attachment import Deferred, Failure
 
 W = TypeVar("W")
 
@@ -81,22 +97,108 @@ class _Tally:
         )
 
 
-def _evaluate(stats: PrimitiveStats | None, plan: Callable[[_Tally], W | str]) -> W | None:
-    """Run one predicate; a str result is the reason it failed."""
+class _Later:
+    """What a plan function returns when its cheap tests passed: the partial
+    witness, and the function that runs the costly tests in a given state."""
+
+    def __init__(self, witness: object, finish: Callable[[GeometricState, _Tally], object]) -> None:
+        self.witness = witness
+        self.finish = finish
+
+
+def _evaluate(stats: PrimitiveStats | None, plan: Callable[[_Tally], W | Failure | _Later]) -> W | Failure | Deferred:
+    """Run one predicate's cheap tests; a `_Later` answer becomes a `Deferred`
+    whose `finish(state)` runs the costly ones."""
     tally = _Tally()
     outcome = plan(tally)
-    if stats is not None:
-        counters = tally.freeze()
-        stats.calls += 1
-        stats.seconds += counters.seconds
-        stats.ik_queries += counters.ik_queries
-        stats.rrt_nodes += counters.rrt_nodes
-        stats.collision_checks += counters.collision_checks
-        if isinstance(outcome, str):
-            stats.failures[outcome] += 1
-        else:
-            stats.successes += 1
-    return None if isinstance(outcome, str) else outcome
+    if isinstance(outcome, _Later):
+        later = outcome
+        _record(stats, tally, later.witness, counted_call=True)
+
+        def finish(state: GeometricState) -> W | Failure:
+            costly = _Tally()
+            finished = later.finish(state, costly)
+            _record(stats, costly, finished, counted_call=False)
+            return finished
+
+        return Deferred(later.witness, finish)
+    _record(stats, tally, outcome, counted_call=True)
+    return outcome
+
+
+def eager(outcome: object, state: GeometricState) -> object | None:
+    """A checker's answer with its costly tests run at once in `state`: the
+    witness, or None on failure."""
+    if isinstance(outcome, Deferred):
+        outcome = outcome.finish(state)
+    return None if isinstance(outcome, Failure) else outcome
+
+
+def _record(stats: PrimitiveStats | None, tally: _Tally, outcome: object, counted_call: bool) -> None:
+    if stats is None:
+        return
+    counters = tally.freeze()
+    stats.calls += counted_call
+    stats.seconds += counters.seconds
+    stats.ik_queries += counters.ik_queries
+    stats.rrt_nodes += counters.rrt_nodes
+    stats.collision_checks += counters.collision_checks
+    if isinstance(outcome, Failure):
+        stats.failures[outcome.reason] += 1
+        if not counted_call:
+            stats.successes -= 1  # the deferred part failed: the call did not succeed after all
+    elif counted_call:
+        stats.successes += 1
+
+
+def entities_hit(cell: Workcell, segments: SegmentChecker, q: Configuration | None) -> frozenset[str] | None:
+    """The hands and movable objects in collision at q (for the moving hand
+    of `segments`); None when q is unknown."""
+    if q is None:
+        return None
+    context = segments.context
+    hands = set(cell.world.hands)
+    objects = {obj.name for obj in cell.scene.objects}
+    found = {context.hand}
+    for a, b in context.colliding_pairs(q):
+        for name in (a, b):
+            head = name.split("/", 1)[0]
+            if head in hands:
+                found.add(head)
+            elif name in objects:
+                found.add(name)
+    return frozenset(found)
+
+
+def _blame(cell: Workcell, segments: SegmentChecker, reason: str, involved: set[str],
+           rejected: list[Configuration] | None = None) -> Failure:
+    """A failure of a kinematic or collision test: the entities involved plus
+    whatever the configurations that were rejected touched."""
+    culprits: set[str] = set(involved)
+    if rejected is None:
+        if not hasattr(segments, "last_collision"):
+            return Failure(reason, None)  # cannot tell what blocked it
+        rejected = [segments.last_collision] if segments.last_collision is not None else []
+    for q in rejected:
+        hit = entities_hit(cell, segments, q)
+        if hit is None:
+            return Failure(reason, None)
+        culprits |= hit
+    return Failure(reason, frozenset(culprits))
+
+
+class _Rejections:
+    """An IK `accept` test that remembers the configurations it rejected."""
+
+    def __init__(self, segments: SegmentChecker) -> None:
+        self.segments = segments
+        self.rejected: list[Configuration] = []
+
+    def __call__(self, q: Configuration) -> bool:
+        if self.segments.state_free(q):
+            return True
+        self.rejected.append(tuple(q))
+        return False
 
 
 def _line_steps(cell: Workcell, a: Pose, b: Pose) -> int:
@@ -104,6 +206,20 @@ def _line_steps(cell: Workcell, a: Pose, b: Pose) -> int:
 
 
 # -- pick -----------------------------------------------------------------------
+
+
+def check_pick(
+    cell: Workcell,
+    state: GeometricState,
+    hand: str,
+    grasp: str,
+    obj: str,
+    u: tuple[float, ...],
+    stats: PrimitiveStats | None = None,
+) -> Failure | Deferred:
+    """can-move-pick(hand, grasp, obj) for the grasp yaw u[0] * 2*pi: the
+    cheap tests now, IK, lines and the transit path in `finish(state)`."""
+    return _evaluate(stats, lambda tally: _plan_pick(cell, state, hand, grasp, obj, u, tally))
 
 
 def plan_pick(
@@ -115,74 +231,109 @@ def plan_pick(
     u: tuple[float, ...],
     stats: PrimitiveStats | None = None,
 ) -> PickWitness | None:
-    """can-move-pick(hand, grasp, obj) for the grasp yaw u[0] * 2*pi."""
-    return _evaluate(stats, lambda tally: _plan_pick(cell, state, hand, grasp, obj, u, tally))
+    """`check_pick` with its costly tests run at once: the witness, or None."""
+    return eager(check_pick(cell, state, hand, grasp, obj, u, stats), state)
 
 
 def _plan_pick(
     cell: Workcell, state: GeometricState, hand: str, grasp: str, obj: str, u: tuple[float, ...], tally: _Tally
-) -> PickWitness | str:
-    world, settings = cell.world, cell.settings
-    if state.held_object(hand) is not None:
-        return "hand-not-empty"
+) -> Failure | _Later:
+    world = cell.world
+    holding = state.held_object(hand)
+    if holding is not None:
+        return Failure("hand-not-empty", frozenset({holding}))
     resting = state.placement(obj)
     if not isinstance(resting, UprightPose):
-        return "object-held"
+        return Failure("object-held", frozenset({obj}))
     grasp_spec = cell.scene.grasp(cell.scene.object(obj).kind, grasp)
     yaw = yaw_from_unit(u[0]) if u else 0.0
     tcp_obj = tcp_in_object(grasp_spec, yaw)
     grasp_pose = resting.to_pose() * tcp_obj
     above = approach_pose(grasp_pose, grasp_spec.approach_distance)
     if not (world.may_reach(hand, grasp_pose) and world.may_reach(hand, above)):
-        return "out-of-reach"
+        return Failure("out-of-reach", frozenset({obj}))
+    grip = PickGrip(hand, obj, grasp, yaw, tcp_obj, finger_opening_for(grasp_spec), resting)
 
+    def finish(real: GeometricState, costly: _Tally) -> PickWitness | Failure:
+        return _finish_pick(cell, real, grip, grasp_pose, above, u, costly)
+
+    return _Later(grip, finish)
+
+
+def _finish_pick(
+    cell: Workcell, state: GeometricState, grip: PickGrip, grasp_pose: Pose, above: Pose, u: tuple[float, ...],
+    tally: _Tally,
+) -> PickWitness | Failure:
+    world, settings, hand, obj = cell.world, cell.settings, grip.hand, grip.obj
+    involved = {hand, obj}
     segments = tally.segments(cell, state, hand)
-    rng = query_rng(cell.seed, ("pick", hand, grasp, obj, tuple(u)))
+    rng = query_rng(cell.seed, ("pick", hand, grip.grasp, obj, tuple(u)))
     q_now = state.arm(hand)
     restarts = settings.ik_restarts
-    q_grasp = world.solve_ik(hand, grasp_pose, q_now, restarts, rng, accept=segments.state_free, counter=tally.ik)
+    accept = _Rejections(segments)
+    q_grasp = world.solve_ik(hand, grasp_pose, q_now, restarts, rng, accept=accept, counter=tally.ik)
     if q_grasp is None:
-        return "grasp-ik"
-    q_above = world.solve_ik(hand, above, q_grasp, restarts, rng, accept=segments.state_free, counter=tally.ik)
+        return _blame(cell, segments, "grasp-ik", involved, accept.rejected)
+    q_above = world.solve_ik(hand, above, q_grasp, restarts, rng, accept=accept, counter=tally.ik)
     if q_above is None:
-        return "approach-ik"
+        return _blame(cell, segments, "approach-ik", involved, accept.rejected)
     approach_line = interpolate_cartesian(
         world, hand, q_above, grasp_pose, _line_steps(cell, above, grasp_pose), segments, tally.ik
     )
     if approach_line is None:
-        return "approach-line"
+        return _blame(cell, segments, "approach-line", involved)
     # Closing the fingers makes the object part of the hand; the closed hand
     # with the object must not touch anything else.
-    held = HeldPlacement(hand, grasp, tcp_obj, finger_opening_for(grasp_spec), resting.yaw)
+    held = HeldPlacement(hand, grip.grasp, grip.tcp_in_object, grip.finger_opening, grip.object_pose.yaw)
     grasped = state.with_arm(hand, approach_line[-1]).with_object(obj, held)
-    if not tally.segments(cell, grasped, hand).state_free(approach_line[-1]):
-        return "grasp-closing"
+    closed = tally.segments(cell, grasped, hand)
+    if not closed.state_free(approach_line[-1]):
+        return _blame(cell, closed, "grasp-closing", involved, [approach_line[-1]])
     transit = tally.path(cell, segments, q_now, q_above)
     if transit is None:
-        return "transit"
+        return Failure("transit", None)
     return PickWitness(
         hand=hand,
         obj=obj,
-        grasp=grasp,
-        grasp_yaw=yaw,
-        tcp_in_object=tcp_obj,
-        finger_opening=held.finger_opening,
-        object_pose=resting,
+        grasp=grip.grasp,
+        grasp_yaw=grip.grasp_yaw,
+        tcp_in_object=grip.tcp_in_object,
+        finger_opening=grip.finger_opening,
+        object_pose=grip.object_pose,
         transit_path=transit.waypoints,
         approach_path=approach_line,
         counters=tally.freeze(),
     )
 
 
-def apply_pick(state: GeometricState, witness: PickWitness) -> GeometricState:
-    """is-picked: the arm is at the grasp configuration, the object in hand."""
+def apply_pick(state: GeometricState, witness: PickWitness | PickGrip) -> GeometricState:
+    """is-picked: the object in hand; with the full witness also the arm at the
+    grasp configuration (a partial one leaves the arm unsettled)."""
     held = HeldPlacement(
         witness.hand, witness.grasp, witness.tcp_in_object, witness.finger_opening, witness.object_pose.yaw
     )
-    return state.with_arm(witness.hand, witness.grasp_configuration).with_object(witness.obj, held)
+    state = state.with_object(witness.obj, held)
+    if isinstance(witness, PickWitness):
+        state = state.with_arm(witness.hand, witness.grasp_configuration)
+    return state
 
 
 # -- place ----------------------------------------------------------------------
+
+
+def check_place(
+    cell: Workcell,
+    state: GeometricState,
+    hand: str,
+    region: str,
+    obj: str,
+    u: tuple[float, ...],
+    stats: PrimitiveStats | None = None,
+) -> Failure | Deferred:
+    """can-move-place(hand, region, obj) at the spot u[0], u[1] of the region
+    (and heading u[2] * 2*pi if given; else the object's heading in the scene):
+    region, overlap and reach now, IK, lines and the transit in `finish(state)`."""
+    return _evaluate(stats, lambda tally: _plan_place(cell, state, hand, region, obj, u, tally))
 
 
 def plan_place(
@@ -194,71 +345,87 @@ def plan_place(
     u: tuple[float, ...],
     stats: PrimitiveStats | None = None,
 ) -> PlaceWitness | None:
-    """can-move-place(hand, region, obj) at the spot u[0], u[1] of the region
-    (and heading u[2] * 2*pi if given; else the heading it was picked at)."""
-    return _evaluate(stats, lambda tally: _plan_place(cell, state, hand, region, obj, u, tally))
+    """`check_place` with its costly tests run at once: the witness, or None."""
+    return eager(check_place(cell, state, hand, region, obj, u, stats), state)
 
 
 def _plan_place(
     cell: Workcell, state: GeometricState, hand: str, region: str, obj: str, u: tuple[float, ...], tally: _Tally
-) -> PlaceWitness | str:
-    world, settings, scene = cell.world, cell.settings, cell.scene
+) -> Failure | _Later:
+    world, scene = cell.world, cell.scene
     if len(u) < 2:
         raise ValueError(f"plan_place needs u = (x, y[, yaw]) in [0, 1]; got {u!r}")
     held = state.placement(obj)
     if not isinstance(held, HeldPlacement) or held.hand != hand:
-        return "not-held"
+        return Failure("not-held", frozenset({obj}))
     obj_spec, region_spec = scene.object(obj), scene.region(region)
-    yaw = yaw_from_unit(u[2]) if len(u) > 2 else held.resting_yaw
+    # Objects are put down with the heading they have in the scene (picks
+    # and places never turn them), so the pose depends on the sample alone.
+    yaw = yaw_from_unit(u[2]) if len(u) > 2 else obj_spec.initial_pose.yaw
     target = pose_in_region(region_spec, obj_spec, u[0], u[1], yaw)
     if target is None:
-        return "region-too-small"
+        return Failure("region-too-small", frozenset())
     if not region_spec.contains_disc(target.x, target.y, obj_spec.radius):
-        return "outside-region"
-    if overlapping_object(scene, state, obj_spec, target) is not None:
-        return "object-overlap"
+        return Failure("outside-region", frozenset())
+    other = overlapping_object(scene, state, obj_spec, target)
+    if other is not None:
+        return Failure("object-overlap", frozenset({other}))
     place_pose = target.to_pose() * held.tcp_in_object
     grasp_spec = scene.grasp(obj_spec.kind, held.grasp_name)
     above = approach_pose(place_pose, grasp_spec.approach_distance)
     if not (world.may_reach(hand, place_pose) and world.may_reach(hand, above)):
-        return "out-of-reach"
+        return Failure("out-of-reach", frozenset({obj}))
+    spot = PlaceSpot(hand, obj, region, target)
 
+    def finish(real: GeometricState, costly: _Tally) -> PlaceWitness | Failure:
+        return _finish_place(cell, real, spot, place_pose, above, grasp_spec.approach_distance, u, costly)
+
+    return _Later(spot, finish)
+
+
+def _finish_place(
+    cell: Workcell, state: GeometricState, spot: PlaceSpot, place_pose: Pose, above: Pose, approach_distance: float,
+    u: tuple[float, ...], tally: _Tally,
+) -> PlaceWitness | Failure:
+    world, settings, hand, obj, target = cell.world, cell.settings, spot.hand, spot.obj, spot.pose
+    involved = {hand, obj}
     carrying = tally.segments(cell, state, hand)
     q_now = state.arm(hand)
     if not carrying.state_free(q_now):
-        return "start-in-collision"
-    rng = query_rng(cell.seed, ("place", hand, region, obj, tuple(u)))
+        return _blame(cell, carrying, "start-in-collision", involved, [q_now])
+    rng = query_rng(cell.seed, ("place", hand, spot.region, obj, tuple(u)))
     restarts = settings.ik_restarts
-    q_place = world.solve_ik(hand, place_pose, q_now, restarts, rng, accept=carrying.state_free, counter=tally.ik)
+    accept = _Rejections(carrying)
+    q_place = world.solve_ik(hand, place_pose, q_now, restarts, rng, accept=accept, counter=tally.ik)
     if q_place is None:
-        return "place-ik"
-    q_above = world.solve_ik(hand, above, q_place, restarts, rng, accept=carrying.state_free, counter=tally.ik)
+        return _blame(cell, carrying, "place-ik", involved, accept.rejected)
+    q_above = world.solve_ik(hand, above, q_place, restarts, rng, accept=accept, counter=tally.ik)
     if q_above is None:
-        return "approach-ik"
+        return _blame(cell, carrying, "approach-ik", involved, accept.rejected)
     descend = interpolate_cartesian(
         world, hand, q_above, place_pose, _line_steps(cell, above, place_pose), carrying, tally.ik
     )
     if descend is None:
-        return "descend-line"
+        return _blame(cell, carrying, "descend-line", involved)
     # After release the fingers open and the object is an obstacle: back off
     # the way the hand came down.
     released = state.with_arm(hand, descend[-1]).with_object(obj, target)
     free_hand = tally.segments(cell, released, hand)
     retreat = tuple(reversed(descend))
     if not all(free_hand.segment_free(a, b, check_ends=True) for a, b in zip(retreat, retreat[1:])):
-        return "retreat"
+        return _blame(cell, free_hand, "retreat", involved)
     here = world.tcp_pose(hand, q_now)
-    lift_pose = approach_pose(here, grasp_spec.approach_distance)
+    lift_pose = approach_pose(here, approach_distance)
     lift = interpolate_cartesian(world, hand, q_now, lift_pose, _line_steps(cell, here, lift_pose), carrying, tally.ik)
     if lift is None:
-        return "lift-line"
+        return _blame(cell, carrying, "lift-line", involved)
     transit = tally.path(cell, carrying, lift[-1], q_above)
     if transit is None:
-        return "transit"
+        return Failure("transit", None)
     return PlaceWitness(
         hand=hand,
         obj=obj,
-        region=region,
+        region=spot.region,
         pose=target,
         lift_path=lift,
         transit_path=transit.waypoints,
@@ -268,13 +435,30 @@ def _plan_place(
     )
 
 
-def apply_place(state: GeometricState, witness: PlaceWitness) -> GeometricState:
-    """is-placed: the object rests at its new pose; the empty hand is just
-    above it (at the end of the retreat)."""
-    return state.with_arm(witness.hand, witness.final_configuration).with_object(witness.obj, witness.pose)
+def apply_place(state: GeometricState, witness: PlaceWitness | PlaceSpot) -> GeometricState:
+    """is-placed: the object rests at its new pose; with the full witness the
+    empty hand is just above it (at the end of the retreat)."""
+    state = state.with_object(witness.obj, witness.pose)
+    if isinstance(witness, PlaceWitness):
+        state = state.with_arm(witness.hand, witness.final_configuration)
+    return state
 
 
 # -- move the hand away ---------------------------------------------------------
+
+
+def check_move_hand_away(
+    cell: Workcell,
+    state: GeometricState,
+    hand: str,
+    obj: str,
+    stats: PrimitiveStats | None = None,
+) -> Failure | Deferred:
+    """move-hand-away(hand, obj): a collision-free path of the empty hand
+    from where it is to its home configuration, up and back from the table,
+    so that the other hand can reach the object from above (the path in
+    `finish(state)`)."""
+    return _evaluate(stats, lambda tally: _plan_move_hand_away(cell, state, hand, obj, tally))
 
 
 def plan_move_hand_away(
@@ -284,24 +468,29 @@ def plan_move_hand_away(
     obj: str,
     stats: PrimitiveStats | None = None,
 ) -> MoveAwayWitness | None:
-    """move-hand-away(hand, obj): a collision-free path of the empty hand
-    from where it is to its home configuration, up and back from the table,
-    so that the other hand can reach the object from above."""
-    return _evaluate(stats, lambda tally: _plan_move_hand_away(cell, state, hand, obj, tally))
+    """`check_move_hand_away` with its path planned at once: the witness, or None."""
+    return eager(check_move_hand_away(cell, state, hand, obj, stats), state)
 
 
 def _plan_move_hand_away(
     cell: Workcell, state: GeometricState, hand: str, obj: str, tally: _Tally
-) -> MoveAwayWitness | str:
-    if state.held_object(hand) is not None:
-        return "hand-not-empty"
+) -> Failure | _Later:
+    holding = state.held_object(hand)
+    if holding is not None:
+        return Failure("hand-not-empty", frozenset({holding}))
     if not isinstance(state.placement(obj), UprightPose):
-        return "object-held"
-    segments = tally.segments(cell, state, hand)
-    path = tally.path(cell, segments, state.arm(hand), cell.world.home(hand))
-    if path is None:
-        return "transit"
-    return MoveAwayWitness(hand=hand, obj=obj, path=path.waypoints, counters=tally.freeze())
+        return Failure("object-held", frozenset({obj}))
+    home = cell.world.home(hand)
+    partial = MoveAwayWitness(hand=hand, obj=obj, path=(home,), counters=QueryCounters())
+
+    def finish(real: GeometricState, costly: _Tally) -> MoveAwayWitness | Failure:
+        segments = costly.segments(cell, real, hand)
+        path = costly.path(cell, segments, real.arm(hand), home)
+        if path is None:
+            return Failure("transit", None)
+        return MoveAwayWitness(hand=hand, obj=obj, path=path.waypoints, counters=costly.freeze())
+
+    return _Later(partial, finish)
 
 
 def apply_move_hand_away(state: GeometricState, witness: MoveAwayWitness) -> GeometricState:

@@ -31,6 +31,13 @@ class RobotState:
     def __post_init__(self) -> None:
         object.__setattr__(self, "cell_id", id(self.cell))
 
+    def entities(self) -> dict[str, object]:
+        """Each hand's configuration and each movable object's placement, by name.
+
+        Failures name these entities as culprits; the planner compares their values.
+        """
+        return {**dict(self.geometry.arms), **dict(self.geometry.objects)}
+
     def with_geometry(self, geometry: GeometricState) -> RobotState:
         """The same workcell with a new geometric component (what every effect returns)."""
         return RobotState(self.cell, geometry)

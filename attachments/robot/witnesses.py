@@ -31,6 +31,33 @@ class QueryCounters:
 
 
 @dataclass(frozen=True)
+class PickGrip:
+    """The part of a pick witness its cheap tests fix: which grasp, at which yaw.
+
+    The effect applied to it puts the object in the hand but leaves the arm
+    where it was: IK and paths (the rest of the witness) come later.
+    """
+
+    hand: str
+    obj: str
+    grasp: str
+    grasp_yaw: float
+    tcp_in_object: Pose
+    finger_opening: float
+    object_pose: UprightPose
+
+
+@dataclass(frozen=True)
+class PlaceSpot:
+    """The part of a place witness its cheap tests fix: where the object goes."""
+
+    hand: str
+    obj: str
+    region: str
+    pose: UprightPose
+
+
+@dataclass(frozen=True)
 class PickWitness:
     """can-move-pick(h, g, o): reach the approach pose by RRT-Connect, go down
     the line to the grasp, close the fingers."""

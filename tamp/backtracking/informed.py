@@ -20,7 +20,9 @@ it.  So every skipped combination fails as p did, and the search visits, for eac
 prefix, every sample of every position: it finds a working assignment of the sequence
 exactly when the chronological odometer does.  Memoised answers and stored failure
 explanations (``tamp.geometric.Memo``) only replace calls whose answers are known, and
-deferred motion plans are computed before a sequence is accepted, failing like any check.
+deferred parts (IK, motion plans) are settled, oldest first and each in the state where its
+action really happens, before a sequence is accepted; one that fails counts as a failed
+sample of its position.
 
 Assumption (documented in the attachment API): the set of entities an action changes does
 not depend on the sample it took, and a failure's culprits are sufficient for it.
@@ -33,7 +35,6 @@ from typing import Any
 
 from tamp.backtracking.chain import Chain
 from tamp.geometric import Failure, GeometricCalls, HybridState, Success, entity_values
-from tamp.sexpr import InputError
 from tamp.task import Operator
 
 
@@ -122,10 +123,10 @@ class Episode:
                 yield index
 
     def _extend(self, k: int) -> tuple[int | None, bool]:
-        """Descend after k, then compute deferred parts: (None, _) when the whole chain holds.
+        """Descend after k, then settle the deferred parts: (None, _) when the whole chain holds.
 
         Otherwise the position that failed, and whether it has no sample left (True) or only
-        its current sample's deferred part failed (False).
+        its current sample failed in the settling pass (False).
         """
         chain = self.chain
         for position in range(k + 1, chain.last + 1):
@@ -133,26 +134,37 @@ class Episode:
                 chain.replay(self.calls, position)
             elif not self._try_values(position):
                 return position, True
-        for position in sorted(self.pending):
-            index, success = self.pending.pop(position)
-            outcome = self.calls.complete(chain.specs[position], success, position + 1, index, backtracking=True)
-            if isinstance(outcome, Failure):
-                self.conflicts[position] |= self._explain(position, outcome)
-                self._forget_after(position)
-                return position, False
-            self._check_completion(position, outcome)
-            chain.witnesses[position] = outcome.witness
-        return None, False
+        return self._settle(), False
 
-    def _check_completion(self, k: int, outcome: Success) -> None:
+    def _settle(self) -> int | None:
+        """Run the costly parts, oldest first, each in the state where its action really happens.
+
+        Until the oldest pending action is finished, the states after it are provisional: its
+        partial witness left some entities unsettled.  So every later action is checked again
+        in its real state: a deferred part is finished there, a plain check is repeated (both
+        memoised).  Returns the first position that fails (its sample is then used up), or None.
+        """
+        if not self.pending:
+            return None
         chain = self.chain
-        if chain.ends_in_goal and k == chain.last:
-            return
-        after = self.calls.apply(chain.specs[k], chain.before[k], outcome.witness)
-        if after != chain.before[k + 1]:
-            labels = ", ".join(call.attachment.name for call in chain.specs[k].checkers)
-            raise InputError(f"{labels}: a completed (Deferred) witness changed the state its effect makes "
-                             f"(in action {chain.specs[k].label}); complete() may only add what effects do not read")
+        first = min(self.pending)
+        for k in range(first, chain.last + 1):
+            if k not in self.is_geometric:
+                chain.replay(self.calls, k)
+                continue
+            index = chain.indices[k]
+            if k in self.pending:
+                _, success = self.pending.pop(k)
+                outcome = self.calls.complete(chain.specs[k], success, chain.before[k], k + 1, index,
+                                              backtracking=True)
+            else:
+                outcome = chain.attempt(self.calls, k, index, backtracking=True, complete=True)
+            if isinstance(outcome, Failure):
+                self.conflicts[k] |= self._explain(k, outcome)
+                self._forget_after(k)
+                return k
+            chain.assign(self.calls, k, index, outcome)
+        return None
 
     def _forget_after(self, k: int) -> None:
         """Positions after k start afresh: their samples are all untried again, their conflicts empty."""

@@ -84,8 +84,16 @@ def test_p1_the_cup_crosses_over_the_box_top() -> None:
                                ("place", "left", "red-left", "cup1")]
     direct = [event for event in answer["statistics"]["trace"]
               if event["action"] == "(place right red-left cup1)"]
-    assert direct and not any(event["success"] for event in direct)
+    # Informed backtracking screens samples with the cheap tests first: a sample that passes them
+    # is refuted when its IK and paths are run ("deferred" failure) before the sequence is accepted.
+    passed = {(e["step"], e["index"]) for e in direct if e["success"]}
+    refuted = {(e["step"], e["index"]) for e in direct if not e["success"] and e["source"] == "deferred"}
+    assert direct and passed <= refuted
     assert geometry(answer)["fail_conf"] >= 60
+    code, answer = solve("p1_box", "--trace", "--backtracking", "chronological")
+    direct = [event for event in answer["statistics"]["trace"]
+              if event["action"] == "(place right red-left cup1)"]
+    assert code == 0 and direct and not any(event["success"] for event in direct)
 
 
 def test_p2_needs_geometric_backtracking() -> None:
