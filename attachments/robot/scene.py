@@ -45,6 +45,13 @@ Format (all lengths in metres, angles in radians; see scenes/demo1.toml)::
     tcp_offset = [0.0, 0.0, 0.075]     # TCP in the object frame (base centre)
     approach_distance = 0.10           # approach pose this far above
     finger_width = 0.07                # gap between the fingers when closed
+
+Every number must be finite (TOML allows ``nan`` and ``inf``; PyBullet crashes on them) and
+in a sane range: coordinates, offsets and heights within +-COORDINATE_LIMIT metres, sizes,
+radii and distances positive and at most SIZE_LIMIT metres, angles and joint values
+within +-ANGLE_LIMIT radians. Names (the keys of the tables above) are plain names:
+letters, digits, '-' and '_' (a quoted TOML key such as ``[tables."side.table"]`` is
+refused, not cut at the dot).
 """
 
 from __future__ import annotations
@@ -61,6 +68,14 @@ import pybullet_data
 from attachments.robot.pose import Pose, UprightPose, Vector3
 
 ARM_DOF = 7
+
+# Sane ranges of the numbers in a scene (see the module docstring).
+COORDINATE_LIMIT = 100.0  # metres
+SIZE_LIMIT = 100.0  # metres
+ANGLE_LIMIT = 2.0 * math.pi  # radians
+FINGER_LIMIT = 0.5  # metres of finger travel
+_PLAIN_NAME = re.compile(r"[A-Za-z0-9_-]+")
+_BARE_KEY = re.compile(r"[A-Za-z0-9_-]+")
 
 # Objects rest this far above their support. A held object that touched the
 # table at lift-off would count as colliding with it; 2 mm of air avoids that
@@ -197,12 +212,19 @@ class Scene:
         return tuple(spec for spec in self.grasps if spec.kind == kind)
 
 
-class _Entry:
-    """A TOML table plus the file and dotted entry name it came from."""
+def _toml_key(key: str) -> str:
+    """A key as TOML writes it in a table name: bare if it can be, else quoted."""
+    return key if _BARE_KEY.fullmatch(key) else '"' + key.replace("\\", "\\\\").replace('"', '\\"') + '"'
 
-    def __init__(self, path: str, entry: str, data: Any) -> None:
+
+class _Entry:
+    """A TOML table plus the file and dotted entry name it came from; `key` is its own
+    key, whole (a quoted key may hold dots)."""
+
+    def __init__(self, path: str, entry: str, data: Any, key: str = "") -> None:
         self.path = path
         self.entry = entry
+        self.key = key
         if not isinstance(data, dict):
             self.fail(f"expected a table, got {type(data).__name__}")
         self.data: dict[str, Any] = data
@@ -215,7 +237,8 @@ class _Entry:
             if required:
                 self.fail(f"missing table '{key}'")
             return None
-        return _Entry(self.path, f"{self.entry}.{key}" if self.entry else key, self.data[key])
+        shown = _toml_key(key)
+        return _Entry(self.path, f"{self.entry}.{shown}" if self.entry else shown, self.data[key], key)
 
     def children(self, key: str) -> list[_Entry]:
         """The sub-tables of table `key` (none if it is absent)."""
@@ -229,24 +252,30 @@ class _Entry:
 
     @property
     def name(self) -> str:
-        return self.entry.rsplit(".", 1)[-1]
+        """The table's key as a name: the whole key, which must be a plain name."""
+        if not _PLAIN_NAME.fullmatch(self.key):
+            self.fail(f"the name {self.key!r} is not a plain name (use letters, digits, '-' and '_' only)")
+        return self.key
 
     def _raw(self, key: str) -> Any:
         if key not in self.data:
             self.fail(f"missing field '{key}'")
         return self.data[key]
 
-    def number(self, key: str, default: float | None = None, positive: bool = False) -> float:
+    def number(self, key: str, default: float | None = None, positive: bool = False,
+               limit: float = COORDINATE_LIMIT, unit: str = "m") -> float:
+        """A finite number within +-limit (within (0, limit] if `positive`)."""
         if default is not None and key not in self.data:
             return default
         value = self._raw(key)
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
             self.fail(f"field '{key}' must be a number, got {value!r}")
-        if positive and value <= 0:
-            self.fail(f"field '{key}' must be positive, got {value!r}")
+        self._check_range(key, value, positive, limit, unit)
         return float(value)
 
-    def vector(self, key: str, length: int, default: tuple[float, ...] | None = None) -> tuple[float, ...]:
+    def vector(self, key: str, length: int, default: tuple[float, ...] | None = None,
+               limit: float = COORDINATE_LIMIT, unit: str = "m") -> tuple[float, ...]:
+        """A list of `length` finite numbers, each within +-limit."""
         if default is not None and key not in self.data:
             return default
         value = self._raw(key)
@@ -256,7 +285,26 @@ class _Entry:
             or not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value)
         ):
             self.fail(f"field '{key}' must be a list of {length} numbers, got {value!r}")
+        for item in value:
+            self._check_range(key, item, False, limit, unit, whole=value)
         return tuple(float(v) for v in value)
+
+    def sizes(self, key: str, length: int, limit: float = SIZE_LIMIT) -> tuple[float, ...]:
+        """A list of `length` positive finite numbers, each at most `limit` metres."""
+        value = self.vector(key, length, limit=math.inf)
+        for item in value:
+            self._check_range(key, item, True, limit, "m", whole=list(value))
+        return value
+
+    def _check_range(self, key: str, value: float, positive: bool, limit: float, unit: str,
+                     whole: list | None = None) -> None:
+        shown = value if whole is None else whole
+        if not math.isfinite(value):
+            self.fail(f"field '{key}' must be finite, got {shown!r}")
+        if positive and not 0.0 < value <= limit:
+            self.fail(f"field '{key}' must be positive and at most {limit:g} {unit}, got {shown!r}")
+        if not positive and abs(value) > limit:
+            self.fail(f"field '{key}' must lie within +-{limit:g} {unit}, got {shown!r}")
 
     def interval(self, key: str) -> tuple[float, float]:
         low, high = self.vector(key, 2)
@@ -283,6 +331,8 @@ def load_scene(path: str | Path) -> Scene:
         raise SceneError(f"{shown}: file not found") from None
     except OSError as error:
         raise SceneError(f"{shown}: cannot read: {error.strerror}") from None
+    except UnicodeDecodeError:
+        raise SceneError(f"{shown}: not a UTF-8 text file") from None
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as error:
@@ -300,8 +350,8 @@ def _read_scene(root: _Entry, file_path: Path) -> Scene:
         root.fail("missing table 'tables' (at least one table is needed)")
     _check_unique_names(root, [box.name for box in tables + obstacles], "tables/obstacles")
     surfaces = {box.name: box for box in tables + obstacles}
-    grasps = tuple(_read_grasp(grasp_entry, grasp_entry.entry.split(".")[1]) for grasp_entry in _grasp_entries(root))
-    for grasp_entry, grasp in zip(_grasp_entries(root), grasps):
+    grasps = tuple(_read_grasp(grasp_entry, kind) for kind, grasp_entry in _grasp_entries(root))
+    for (_, grasp_entry), grasp in zip(_grasp_entries(root), grasps):
         if grasp.finger_width > 2 * robot.finger_open + 1e-9:
             grasp_entry.fail(
                 f"finger_width {grasp.finger_width} is wider than the open hand ({2 * robot.finger_open})"
@@ -321,9 +371,9 @@ def _read_scene(root: _Entry, file_path: Path) -> Scene:
     )
 
 
-def _grasp_entries(root: _Entry) -> list[_Entry]:
-    """The [grasps.<kind>.<name>] tables, in file order."""
-    return [grasp for kind in root.children("grasps") for grasp in kind.children_tables()]
+def _grasp_entries(root: _Entry) -> list[tuple[str, _Entry]]:
+    """The [grasps.<kind>.<name>] tables with their kind, in file order."""
+    return [(kind.name, grasp) for kind in root.children("grasps") for grasp in kind.children_tables()]
 
 
 def _surface_under(
@@ -356,14 +406,14 @@ def _read_robot(entry: _Entry, file_path: Path) -> RobotSpec:
     urdf_path = _resolve_urdf(entry, urdf_name, file_path)
     _check_urdf_meshes(entry, urdf_path)
     tcp_link = entry.string("tcp_link", default="panda_grasptarget")
-    finger_open = entry.number("finger_open", default=0.04, positive=True)
+    finger_open = entry.number("finger_open", default=0.04, positive=True, limit=FINGER_LIMIT)
     arms = []
     for arm_entry in entry.children("arms"):
         base = Pose.from_xyz_rpy(
             arm_entry.vector("base_position", 3),
-            arm_entry.vector("base_rpy", 3, default=(0.0, 0.0, 0.0)),
+            arm_entry.vector("base_rpy", 3, default=(0.0, 0.0, 0.0), limit=ANGLE_LIMIT, unit="rad"),
         )
-        home = arm_entry.vector("home", ARM_DOF)
+        home = arm_entry.vector("home", ARM_DOF, limit=ANGLE_LIMIT, unit="rad")
         arms.append(ArmSpec(hand=arm_entry.name, base=base, home=home))
     if not arms:
         entry.fail("missing table 'arms' (at least one arm is needed)")
@@ -407,18 +457,16 @@ def resolve_urdf_mesh(urdf_path: Path, filename: str) -> Path:
 
 def _read_box(entry: _Entry) -> BoxSpec:
     center = entry.vector("center", 3)
-    size = entry.vector("size", 3)
-    if min(size) <= 0:
-        entry.fail(f"field 'size' must be positive, got {list(size)}")
+    size = entry.sizes("size", 3)
     return BoxSpec(name=entry.name, center=center, size=size)
 
 
 def _read_object(entry: _Entry, surfaces: dict[str, BoxSpec], grasps: tuple[GraspSpec, ...]) -> ObjectSpec:
     kind = entry.string("kind")
-    radius = entry.number("radius", positive=True)
-    height = entry.number("height", positive=True)
+    radius = entry.number("radius", positive=True, limit=SIZE_LIMIT)
+    height = entry.number("height", positive=True, limit=SIZE_LIMIT)
     x, y = entry.vector("position", 2)
-    yaw = entry.number("yaw", default=0.0)
+    yaw = entry.number("yaw", default=0.0, limit=ANGLE_LIMIT, unit="rad")
     surface_name = entry.string("on")
     if surface_name not in surfaces:
         entry.fail(f"field 'on' names {surface_name!r}, which is no table or obstacle")
@@ -447,6 +495,6 @@ def _read_grasp(entry: _Entry, kind: str) -> GraspSpec:
         name=entry.name,
         kind=kind,
         tcp_offset=entry.vector("tcp_offset", 3),
-        approach_distance=entry.number("approach_distance", positive=True),
-        finger_width=entry.number("finger_width", positive=True),
+        approach_distance=entry.number("approach_distance", positive=True, limit=SIZE_LIMIT),
+        finger_width=entry.number("finger_width", positive=True, limit=SIZE_LIMIT),
     )
