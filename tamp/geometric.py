@@ -68,6 +68,7 @@ class TraceEvent:
     backtracking: bool
     source: str = "call"  # "call", "cache" (memoised), "nogood" (stored explanation), "deferred"
     reason: str = ""  # why it failed, when the checker said
+    culprits: tuple[str, ...] | None = ()  # the entities it blamed (None: unknown)
 
 
 @dataclass(frozen=True)
@@ -241,7 +242,7 @@ class GeometricCalls:
                     answer = answer.witness
             if isinstance(answer, Failure):
                 self._count(False, backtracking, step, spec.label, index, "call" if called else source, real=called,
-                            reason=answer.reason)
+                            failure=answer)
                 return answer
             witnesses.append(answer)
         self._count(True, backtracking, step, spec.label, index, "call" if called else source, real=called)
@@ -278,7 +279,7 @@ class GeometricCalls:
             answer, how = self._finish(spec.checkers[position], deferred, geometry, parts[position], spec.label)
             if isinstance(answer, Failure):
                 self._count(False, backtracking, step, spec.label, index, "deferred" if how == "call" else how,
-                            real=how == "call", reason=answer.reason)
+                            real=how == "call", failure=answer)
                 return answer
             witnesses[position] = answer
         return Success(witnesses[0] if len(witnesses) == 1 else tuple(witnesses))
@@ -379,7 +380,7 @@ class GeometricCalls:
 
     # --- counting -----------------------------------------------------------------------------
     def _count(self, success: bool, backtracking: bool, step: int, label: str, index: int, source: str,
-               real: bool, reason: str = "") -> None:
+               real: bool, failure: Failure | None = None) -> None:
         if real:
             stats = self.statistics
             if success:
@@ -389,7 +390,9 @@ class GeometricCalls:
                 stats.failed_configurations += 1
                 stats.backtrack_failures += backtracking
         if self.trace is not None:
-            self.trace.append(TraceEvent(step, label, index, success, backtracking, source, reason))
+            reason, culprits = ("", ()) if failure is None else (
+                failure.reason, None if failure.culprits is None else tuple(sorted(failure.culprits)))
+            self.trace.append(TraceEvent(step, label, index, success, backtracking, source, reason, culprits))
 
 
 def normal_answer(answer: Any) -> Any:

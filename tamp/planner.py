@@ -91,8 +91,10 @@ def solve(domain: str | Path, problem: str | Path, search: str | None = None,
     else:
         from tamp.classical import ClassicalSpace
         space = ClassicalSpace(task)
+    setup_end = time.perf_counter()  # the initial (geometric) state is built: planning starts
     estimator = make_heuristic(heuristic, task)
-    remaining = None if time_limit is None else max(0.0, time_limit - (search_start - start))
+    # The limit is for the whole run: loading, grounding and building the geometric state count.
+    remaining = None if time_limit is None else max(0.0, time_limit - (time.perf_counter() - start))
     stats = SearchStatistics()
 
     def report(elapsed: float) -> None:
@@ -123,6 +125,8 @@ def solve(domain: str | Path, problem: str | Path, search: str | None = None,
     details: list[dict[str, Any]] = []
     if hybrid:
         statistics["geometry"] = _table1_columns(space, stats, statistics, len(steps) if solved else None)
+        statistics["geometry"]["setup_time"] = round(setup_end - search_start, 6)
+        statistics["geometry"]["planning_time"] = round(end - setup_end, 6)
         if solved:
             for k, op in kept:
                 state = result.states[k + 1]

@@ -222,7 +222,7 @@ def test_scene_that_is_not_toml_is_an_input_error(tmp_path: Path) -> None:
 @pytest.mark.parametrize("disc, tray, message", [
     ("radius = -1.0", "lower = [0.0]\nupper = [4.5]", "'radius' must be positive"),
     ("radius = 0", "lower = [0.0]\nupper = [4.5]", "'radius' must be positive"),
-    ("radius = true", "lower = [0.0]\nupper = [4.5]", "missing number 'radius'"),
+    ("radius = true", "lower = [0.0]\nupper = [4.5]", "missing finite number 'radius'"),
     ("radius = 1.0", "lower = [5.0]\nupper = [0.5]", "'lower' number must be below its 'upper'"),
     ("radius = 1.0", "lower = [0.0, 0.0, 0.0]\nupper = [1.0, 1.0, 1.0]", "1 or 2 numbers"),
 ], ids=["negative", "zero", "bool", "upside-down", "3-d"])

@@ -252,6 +252,9 @@ def _plan_pick(
     above = approach_pose(grasp_pose, grasp_spec.approach_distance)
     if not (world.may_reach(hand, grasp_pose) and world.may_reach(hand, above)):
         return Failure("out-of-reach", frozenset({obj}))
+    blocker = cell.finger_screen.blocking_object(state, hand, grasp_pose, world.finger_open, obj)
+    if blocker is not None:  # the open gripper cuts into a neighbour: IK at the grasp pose fails
+        return Failure("fingers-blocked", frozenset({obj, blocker}))
     grip = PickGrip(hand, obj, grasp, yaw, tcp_obj, finger_opening_for(grasp_spec), resting)
 
     def finish(real: GeometricState, costly: _Tally) -> PickWitness | Failure:
@@ -375,6 +378,14 @@ def _plan_place(
     above = approach_pose(place_pose, grasp_spec.approach_distance)
     if not (world.may_reach(hand, place_pose) and world.may_reach(hand, above)):
         return Failure("out-of-reach", frozenset({obj}))
+    # The gripper holding the object, then opened to let go, at the ideal place pose: cutting
+    # into a neighbour means that IK there, or the retreat, fails whatever the arm does.
+    blocker = cell.finger_screen.blocking_object(state, hand, place_pose, held.finger_opening, obj)
+    if blocker is not None:
+        return Failure("fingers-blocked", frozenset({obj, blocker}))
+    blocker = cell.finger_screen.blocking_object(state, hand, place_pose, world.finger_open, obj)
+    if blocker is not None:
+        return Failure("fingers-blocked-on-release", frozenset({obj, blocker}))
     spot = PlaceSpot(hand, obj, region, target)
 
     def finish(real: GeometricState, costly: _Tally) -> PlaceWitness | Failure:

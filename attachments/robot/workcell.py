@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from attachments.robot.collision import CollisionChecker
+from attachments.robot.finger_screen import FingerScreen
 from attachments.robot.motion import MotionSettings, seed_ompl
 from attachments.robot.scene import Scene, load_scene
 from attachments.robot.state import GeometricState, initial_state
@@ -38,6 +39,7 @@ class Workcell:
         self.settings = settings or PrimitiveSettings()
         self.world = RobotWorld(scene)
         self.checker = CollisionChecker(self.world)
+        self.finger_screen = FingerScreen(self.checker)
 
     @classmethod
     def from_scene_file(cls, path: str | Path, seed: int = 1, settings: PrimitiveSettings | None = None) -> Workcell:

@@ -1,0 +1,99 @@
+"""A cheap, exact-enough test of the gripper against neighbouring objects, before any IK.
+
+On a crowded tray most samples that survive the footprint test fail later because a finger
+hits the next can: every IK answer at that pose is rejected, or the opened fingers hit it on
+the way back up.  Those failures cost IK and line interpolation and blame the arm, whose
+configuration depends on everything before.  Yet the gripper is rigid with respect to the
+tool frame (for a given finger opening), so where its links are at the *ideal* tool pose is
+known without IK.  If a gripper link there cuts into a resting object by more than
+``SCREEN_MARGIN``, every configuration that IK can accept (within its position and
+orientation tolerances) collides too: the sample fails whatever happens, and only the object
+in the way (or the grasp) can help.  The test never rejects a sample that the full test
+would accept, so it changes no outcome, only the price and the explanation of a failure.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import fcl
+
+from attachments.robot.collision import CollisionChecker
+from attachments.robot.pose import Pose
+from attachments.robot.state import GeometricState
+from attachments.robot.world import IK_ORIENTATION_TOLERANCE, IK_POSITION_TOLERANCE
+
+# How deep a gripper link must cut into an object at the ideal pose to count: IK may miss the
+# pose by IK_POSITION_TOLERANCE and turn the hand by IK_ORIENTATION_TOLERANCE (the gripper
+# reaches about 0.15 m from the tool point), so its links may be this much off.
+SCREEN_MARGIN = IK_POSITION_TOLERANCE + IK_ORIENTATION_TOLERANCE * 0.15 + 0.001
+
+
+@dataclass(frozen=True)
+class _GripperPart:
+    geometry: fcl.CollisionGeometry
+    in_tcp: Pose  # the link frame in the tool frame
+    reach: float  # distance from the tool point that the part's hull can reach
+
+
+class FingerScreen:
+    """Gripper links at an ideal tool pose, tested against resting objects with FCL."""
+
+    def __init__(self, checker: CollisionChecker) -> None:
+        self.checker = checker
+        self._parts: dict[tuple[str, float], tuple[_GripperPart, ...]] = {}
+        scene = checker.world.scene
+        self._shrunk = {obj.name: (fcl.Cylinder(obj.radius - SCREEN_MARGIN, obj.height - 2 * SCREEN_MARGIN),
+                                   obj.radius, obj.height) for obj in scene.objects
+                        if obj.radius > SCREEN_MARGIN and obj.height > 2 * SCREEN_MARGIN}
+
+    def parts(self, hand: str, opening: float) -> tuple[_GripperPart, ...]:
+        """The gripper's link shapes in the tool frame at a finger opening (computed once)."""
+        key = (hand, opening)
+        found = self._parts.get(key)
+        if found is None:
+            world = self.checker.world
+            arm = world.arms[hand]
+            gripper = arm.parent_links[arm.tcp_link]
+            frames = self.checker.link_frames(hand, arm.home, opening)
+            tcp_inverse = frames[arm.tcp_link].inverse()
+            parts = []
+            for shape in self.checker.link_shapes:
+                if shape.link_index < 0 or not arm.descends_from(shape.link_index, gripper):
+                    continue
+                in_tcp = tcp_inverse * frames[shape.link_index]
+                reach = math.dist((0.0, 0.0, 0.0), in_tcp.position) + shape.bounding_radius
+                parts.append(_GripperPart(shape.geometry, in_tcp, reach))
+            found = tuple(parts)
+            self._parts[key] = found
+        return found
+
+    def blocking_object(self, state: GeometricState, hand: str, tcp: Pose, opening: float,
+                        ignore: str) -> str | None:
+        """A resting object (not ``ignore``) that the gripper at ``tcp`` surely cuts into, if any."""
+        parts = self.parts(hand, opening)
+        reach = max((part.reach for part in parts), default=0.0)
+        placed: list[tuple[fcl.CollisionObject, str]] | None = None
+        for name, pose in state.resting_objects():
+            shrunk = self._shrunk.get(name)
+            if name == ignore or shrunk is None:
+                continue
+            geometry, radius, height = shrunk
+            centre = pose.to_pose() * Pose((0.0, 0.0, height / 2.0))
+            if math.dist(centre.position, tcp.position) > reach + math.hypot(radius, height / 2.0):
+                continue
+            if placed is None:
+                placed = [(_fcl_object(part.geometry, tcp * part.in_tcp), "") for part in parts]
+            target = _fcl_object(geometry, centre)
+            for link, _ in placed:
+                result = fcl.CollisionResult()
+                fcl.collide(link, target, fcl.CollisionRequest(), result)
+                if result.is_collision:
+                    return name
+        return None
+
+
+def _fcl_object(geometry: fcl.CollisionGeometry, pose: Pose) -> fcl.CollisionObject:
+    x, y, z, w = pose.orientation
+    return fcl.CollisionObject(geometry, fcl.Transform((w, x, y, z), pose.position))
