@@ -1,0 +1,99 @@
+"""Small robot-free attachment packages for tests of the planner's geometric machinery.
+
+* ``dials``: an action with two condition checkers; only one combination of their cursor
+  indices works (checker 1 at index 2, checker 2 at index 1), so the planner must try the
+  joint cursor's combinations, not only equal indices.
+* ``lamps``: a lamp put at a sampled position along [0, 1); the goal's own checker ``lit``
+  wants it below 0.3, which its first sample (0.5) is not: geometric backtracking must
+  revisit the place action when the goal checker fails.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+from tamp.attachment import AttachmentPackage, Failure, ProblemContext
+
+dials = AttachmentPackage("dials", description="two checkers, one working combination")
+
+
+@dataclass(frozen=True)
+class Dials:
+    tuned: tuple[tuple[str, tuple[int, int]], ...] = ()
+
+
+@dials.initial_state
+def no_dials(context: ProblemContext) -> Dials:
+    return Dials()
+
+
+@dials.checker("first-ok", arity=1, resolution=3)
+def first_ok(state: Dials, args: tuple[str, ...], cursor) -> int | Failure:
+    return cursor.index if cursor.index == 2 else Failure("first-wrong", frozenset())
+
+
+@dials.checker("second-ok", arity=1, resolution=3)
+def second_ok(state: Dials, args: tuple[str, ...], cursor) -> int | Failure:
+    return cursor.index if cursor.index == 1 else Failure("second-wrong", frozenset())
+
+
+@dials.effect("is-tuned", arity=1, changes={0: ()})
+def is_tuned(state: Dials, args: tuple[str, ...], witness: tuple[int, int]) -> Dials:
+    return replace(state, tuned=tuple(sorted(state.tuned + ((args[0], tuple(witness)),))))
+
+
+lamps = AttachmentPackage("lamps", description="a lamp whose position the goal checks")
+
+
+@dataclass(frozen=True)
+class Lamps:
+    positions: tuple[tuple[str, float], ...] = ()
+
+    def entities(self) -> dict[str, float]:
+        return dict(self.positions)
+
+
+@lamps.initial_state
+def no_lamps(context: ProblemContext) -> Lamps:
+    return Lamps()
+
+
+@lamps.checker("can-put", arity=1, resolution=4)
+def can_put(state: Lamps, args: tuple[str, ...], cursor) -> float:
+    return cursor.value
+
+
+@lamps.effect("is-put", arity=1, changes={0: ()})
+def is_put(state: Lamps, args: tuple[str, ...], witness: float) -> Lamps:
+    return replace(state, positions=tuple(sorted(state.positions + ((args[0], witness),))))
+
+
+@lamps.checker("lit", arity=1, resolution=1)
+def lit(state: Lamps, args: tuple[str, ...], cursor) -> bool | Failure:
+    position = dict(state.positions).get(args[0])
+    if position is not None and position < 0.3:
+        return True
+    return Failure("too-far", frozenset({args[0]}))
+
+
+broken = AttachmentPackage("broken", description="effects that break the API")
+
+
+@dataclass(frozen=True)
+class Plain:
+    pass
+
+
+@broken.initial_state
+def plain(context: ProblemContext) -> Plain:
+    return Plain()
+
+
+@broken.checker("always", arity=1, resolution=1)
+def always(state, args, cursor) -> bool:
+    return True
+
+
+@broken.effect("as-list", arity=1)
+def as_list(state, args, witness) -> list:
+    return [state]
