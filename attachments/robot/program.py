@@ -5,8 +5,9 @@ segment instantiated with the action's objects, grasp, poses and joint
 paths: finger motions, an RRT path the executor may shorten, straight TCP
 lines it must not, grasp, bind, release. The script runs against the
 simulated robot of `sim_robot.py`, which re-checks everything in a fresh
-world and ends with the goal check, so running the script validates the
-plan's geometry.
+world with its own contact judge (PyBullet's contact queries, not the
+planner's collision model) and ends with the goal check, so running the
+script validates the plan's geometry independently of the planner.
 
 The script is code built from planner data, and names (objects, regions,
 hands, actions) come from PDDL and scene files a user supplies. So every

@@ -8,6 +8,7 @@ holds.  P3 and P4 take tens of seconds to minutes to plan and are marked slow.
 from __future__ import annotations
 
 import os
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -35,4 +36,10 @@ def test_plan_replays_without_collision_and_reaches_the_goal(problem: str, tmp_p
     replay = subprocess.run([sys.executable, str(script)], cwd=tmp_path, capture_output=True, text=True, timeout=600)
     assert replay.returncode == 0, replay.stdout + replay.stderr
     assert "collisions: none" in replay.stdout
+    assert "faults: none" in replay.stdout
     assert "goal: holds" in replay.stdout
+    # The verdict rests on real checks: every motion was checked densely (1 cm), not skipped.
+    counts = re.search(r"executed (\d+) actions, (\d+) motions, (\d+) configurations checked", replay.stdout)
+    assert counts, replay.stdout
+    actions, motions, checked = map(int, counts.groups())
+    assert actions > 0 and motions >= actions and checked > 20 * motions
