@@ -4,14 +4,34 @@ During one path-planning query only one arm moves (the paper plans for one
 7-DOF arm at a time, with any held object following the hand). Everything
 else - tables, obstacles, resting objects, the other arm and whatever it
 holds - is fixed for the query. So `ArmCollisionContext` is built once per
-(geometric state, hand): the fixed things go into an FCL broad-phase tree,
-and each query only moves the arm's links (convex hulls of the URDF's
-collision meshes) and the held cylinder, then asks FCL.
+(geometric state, hand) and each query only moves the arm's links (convex
+hulls of the URDF's collision meshes) and the held cylinder.
 
 Checked pairs: every moving body against every fixed body; the arm's
 non-adjacent link pairs that are apart at the home configuration
 (self-collision); the held object against the arm's links other than the
 hand and fingers that hold it.
+
+Two computations decide the same question:
+
+* The reference (`in_collision_reference`): link frames from PyBullet, all
+  bodies in FCL broad-phase trees, narrow phase on the pairs whose FCL boxes
+  overlap. This is how every check was done before the fast path existed,
+  and it defines the answer.
+* The fast path (`in_collision`): link frames from numpy forward kinematics
+  (`kinematics.py`), a numpy bounding-sphere test of every pair, and FCL
+  only on the few pairs whose bounds meet, with FCL objects built once and
+  moved in place.
+
+PyBullet hands out link frames rounded to float32 (about 1e-7 m, 1e-6 rad;
+`b3GetLinkState` composes them in float), so the two see each shape shifted
+by up to a few micrometres and could disagree on a pair that just touches.
+The fast path therefore decides only when the answer holds for every shift
+within SAFETY_BAND: it tests each candidate pair with the moving body's
+shape grown by the band (no contact: free by at least the band) and, on
+contact, shrunk by it (contact: penetrating by at least the band). A pair
+inside the band, a few configurations in a million, is left to the
+reference, so both give the same answer for every configuration.
 """
 
 from __future__ import annotations
@@ -21,9 +41,12 @@ import xml.etree.ElementTree as ElementTree
 from collections import OrderedDict
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Iterator
 
 import fcl
+import numpy as np
 
+from attachments.robot.kinematics import ArmKinematics, pose_matrix
 from attachments.robot.link_geometry import ConvexHullMesh, link_collision_geometry
 from attachments.robot.pose import Pose
 from attachments.robot.state import Configuration, GeometricState, HeldPlacement
@@ -33,6 +56,19 @@ from attachments.robot.world import ArmModel, RobotWorld
 BASE_LINK = -1
 # How many per-(state, hand) contexts a checker keeps for the convenience API.
 CONTEXT_CACHE_SIZE = 64
+# Metres. The fast path decides a pair only if its verdict holds with the
+# moving shape grown and shrunk by this much: far more than the float32
+# rounding of PyBullet's link frames (a few micrometres at the fingertips,
+# measured by tests/robot/test_kinematics_numpy.py) and than FCL's GJK
+# tolerance (1e-6), far less than any clearance the planner relies on.
+SAFETY_BAND = 5e-5
+# Added to bounding radii so that round-off never drops a candidate pair.
+BOUND_PAD = 1e-6
+# Batched segment checks: configurations per FK batch, growing, so that a
+# segment blocked near its midpoint costs little and a free one few batches.
+BATCH_SIZES = (4, 16, 64)
+# Bounding spheres per link shape at most (see `_tightest_cover`).
+MAX_COVER_SPHERES = 3
 
 
 def _fcl_transform(pose: Pose) -> fcl.Transform:
@@ -55,10 +91,35 @@ class LinkShape:
     link_name: str
     hull: ConvexHullMesh  # vertices in the link frame
     geometry: fcl.Convex
+    grown: fcl.Convex  # the hull grown by SAFETY_BAND (fast path)
+    shrunk: fcl.Convex  # the hull shrunk by SAFETY_BAND (fast path)
+    grown_cover: tuple[tuple[np.ndarray, float], ...]  # spheres holding `grown`, link frame
+    cover: tuple[tuple[np.ndarray, float], ...]  # spheres holding the hull, link frame
 
     @property
     def bounding_radius(self) -> float:
         return self.hull.bounding_radius
+
+    @staticmethod
+    def build(link_index: int, link_name: str, hull: ConvexHullMesh) -> LinkShape:
+        grown = hull.offset(SAFETY_BAND)
+        return LinkShape(
+            link_index,
+            link_name,
+            hull,
+            _convex_geometry(hull),
+            _convex_geometry(grown),
+            _convex_geometry(hull.offset(-SAFETY_BAND)),
+            _tightest_cover(grown),
+            _tightest_cover(hull),
+        )
+
+
+def _tightest_cover(hull: ConvexHullMesh) -> tuple[tuple[np.ndarray, float], ...]:
+    """The sphere cover (1 to MAX_COVER_SPHERES spheres) of least volume: a
+    long link gets several small spheres, a round one a single sphere."""
+    covers = [hull.sphere_cover(pieces) for pieces in range(1, MAX_COVER_SPHERES + 1)]
+    return min(covers, key=lambda cover: sum(radius**3 for _, radius in cover))
 
 
 def _first_contact_callback(o1: fcl.CollisionObject, o2: fcl.CollisionObject, data: fcl.CollisionData) -> bool:
@@ -82,14 +143,19 @@ class CollisionChecker:
         first_arm = next(iter(world.arms.values()))
         root_link = _root_link_name(scene.robot.urdf_path)
         self.link_shapes: tuple[LinkShape, ...] = tuple(
-            LinkShape(index, name, hull, _convex_geometry(hull))
+            LinkShape.build(index, name, hull)
             for index, name in [(BASE_LINK, root_link)] + list(enumerate(first_arm.link_names))
             if name in hulls
             for hull in hulls[name].hulls
         )
+        self.kinematics: dict[str, ArmKinematics] = {
+            hand: ArmKinematics.for_arm(scene.robot.urdf_path, arm) for hand, arm in world.arms.items()
+        }
         self.box_geometries = {box.name: (fcl.Box(*box.size), Pose(box.center)) for box in scene.static_boxes}
+        self.box_sizes = {box.name: box.size for box in scene.static_boxes}
         self.object_geometries = {obj.name: fcl.Cylinder(obj.radius, obj.height) for obj in scene.objects}
         self.object_half_heights = {obj.name: obj.height / 2.0 for obj in scene.objects}
+        self.object_radii = {obj.name: obj.radius for obj in scene.objects}
         self.self_collision_pairs = self._self_collision_pairs()
         self.sphere_centres_and_radii = tuple(
             (shape.link_index, *shape.hull.bounding_sphere) for shape in self.link_shapes
@@ -125,7 +191,8 @@ class CollisionChecker:
         return tuple(pairs)
 
     def link_frames(self, hand: str, q: Configuration, finger_opening: float) -> dict[int, Pose]:
-        """Frames of every link with geometry, keyed by PyBullet link index."""
+        """Frames of every link with geometry, keyed by PyBullet link index
+        (from PyBullet: what the reference computation uses)."""
         frames = dict(enumerate(self.world.link_frames(hand, q, finger_opening)))
         frames[BASE_LINK] = self.world.arms[hand].base
         return frames
@@ -160,6 +227,52 @@ class CollisionChecker:
         return self.context(state, hand).colliding_pairs(q)
 
 
+@dataclass(frozen=True)
+class FixedBody:
+    """A body that stays put during a query, with what a collision with it
+    involves: `entities` are the movable things named by
+    `colliding_entities` (none for tables and obstacles)."""
+
+    name: str
+    obj: fcl.CollisionObject
+    # World bounds whose union holds the shape: (centre, half extents,
+    # radius) each, a box grown by a radius (an AABB has radius 0, a sphere
+    # half extents 0).
+    bounds: tuple[tuple[np.ndarray, np.ndarray, float], ...]
+    entities: tuple[str, ...]
+
+
+class _MovingBodies:
+    """The fast path's FCL objects for the moving bodies (the arm's link
+    shapes, then the held object), grown and shrunk by SAFETY_BAND, built
+    once and moved in place, each only when a candidate pair needs it."""
+
+    GROWN, SHRUNK = 0, 1
+
+    def __init__(self, geometries: list[tuple[fcl.CollisionGeometry, fcl.CollisionGeometry]], links: list[int], held: np.ndarray | None) -> None:
+        self.objects = [tuple(fcl.CollisionObject(g, fcl.Transform()) for g in pair) for pair in geometries]
+        self.links = links
+        self.held = held  # the held object's centre frame in the TCP frame (last body)
+        self.placed: set[tuple[int, int]] = set()
+
+    def start(self) -> None:
+        """Forget where the bodies were: a new configuration is checked."""
+        self.placed.clear()
+
+    def get(self, body: int, kind: int, frames: np.ndarray) -> fcl.CollisionObject:
+        """The body's FCL object of that kind, placed for `frames` (all link
+        frames of the configuration being checked)."""
+        obj = self.objects[body][kind]
+        if (body, kind) not in self.placed:
+            frame = frames[self.links[body]]
+            if self.held is not None and body == len(self.objects) - 1:
+                frame = frame.dot(self.held)
+            obj.setRotation(frame[:3, :3])
+            obj.setTranslation(frame[:3, 3])
+            self.placed.add((body, kind))
+        return obj
+
+
 class ArmCollisionContext:
     """Collision queries for one moving arm with everything else fixed."""
 
@@ -169,7 +282,9 @@ class ArmCollisionContext:
         self.hand = hand
         world = checker.world
         self.finger_opening = checker.finger_opening(state, hand)
-        # The moving bodies: this arm's link shapes, then the held object.
+        self.kinematics = checker.kinematics[hand]
+        # The moving bodies of the reference computation: this arm's link
+        # shapes, then the held object.
         self.link_objects = [fcl.CollisionObject(shape.geometry, fcl.Transform()) for shape in checker.link_shapes]
         self.link_names = [f"{hand}/{shape.link_name}" for shape in checker.link_shapes]
         held_name = state.held_object(hand)
@@ -187,50 +302,256 @@ class ArmCollisionContext:
             for i, shape in enumerate(checker.link_shapes)
             if shape.link_index == BASE_LINK or not arm.descends_from(shape.link_index, gripper)
         ]
-        moving = list(self.link_objects) + ([self.held[2]] if self.held else [])
-        self.moving_manager = fcl.DynamicAABBTreeCollisionManager()
-        self.moving_manager.registerObjects(moving)
-        self.moving_manager.setup()
         # The fixed bodies.
-        self.fixed_objects: list[fcl.CollisionObject] = []
-        self.fixed_names: list[str] = []
-        for name, (geometry, pose) in checker.box_geometries.items():
-            self._add_fixed(name, geometry, pose)
+        self.fixed: list[FixedBody] = []
+        for box in world.scene.static_boxes:
+            geometry, pose = checker.box_geometries[box.name]
+            bounds = ((np.array(pose.position), np.array(box.size) / 2.0, 0.0),)
+            self._add_fixed(box.name, geometry, pose, bounds, ())
         for name, placement in state.resting_objects():
-            self._add_fixed(name, checker.object_geometries[name], self._object_centre(name, placement.to_pose()))
+            self._add_object(name, self._object_centre(name, placement.to_pose()), (name,))
         for other in world.hands:
             if other != hand:
                 self._add_other_arm(state, other)
-        self.fixed_manager = fcl.DynamicAABBTreeCollisionManager()
-        self.fixed_manager.registerObjects(self.fixed_objects)
-        self.fixed_manager.setup()
+        self.fixed_objects = [body.obj for body in self.fixed]
+        self.fixed_names = [body.name for body in self.fixed]
+        self._build_fast_path()
+        self._reference_managers: tuple[fcl.DynamicAABBTreeCollisionManager, fcl.DynamicAABBTreeCollisionManager] | None = None
         self._request = fcl.CollisionRequest()
+        self._result = fcl.CollisionResult()
 
     def _object_centre(self, name: str, base_pose: Pose) -> Pose:
         """FCL cylinders are centred on their origin; objects on their base."""
         return base_pose * Pose((0.0, 0.0, self.checker.object_half_heights[name]))
 
-    def _add_fixed(self, name: str, geometry: fcl.CollisionGeometry, pose: Pose) -> None:
-        self.fixed_objects.append(fcl.CollisionObject(geometry, _fcl_transform(pose)))
-        self.fixed_names.append(name)
+    def _add_fixed(
+        self,
+        name: str,
+        geometry: fcl.CollisionGeometry,
+        pose: Pose,
+        bounds: tuple[tuple[np.ndarray, np.ndarray, float], ...],
+        entities: tuple[str, ...],
+    ) -> None:
+        obj = fcl.CollisionObject(geometry, _fcl_transform(pose))
+        self.fixed.append(FixedBody(name, obj, bounds, entities))
+
+    def _add_object(self, name: str, centre: Pose, entities: tuple[str, ...]) -> None:
+        """A cylinder (centre frame `centre`) as a fixed body, bounded by the
+        exact AABB of a cylinder of any orientation."""
+        axis = centre.rotation_matrix()[:, 2]
+        radius, half_height = self.checker.object_radii[name], self.checker.object_half_heights[name]
+        half = np.abs(axis) * half_height + radius * np.sqrt(np.maximum(0.0, 1.0 - axis * axis))
+        bounds = ((np.array(centre.position), half, 0.0),)
+        self._add_fixed(name, self.checker.object_geometries[name], centre, bounds, entities)
 
     def _add_other_arm(self, state: GeometricState, other: str) -> None:
         checker = self.checker
         frames = checker.link_frames(other, state.arm(other), checker.finger_opening(state, other))
         for shape in checker.link_shapes:
-            self._add_fixed(f"{other}/{shape.link_name}", shape.geometry, frames[shape.link_index])
+            frame = frames[shape.link_index]
+            bounds = tuple(
+                (np.array(frame.transform_point(tuple(centre))), np.zeros(3), radius) for centre, radius in shape.cover
+            )
+            self._add_fixed(f"{other}/{shape.link_name}", shape.geometry, frame, bounds, (other,))
         held_name = state.held_object(other)
         if held_name is not None:
             placement = state.placement(held_name)
             assert isinstance(placement, HeldPlacement)
             tcp = checker.world.tcp_pose(other, state.arm(other))
-            pose = self._object_centre(held_name, placement.object_pose(tcp))
-            self._add_fixed(held_name, checker.object_geometries[held_name], pose)
+            self._add_object(held_name, self._object_centre(held_name, placement.object_pose(tcp)), (other, held_name))
 
-    # -- queries --------------------------------------------------------------
+    # -- the fast path: numpy bounds first, FCL on the pairs that may meet ----
+
+    def _build_fast_path(self) -> None:
+        """The bounding-test tables and the moving FCL objects.
+
+        Each moving body is covered by spheres (of its grown shape; centres
+        in its link frame), each fixed body by bounds (boxes and spheres).
+        Two tables list what to test: every moving sphere against every
+        fixed bound (`_fixed_*`, rows x bounds), and the sphere pairs of the
+        moving-body pairs that are checked (`_pair_*`, a flat list). Each
+        entry has the squared distance below which the two may meet and a
+        code naming the pair of bodies: body * width + target, target being
+        the fixed body's index or len(fixed) + the other moving body's.
+        """
+        checker = self.checker
+        shapes = checker.link_shapes
+        links = [shape.link_index for shape in shapes]
+        covers = [shape.grown_cover for shape in shapes]
+        geometries = [(shape.grown, shape.shrunk) for shape in shapes]
+        held_in_tcp = None
+        if self.held is not None:
+            name, placement, _ = self.held
+            # The held cylinder's centre frame in the TCP frame.
+            held_in_tcp = pose_matrix(placement.tcp_in_object.inverse() * Pose((0.0, 0.0, checker.object_half_heights[name])))
+            radius, half_height = checker.object_radii[name], checker.object_half_heights[name]
+            links.append(checker.world.arms[self.hand].tcp_link)
+            covers.append(((held_in_tcp[:3, 3].copy(), math.hypot(radius + SAFETY_BAND, half_height + SAFETY_BAND)),))
+            geometries.append(
+                (
+                    fcl.Cylinder(radius + SAFETY_BAND, 2.0 * (half_height + SAFETY_BAND)),
+                    fcl.Cylinder(radius - SAFETY_BAND, 2.0 * (half_height - SAFETY_BAND)),
+                )
+            )
+        self._moving = _MovingBodies(geometries, links, held_in_tcp)
+        body_count, fixed_count = len(covers), len(self.fixed)
+        self._width = fixed_count + body_count
+        self._fixed_count = fixed_count
+        # The moving spheres.
+        row_body = np.array([body for body, cover in enumerate(covers) for _ in cover], dtype=int)
+        row_radius = np.array([radius for cover in covers for _, radius in cover]) + BOUND_PAD
+        rows = len(row_body)
+        # The sphere centres (3, rows) are entries of one product: all link
+        # frames stacked (4 * (links + 1), 4) times the centres in their
+        # link frames (4, rows); `_row_pick` selects row s's link rows.
+        self._row_centres = np.ones((4, rows))
+        self._row_centres[:3] = np.array([centre for cover in covers for centre, _ in cover]).T
+        slots = np.array([links[body] for body in row_body], dtype=int) % (self.kinematics.chain.link_count + 1)
+        self._row_pick = (4 * slots[None, :] + np.arange(3)[:, None], np.broadcast_to(np.arange(rows), (3, rows)))
+        # Moving spheres x fixed bounds, laid out (3, rows, bounds) so that
+        # each numpy call runs over one contiguous block.
+        bounds = [(f, bound) for f, body in enumerate(self.fixed) for bound in body.bounds]
+        target = np.array([f for f, _ in bounds], dtype=int)
+        centre = np.array([bound[0] for _, bound in bounds]).reshape(-1, 3).T
+        half = np.array([bound[1] for _, bound in bounds]).reshape(-1, 3).T
+        radius = np.array([bound[2] for _, bound in bounds])
+        self._fixed_centres = np.ascontiguousarray(np.broadcast_to(centre[:, None, :], (3, rows, len(bounds))))
+        self._fixed_half = np.ascontiguousarray(np.broadcast_to(half[:, None, :], (3, rows, len(bounds))))
+        fixed_limits = (row_radius[:, None] + radius[None, :]) ** 2
+        fixed_codes = row_body[:, None] * self._width + target[None, :]
+        # Sphere pairs of the checked moving-body pairs.
+        checked = np.zeros((body_count, body_count), dtype=bool)
+        for i, j in checker.self_collision_pairs:
+            checked[i, j] = True
+        if self.held is not None:
+            checked[self.held_against_links, body_count - 1] = True
+        first, second = np.nonzero(checked[row_body[:, None], row_body[None, :]])
+        # centres (3, rows) @ _pair_difference = first centre - second centre
+        # for every pair: one BLAS call instead of two gathers and a difference.
+        self._pair_difference = np.zeros((rows, len(first)))
+        self._pair_difference[first, np.arange(len(first))] = 1.0
+        self._pair_difference[second, np.arange(len(first))] -= 1.0
+        pair_limits = (row_radius[first] + row_radius[second]) ** 2
+        pair_codes = row_body[first] * self._width + fixed_count + row_body[second]
+        # Both tables end to end: squared distances are written into one
+        # buffer and compared with one call.
+        self._limits = np.concatenate([fixed_limits.ravel(), pair_limits])
+        self._codes = np.concatenate([fixed_codes.ravel(), pair_codes])
+        self._distances = np.empty(len(self._limits))
+        self._fixed_distance = self._distances[: fixed_limits.size].reshape(fixed_limits.shape)
+        self._pair_distance = self._distances[fixed_limits.size :]
+
+    def _candidates(self, frames: np.ndarray) -> list[int]:
+        """Codes of the body pairs whose bounds meet, for the link frames
+        (links + 1, 4, 4) of one configuration (with repeats)."""
+        rows = frames.reshape(-1, 4).dot(self._row_centres)[self._row_pick]  # (3, rows)
+        gap = rows[:, :, None] - self._fixed_centres
+        np.abs(gap, out=gap)
+        gap -= self._fixed_half
+        np.maximum(gap, 0.0, out=gap)
+        np.square(gap, out=gap)
+        np.add(gap[0], gap[1], out=self._fixed_distance)
+        self._fixed_distance += gap[2]
+        apart = rows.dot(self._pair_difference)
+        np.square(apart, out=apart)
+        np.add(apart[0], apart[1], out=self._pair_distance)
+        self._pair_distance += apart[2]
+        return self._codes[self._distances <= self._limits].tolist()
+
+    def _batch_candidates(self, frames: np.ndarray) -> list[list[int]]:
+        """`_candidates` for each configuration of a batch of link frames
+        (n, links + 1, 4, 4): the same tests with a batch axis."""
+        count = len(frames)
+        stacked = np.matmul(frames.reshape(count, -1, 4), self._row_centres)  # (n, 4 * slots, rows)
+        rows = np.ascontiguousarray(np.moveaxis(stacked[:, self._row_pick[0], self._row_pick[1]], 0, 1))  # (3, n, rows)
+        gap = rows[:, :, :, None] - self._fixed_centres[:, None]
+        np.abs(gap, out=gap)
+        gap -= self._fixed_half[:, None]
+        np.maximum(gap, 0.0, out=gap)
+        np.square(gap, out=gap)
+        distances = np.empty((count, len(self._limits)))
+        fixed = distances[:, : self._fixed_distance.size].reshape((count,) + self._fixed_distance.shape)
+        np.add(gap[0], gap[1], out=fixed)
+        fixed += gap[2]
+        apart = np.matmul(rows, self._pair_difference)
+        np.square(apart, out=apart)
+        pairs = distances[:, self._fixed_distance.size :]
+        np.add(apart[0], apart[1], out=pairs)
+        pairs += apart[2]
+        near = distances <= self._limits
+        return [self._codes[near[k]].tolist() for k in range(count)]
+
+    def _collide(self, a: fcl.CollisionObject, b: fcl.CollisionObject) -> bool:
+        """One narrow-phase test, reusing one request and result."""
+        result = self._result
+        fcl.collide(a, b, self._request, result)
+        if result.is_collision:
+            result.is_collision = False
+            result.contacts.clear()
+            return True
+        return False
+
+    def _decide(self, frames: np.ndarray, codes: list[int]) -> bool | None:
+        """True/False where certain (see the module docstring), None when a
+        candidate pair lies within SAFETY_BAND of contact. Moving bodies
+        meet grown against grown and shrunk against shrunk, fixed bodies
+        as they are: either way the verdict holds for shifts of the shapes
+        up to the band."""
+        moving = self._moving
+        moving.start()
+        grown, shrunk = moving.GROWN, moving.SHRUNK
+        unsure = False
+        for code in set(codes):
+            body, target = divmod(code, self._width)
+            if target < self._fixed_count:
+                other = other_shrunk = self.fixed[target].obj
+            else:
+                other = moving.get(target - self._fixed_count, grown, frames)
+                other_shrunk = None
+            if self._collide(moving.get(body, grown, frames), other):
+                if other_shrunk is None:
+                    other_shrunk = moving.get(target - self._fixed_count, shrunk, frames)
+                if self._collide(moving.get(body, shrunk, frames), other_shrunk):
+                    return True
+                unsure = True
+        return None if unsure else False
+
+    def in_collision(self, q: Configuration) -> bool:
+        """Whether the arm at q collides: the reference's answer, computed
+        without PyBullet unless a pair is within SAFETY_BAND of contact."""
+        frames = self.kinematics.link_frames(q, self.finger_opening)
+        verdict = self._decide(frames, self._candidates(frames))
+        if verdict is None:
+            return self.in_collision_reference(q)
+        return verdict
+
+    def collisions_along(self, configurations: np.ndarray) -> Iterator[bool]:
+        """`in_collision` of each row of an (n, dof) array, in order, lazily:
+        forward kinematics and bounds run on batches of rows (BATCH_SIZES),
+        the narrow phase one row at a time, so a caller that stops at the
+        first collision pays little for the rows after it."""
+        start = 0
+        sizes = iter(BATCH_SIZES)
+        total = len(configurations)
+        while start < total:
+            batch = configurations[start : start + next(sizes, BATCH_SIZES[-1])]
+            frames = self.kinematics.link_frames(batch, self.finger_opening)
+            candidates = self._batch_candidates(frames)
+            for row in range(len(batch)):
+                verdict = self._decide(frames[row], candidates[row])
+                if verdict is None:
+                    verdict = self.in_collision_reference(tuple(batch[row].tolist()))
+                yield verdict
+            start += len(batch)
+
+    def is_valid(self, q: Configuration) -> bool:
+        return not self.in_collision(q)
+
+    # -- the reference: PyBullet link frames, FCL broad phase ------------------
 
     def place_moving(self, q: Configuration) -> dict[int, Pose]:
-        """Move the arm's FCL bodies (and the held object) to configuration q."""
+        """Move the reference's FCL bodies (and the held object) to
+        configuration q, with PyBullet's link frames."""
         frames = self.checker.link_frames(self.hand, q, self.finger_opening)
         for shape, obj in zip(self.checker.link_shapes, self.link_objects):
             obj.setTransform(_fcl_transform(frames[shape.link_index]))
@@ -238,30 +559,43 @@ class ArmCollisionContext:
             name, placement, obj = self.held
             tcp_link = self.checker.world.arms[self.hand].tcp_link
             obj.setTransform(_fcl_transform(self._object_centre(name, placement.object_pose(frames[tcp_link]))))
-        self.moving_manager.update()
         return frames
 
-    def in_collision(self, q: Configuration) -> bool:
+    def _managers(self) -> tuple[fcl.DynamicAABBTreeCollisionManager, fcl.DynamicAABBTreeCollisionManager]:
+        """The reference's broad-phase trees (moving, fixed), built on first use."""
+        if self._reference_managers is None:
+            moving = fcl.DynamicAABBTreeCollisionManager()
+            moving.registerObjects(list(self.link_objects) + ([self.held[2]] if self.held else []))
+            moving.setup()
+            fixed = fcl.DynamicAABBTreeCollisionManager()
+            fixed.registerObjects(self.fixed_objects)
+            fixed.setup()
+            self._reference_managers = (moving, fixed)
+        return self._reference_managers
+
+    def in_collision_reference(self, q: Configuration) -> bool:
+        """The check as it was before the fast path: PyBullet forward
+        kinematics, FCL broad phase, first contact wins."""
         frames = self.place_moving(q)
-        data = fcl.CollisionData(self._request, fcl.CollisionResult())
-        self.fixed_manager.collide(self.moving_manager, data, _first_contact_callback)
+        moving_manager, fixed_manager = self._managers()
+        moving_manager.update()
+        data = fcl.CollisionData(fcl.CollisionRequest(), fcl.CollisionResult())
+        fixed_manager.collide(moving_manager, data, _first_contact_callback)
         if data.result.is_collision:
             return True
         return self._self_collision(frames, stop_at_first=True) != []
 
-    def is_valid(self, q: Configuration) -> bool:
-        return not self.in_collision(q)
-
     def _self_collision(self, frames: dict[int, Pose], stop_at_first: bool) -> list[tuple[str, str]]:
         spheres = self.checker.sphere_centres_and_radii
         centres = [frames[link].transform_point(centre) for link, centre, _ in spheres]
+        request = fcl.CollisionRequest()
         found: list[tuple[str, str]] = []
         for i, j in self.checker.self_collision_pairs:
             # Bounding spheres apart: the hulls are too (most pairs stop here).
             if math.dist(centres[i], centres[j]) > spheres[i][2] + spheres[j][2]:
                 continue
             result = fcl.CollisionResult()
-            fcl.collide(self.link_objects[i], self.link_objects[j], self._request, result)
+            fcl.collide(self.link_objects[i], self.link_objects[j], request, result)
             if result.is_collision:
                 found.append((self.link_names[i], self.link_names[j]))
                 if stop_at_first:
@@ -270,7 +604,7 @@ class ArmCollisionContext:
             name, _, held_object = self.held
             for i in self.held_against_links:
                 result = fcl.CollisionResult()
-                fcl.collide(held_object, self.link_objects[i], self._request, result)
+                fcl.collide(held_object, self.link_objects[i], request, result)
                 if result.is_collision:
                     found.append((name, self.link_names[i]))
                     if stop_at_first:
@@ -278,18 +612,40 @@ class ArmCollisionContext:
         return found
 
     def colliding_pairs(self, q: Configuration) -> list[tuple[str, str]]:
+        """Names of every colliding pair (moving, other) at q, by testing
+        every checked pair with the reference's placement (slow)."""
         frames = self.place_moving(q)
         moving = list(zip(self.link_names, self.link_objects))
         if self.held is not None:
             moving.append((self.held[0], self.held[2]))
+        request = fcl.CollisionRequest()
         found = []
         for moving_name, moving_object in moving:
-            for fixed_name, fixed_object in zip(self.fixed_names, self.fixed_objects):
+            for body in self.fixed:
                 result = fcl.CollisionResult()
-                fcl.collide(moving_object, fixed_object, self._request, result)
+                fcl.collide(moving_object, body.obj, request, result)
                 if result.is_collision:
-                    found.append((moving_name, fixed_name))
+                    found.append((moving_name, body.name))
         return found + self._self_collision(frames, stop_at_first=False)
+
+    def colliding_entities(self, q: Configuration) -> frozenset[str]:
+        """The movable entities involved in a collision at q (slow; for
+        explaining a failed check): this arm's hand for any collision, its
+        held object if that is hit, the other arm's hand if its links or
+        its held object are hit (and that object), and the resting movable
+        objects hit. Tables and obstacles are not entities. Empty when q is
+        collision-free."""
+        if not self.in_collision(q):
+            return frozenset()
+        entities = {self.hand}
+        held_name = self.held[0] if self.held is not None else None
+        fixed_entities = {body.name: body.entities for body in self.fixed}
+        for moving_name, other_name in self.colliding_pairs(q):
+            for name in (moving_name, other_name):
+                if name == held_name:
+                    entities.add(name)
+            entities.update(fixed_entities.get(other_name, ()))
+        return frozenset(entities)
 
 
 def _root_link_name(urdf_path: Path) -> str:

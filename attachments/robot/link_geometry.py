@@ -41,6 +41,66 @@ class ConvexHullMesh:
         radius = float(np.max(np.linalg.norm(self.vertices - centre, axis=1)))
         return (float(centre[0]), float(centre[1]), float(centre[2])), radius
 
+    @functools.cached_property
+    def interior_point(self) -> np.ndarray:
+        """The mean of the vertices: strictly inside a full-dimensional hull."""
+        return self.vertices.mean(axis=0)
+
+    @functools.cached_property
+    def face_distance(self) -> float:
+        """Smallest distance from `interior_point` to the plane of a face."""
+        a, b, c = (self.vertices[self.triangles[:, k]] for k in range(3))
+        normals = np.cross(b - a, c - a)
+        lengths = np.linalg.norm(normals, axis=1)
+        keep = lengths > 0.0
+        offsets = np.abs(np.einsum("ij,ij->i", normals[keep], a[keep] - self.interior_point)) / lengths[keep]
+        return float(offsets.min())
+
+    def offset(self, distance: float) -> ConvexHullMesh:
+        """The hull scaled about `interior_point` so that every face plane
+        moves by at least |distance|: outward for a positive distance (the
+        result holds every point within that distance of the hull), inward
+        for a negative one (the result lies inside the hull by at least that
+        much). A collision test with the grown hull that finds nothing proves
+        a clearance; one with the shrunk hull that finds contact proves a
+        penetration."""
+        factor = 1.0 + distance / self.face_distance
+        if not 0.5 <= factor <= 2.0:
+            raise ValueError(f"offset {distance} is too large for a hull {self.face_distance:.4f} m thick")
+        centre = self.interior_point
+        return ConvexHullMesh(vertices=centre + (self.vertices - centre) * factor, triangles=self.triangles)
+
+
+    def sphere_cover(self, pieces: int) -> tuple[tuple[np.ndarray, float], ...]:
+        """Spheres (centre, radius) whose union holds the whole solid hull.
+
+        The hull is cut into `pieces` slabs across its longest principal
+        axis; each slab's part is the convex hull of the vertices inside it
+        and of the points where hull edges cross its two planes, so a sphere
+        around those points holds that part. For a long link a few such
+        spheres hug the shape far better than one, which keeps bounding
+        tests from passing pairs that are plainly apart.
+        """
+        centred = self.vertices - self.vertices.mean(axis=0)
+        axis = np.linalg.svd(centred, full_matrices=False)[2][0]
+        heights = self.vertices @ axis
+        cuts = np.linspace(heights.min(), heights.max(), pieces + 1)
+        edges = np.unique(np.sort(np.vstack([self.triangles[:, [0, 1]], self.triangles[:, [1, 2]], self.triangles[:, [0, 2]]]), axis=1), axis=0)
+        start, end = self.vertices[edges[:, 0]], self.vertices[edges[:, 1]]
+        h0, h1 = heights[edges[:, 0]], heights[edges[:, 1]]
+        spheres = []
+        for k in range(pieces):
+            low, high = cuts[k], cuts[k + 1]
+            points = [self.vertices[(heights >= low) & (heights <= high)]]
+            for plane in (low, high):
+                crossing = (h0 - plane) * (h1 - plane) < 0.0
+                t = (plane - h0[crossing]) / (h1[crossing] - h0[crossing])
+                points.append(start[crossing] + t[:, None] * (end[crossing] - start[crossing]))
+            piece = np.vstack(points)
+            centre = (piece.min(axis=0) + piece.max(axis=0)) / 2.0
+            spheres.append((centre, float(np.max(np.linalg.norm(piece - centre, axis=1)))))
+        return tuple(spheres)
+
 
 @dataclass(frozen=True)
 class LinkCollisionGeometry:

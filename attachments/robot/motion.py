@@ -21,6 +21,7 @@ import sys
 import time
 from dataclasses import dataclass
 
+import numpy as np
 import ompl.base as ob
 import ompl.geometric as og
 import ompl.util as ou
@@ -81,7 +82,12 @@ class ArmPath:
 
 
 class SegmentChecker:
-    """Tests straight joint-space segments for one collision context."""
+    """Tests straight joint-space segments for one collision context.
+
+    `last_collision` is the last configuration found in collision (None
+    until one is), so that after a failed path or line a caller can ask
+    what blocked it: `context.colliding_entities(segments.last_collision)`.
+    """
 
     def __init__(self, world: RobotWorld, context: ArmCollisionContext, resolution: float) -> None:
         self.context = context
@@ -89,6 +95,7 @@ class SegmentChecker:
         self.lever_arms = lever_arms(world, context)
         self.valid_segments = 0
         self.states_checked = 0
+        self.last_collision: Configuration | None = None
 
     def steps(self, a: Configuration, b: Configuration) -> int:
         sweep = sum(r * abs(y - x) for r, x, y in zip(self.lever_arms, a, b))
@@ -96,18 +103,35 @@ class SegmentChecker:
 
     def state_free(self, q: Configuration) -> bool:
         self.states_checked += 1
-        return not self.context.in_collision(q)
+        if self.context.in_collision(q):
+            self.last_collision = tuple(q)
+            return False
+        return True
 
     def segment_free(self, a: Configuration, b: Configuration, check_ends: bool = False) -> bool:
         """Whether the straight segment a-b is collision-free (the end points
-        only if `check_ends`: planners have already tested them)."""
+        only if `check_ends`: planners have already tested them).
+
+        The interior configurations are tested in bisection order and the
+        first collision ends the test. They are handed to the context as one
+        array (its forward kinematics and bounds run in batches); each is
+        a + t * (b - a) with t = k / n, the same floating-point operations
+        as for a tuple, so the configurations are exactly those of a
+        one-by-one test, and so are the counts.
+        """
         n = self.steps(a, b)
         if check_ends and not (self.state_free(a) and self.state_free(b)):
             return False
-        for k in bisection_order(n):
-            t = k / n
-            if not self.state_free(tuple(x + t * (y - x) for x, y in zip(a, b))):
-                return False
+        order = bisection_order(n)
+        if order:
+            start, end = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+            fractions = np.array(order, dtype=float) / n
+            configurations = start + fractions[:, None] * (end - start)
+            for row, collides in enumerate(self.context.collisions_along(configurations)):
+                self.states_checked += 1
+                if collides:
+                    self.last_collision = tuple(configurations[row].tolist())
+                    return False
         self.valid_segments += 1
         return True
 

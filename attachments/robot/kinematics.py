@@ -1,0 +1,300 @@
+"""Forward kinematics of one arm in numpy, read from its URDF.
+
+The collision checker needs every link frame of the moving arm for every
+configuration it tests. Asking PyBullet costs a round trip per check (reset
+the joints, then `getLinkStates`), most of the time of a check; the same
+frames are a handful of 4x4 products. This module reads the URDF's joint
+chain once and computes the frames of all links for one configuration or a
+batch of them (numpy broadcasting; a segment's interpolated configurations
+in one call).
+
+Conventions are PyBullet's, so that the frames are interchangeable with
+`getLinkStates(...)[4:6]` (the URDF link frames): link i is PyBullet link i
+(the child of joint i in PyBullet's order), the base frame is where
+`loadURDF` put the root link, revolute joints rotate about their axis and
+prismatic joints slide along it, both in the joint frame that the joint's
+`<origin>` places in its parent link's frame.
+
+Frames are homogeneous 4x4 matrices in an array of shape
+(..., links + 1, 4, 4): one slot per link and a last one for the base, so
+that index -1, PyBullet's index of the base link, is the base.
+"""
+
+from __future__ import annotations
+
+import xml.etree.ElementTree as ElementTree
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Protocol, Sequence
+
+import numpy as np
+
+from attachments.robot.pose import Pose
+
+REVOLUTE_KINDS = ("revolute", "continuous")
+PRISMATIC_KINDS = ("prismatic",)
+FIXED_KINDS = ("fixed",)
+
+
+@dataclass(frozen=True)
+class UrdfJoint:
+    """One `<joint>` of a URDF: what PyBullet builds the link's motion from."""
+
+    name: str
+    kind: str  # revolute, continuous, prismatic or fixed
+    parent: str  # parent link name
+    child: str  # child link name
+    origin: np.ndarray  # 4x4: the joint frame in the parent link's frame
+    axis: np.ndarray  # unit 3-vector in the joint frame (zero for fixed joints)
+
+
+def pose_matrix(pose: Pose) -> np.ndarray:
+    """The 4x4 homogeneous matrix of a `Pose`."""
+    matrix = np.eye(4)
+    matrix[:3, :3] = pose.rotation_matrix()
+    matrix[:3, 3] = pose.position
+    return matrix
+
+
+def read_urdf_joints(urdf_path: Path) -> dict[str, UrdfJoint]:
+    """Every joint of a URDF, keyed by its child link's name (a link has at
+    most one parent joint, so this is how a link finds its joint)."""
+    root = ElementTree.parse(urdf_path).getroot()
+    joints: dict[str, UrdfJoint] = {}
+    for element in root.iter("joint"):
+        kind = element.get("type", "")
+        parent = element.find("parent")
+        child = element.find("child")
+        if parent is None or child is None:
+            raise ValueError(f"{urdf_path}: joint {element.get('name')!r} needs a parent and a child link")
+        origin_element = element.find("origin")
+        xyz = (0.0, 0.0, 0.0)
+        rpy = (0.0, 0.0, 0.0)
+        if origin_element is not None:
+            xyz = tuple(float(v) for v in origin_element.get("xyz", "0 0 0").split())
+            rpy = tuple(float(v) for v in origin_element.get("rpy", "0 0 0").split())
+        axis_element = element.find("axis")
+        axis = np.array([1.0, 0.0, 0.0])  # the URDF default
+        if axis_element is not None:
+            axis = np.array([float(v) for v in axis_element.get("xyz", "1 0 0").split()])
+        if kind in FIXED_KINDS:
+            axis = np.zeros(3)
+        elif kind in REVOLUTE_KINDS + PRISMATIC_KINDS:
+            norm = float(np.linalg.norm(axis))
+            if norm == 0.0:
+                raise ValueError(f"{urdf_path}: joint {element.get('name')!r} has a zero axis")
+            axis = axis / norm
+        else:
+            raise ValueError(f"{urdf_path}: joint {element.get('name')!r}: unsupported type {kind!r}")
+        joints[child.get("link", "")] = UrdfJoint(
+            name=element.get("name", ""),
+            kind=kind,
+            parent=parent.get("link", ""),
+            child=child.get("link", ""),
+            origin=pose_matrix(Pose.from_xyz_rpy(xyz, rpy)),
+            axis=axis,
+        )
+    return joints
+
+
+def _cross_matrix(axis: np.ndarray) -> np.ndarray:
+    x, y, z = axis
+    return np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
+
+
+class KinematicChain:
+    """The link frames of one URDF body as a function of its joint values.
+
+    Each link's transform in its parent's frame is
+    origin @ motion(value), and with Rodrigues' formula the motion of a
+    revolute joint is I + sin(v) K + (1 - cos(v)) K^2 (K the cross-product
+    matrix of the axis), that of a prismatic joint a translation v * axis.
+    So a link's local transform is linear in (1, sin v, 1 - cos v, v), and
+    the chain stores the four 4x4 coefficient matrices per link: one small
+    matrix product gives every local transform at once, and one product per
+    link along the tree gives the world frames.
+    """
+
+    def __init__(self, urdf_path: Path, link_names: Sequence[str], base: Pose) -> None:
+        joints = read_urdf_joints(urdf_path)
+        index = {name: i for i, name in enumerate(link_names)}
+        count = len(link_names)
+        parents: list[int] = []
+        basis = np.zeros((count, 4, 4, 4))
+        revolute = np.zeros(count, dtype=bool)
+        prismatic = np.zeros(count, dtype=bool)
+        for i, name in enumerate(link_names):
+            joint = joints.get(name)
+            if joint is None:
+                raise ValueError(f"{urdf_path}: link {name!r} has no parent joint")
+            parent = -1 if joint.parent not in index else index[joint.parent]
+            if parent >= i:
+                raise ValueError(f"{urdf_path}: link {name!r} comes before its parent {joint.parent!r}")
+            parents.append(parent)
+            k = np.zeros((4, 4))
+            k[:3, :3] = _cross_matrix(joint.axis)
+            slide = np.zeros((4, 4))
+            slide[:3, 3] = joint.axis
+            basis[i, 0] = joint.origin
+            if joint.kind in REVOLUTE_KINDS:
+                revolute[i] = True
+                basis[i, 1] = joint.origin @ k
+                basis[i, 2] = joint.origin @ k @ k
+            elif joint.kind in PRISMATIC_KINDS:
+                prismatic[i] = True
+                basis[i, 3] = joint.origin @ slide
+        self.link_names = tuple(link_names)
+        self.parents = tuple(parents)
+        self.revolute = revolute
+        self.prismatic = prismatic
+        self.base = pose_matrix(base)
+        # (link, coefficient, 16): local = coefficients @ basis, per link.
+        self._basis = basis.reshape(count, 4, 16)
+        # The same as one block-diagonal matrix: for a single configuration
+        # one vector-matrix product (BLAS) beats a stack of small products.
+        self._block_basis = np.zeros((4 * count, 16 * count))
+        for i in range(count):
+            self._block_basis[4 * i : 4 * i + 4, 16 * i : 16 * i + 16] = self._basis[i]
+        self._revolute_mask = revolute.astype(float)
+        self._prismatic_mask = prismatic.astype(float)
+        self._unit_coefficients = np.zeros((count, 4))
+        self._unit_coefficients[:, 0] = 1.0
+        # Scratch space of `frames_from_coefficients` (the base slot is set
+        # once and never written again).
+        self._scratch_frames = np.empty((count + 1, 4, 4))
+        self._scratch_frames[-1] = self.base
+        self._scratch_local = np.empty(16 * count)
+        local = self._scratch_local.reshape(count, 4, 4)
+        self._scratch_steps = [
+            (self._scratch_frames[parent], local[i], self._scratch_frames[i]) for i, parent in enumerate(parents)
+        ]
+
+    @property
+    def link_count(self) -> int:
+        return len(self.link_names)
+
+    def link_frames(self, values: np.ndarray) -> np.ndarray:
+        """World frames for joint values of shape (..., links): one value per
+        PyBullet joint (ignored for fixed joints). Returns (..., links + 1,
+        4, 4), the last slot holding the base frame."""
+        values = np.asarray(values, dtype=float)
+        if values.ndim == 1:
+            return self._frames_of_one(values)
+        batch = values.shape[:-1]
+        coefficients = np.empty(batch + (self.link_count, 1, 4))
+        angles = np.where(self.revolute, values, 0.0)
+        coefficients[..., 0, 0] = 1.0
+        np.sin(angles, out=coefficients[..., 0, 1])
+        coefficients[..., 0, 2] = 1.0 - np.cos(angles)
+        np.multiply(values, self.prismatic, out=coefficients[..., 0, 3])
+        local = np.matmul(coefficients, self._basis).reshape(batch + (self.link_count, 4, 4))
+        # Link-major layout: each link's frames are one contiguous block.
+        frames = np.empty((self.link_count + 1,) + batch + (4, 4))
+        frames[-1] = self.base
+        for i, parent in enumerate(self.parents):
+            np.matmul(frames[parent], local[..., i, :, :], out=frames[i])
+        return np.moveaxis(frames, 0, -3)
+
+    def _frames_of_one(self, values: np.ndarray) -> np.ndarray:
+        coefficients = self._unit_coefficients.copy()
+        angles = values * self._revolute_mask
+        np.sin(angles, out=coefficients[:, 1])
+        np.cos(angles, out=coefficients[:, 2])
+        np.subtract(1.0, coefficients[:, 2], out=coefficients[:, 2])
+        np.multiply(values, self._prismatic_mask, out=coefficients[:, 3])
+        return self.frames_from_coefficients(coefficients)
+
+    def frames_from_coefficients(self, coefficients: np.ndarray) -> np.ndarray:
+        """Link frames (links + 1, 4, 4) of one configuration given each
+        link's row (1, sin v, 1 - cos v, v) (`coefficients`, links x 4).
+
+        This runs for every collision check, where the fixed cost of a numpy
+        call (about a microsecond) is what counts: one BLAS product gives
+        all local transforms, then one `dot` per link writes into scratch
+        buffers whose views were made once. The result is a copy.
+        """
+        np.dot(coefficients.reshape(-1), self._block_basis, out=self._scratch_local)
+        for parent_frame, local, frame in self._scratch_steps:
+            parent_frame.dot(local, out=frame)
+        return self._scratch_frames.copy()
+
+
+class ArmLike(Protocol):
+    """What `ArmKinematics.for_arm` reads of a `world.ArmModel`."""
+
+    link_names: tuple[str, ...]
+    base: Pose
+    arm_joints: tuple[int, ...]
+    finger_joints: tuple[int, ...]
+
+
+class ArmKinematics:
+    """Forward kinematics of one arm of the `RobotWorld`: its arm joints
+    take a configuration, every finger joint the same opening (as
+    `RobotWorld.set_arm` does)."""
+
+    def __init__(
+        self,
+        urdf_path: Path,
+        link_names: Sequence[str],
+        base: Pose,
+        arm_joints: Sequence[int],
+        finger_joints: Sequence[int],
+    ) -> None:
+        self.chain = KinematicChain(urdf_path, link_names, base)
+        self.arm_joints = np.array(arm_joints, dtype=int)
+        self.finger_joints = np.array(finger_joints, dtype=int)
+        # 1 at the finger joints, 0 elsewhere (other joints stay at zero, as
+        # PyBullet leaves joints nobody sets).
+        self._finger_pattern = np.zeros(self.chain.link_count)
+        self._finger_pattern[self.finger_joints] = 1.0
+        # The arm joints as a slice when they are consecutive revolute
+        # joints (as on the Panda), for the single-configuration fast path.
+        self._arm_slice: slice | None = None
+        first = int(self.arm_joints[0]) if len(self.arm_joints) else 0
+        if list(self.arm_joints) == list(range(first, first + len(self.arm_joints))) and all(
+            self.chain.revolute[self.arm_joints]
+        ):
+            self._arm_slice = slice(first, first + len(self.arm_joints))
+        self._coefficient_rows: dict[float, np.ndarray] = {}
+
+    @staticmethod
+    def for_arm(urdf_path: Path, arm: ArmLike) -> ArmKinematics:
+        return ArmKinematics(urdf_path, arm.link_names, arm.base, arm.arm_joints, arm.finger_joints)
+
+    def joint_values(self, q: np.ndarray | Sequence[float], finger_opening: float) -> np.ndarray:
+        """Per-joint values (..., links) for arm configurations (..., dof)."""
+        q = np.asarray(q, dtype=float)
+        fingers = self._finger_pattern * finger_opening
+        if q.ndim == 1:
+            fingers[self.arm_joints] = q
+            return fingers
+        values = np.empty(q.shape[:-1] + (self.chain.link_count,))
+        values[...] = fingers
+        values[..., self.arm_joints] = q
+        return values
+
+    def link_frames(self, q: np.ndarray | Sequence[float], finger_opening: float) -> np.ndarray:
+        """Frames (..., links + 1, 4, 4) of every link (base last, at -1)
+        for one configuration (dof,) or a batch (n, dof)."""
+        if self._arm_slice is not None and len(q) == len(self.arm_joints) and np.ndim(q[0]) == 0:
+            # One configuration: fill the chain's coefficient rows directly.
+            coefficients = self._coefficients(finger_opening).copy()
+            arm = coefficients[self._arm_slice]
+            np.sin(q, out=arm[:, 1])
+            np.cos(q, out=arm[:, 2])
+            np.subtract(1.0, arm[:, 2], out=arm[:, 2])
+            return self.chain.frames_from_coefficients(coefficients)
+        return self.chain.link_frames(self.joint_values(q, finger_opening))
+
+    def _coefficients(self, finger_opening: float) -> np.ndarray:
+        """The chain's coefficient rows with the arm joints at zero and the
+        fingers at `finger_opening` (kept per opening: a context uses one)."""
+        rows = self._coefficient_rows.get(finger_opening)
+        if rows is None:
+            if len(self._coefficient_rows) >= 16:
+                self._coefficient_rows.clear()
+            rows = self.chain._unit_coefficients.copy()
+            rows[:, 3] = self._finger_pattern * finger_opening * self.chain._prismatic_mask
+            self._coefficient_rows[finger_opening] = rows
+        return rows
