@@ -173,3 +173,343 @@ def test_self_collision_is_detected(demo_cell: Workcell, hand: str) -> None:
             assert context.in_collision(q)
             break
     assert found
+
+
+# -- the fast path against the reference ------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def tray_cell() -> Workcell:
+    from conftest import SCENES, SEED
+
+    cell = Workcell.from_scene_file(SCENES / "p3_tray3.toml", seed=SEED)
+    yield cell
+    cell.close()
+
+
+def holding(cell: Workcell, hand: str, obj: str, kind: str) -> GeometricState:
+    """`hand` holds `obj` (grasped from above), arms at home."""
+    grasp = cell.scene.grasp(kind, "top")
+    held = HeldPlacement(hand, "top", tcp_in_object(grasp, 0.3), grasp.finger_width / 2, 0.0)
+    return cell.initial_state().with_object(obj, held)
+
+
+class _CountingReference:
+    """Counts how often a context's fast path defers to its reference."""
+
+    def __init__(self, context: ArmCollisionContext) -> None:
+        self.calls = 0
+        self.reference = context.in_collision_reference
+        context.in_collision_reference = self  # type: ignore[method-assign]
+
+    def __call__(self, q: tuple[float, ...]) -> bool:
+        self.calls += 1
+        return self.reference(q)
+
+
+def near_contact_configurations(
+    context: ArmCollisionContext, rng: np.random.Generator, boundaries: int
+) -> list[tuple[float, ...]]:
+    """Configurations on both sides of contact: bisect segments between a
+    free and a colliding configuration (reference verdicts) down to 1e-8 of
+    their length, then step off the contact by 1e-7 .. 1e-3 rad."""
+    world = context.checker.world
+    found: list[tuple[float, ...]] = []
+    while len(found) < 4 * boundaries:
+        a, b = np.array(world.random_configuration(context.hand, rng)), np.array(world.random_configuration(context.hand, rng))
+        if context.in_collision_reference(tuple(a)) == context.in_collision_reference(tuple(b)):
+            continue
+        if context.in_collision_reference(tuple(a)):
+            a, b = b, a
+        lo, hi = 0.0, 1.0  # a + lo (b - a) free, a + hi (b - a) colliding
+        while hi - lo > 1e-8:
+            mid = (lo + hi) / 2.0
+            if context.in_collision_reference(tuple(a + mid * (b - a))):
+                hi = mid
+            else:
+                lo = mid
+        found += [tuple(a + lo * (b - a)), tuple(a + hi * (b - a))]
+        for step in 10.0 ** rng.uniform(-7, -3, 2):
+            found.append(tuple(a + (hi + step * rng.choice((-1, 1))) * (b - a)))
+    return found
+
+
+def _contexts(cell: Workcell, obj: str, kind: str) -> list[ArmCollisionContext]:
+    free = cell.initial_state()
+    return [
+        cell.checker.context(free, "left"),
+        cell.checker.context(free, "right"),
+        cell.checker.context(holding(cell, "left", obj, kind), "left"),
+        cell.checker.context(holding(cell, "left", obj, kind), "right"),  # the other arm holds it
+    ]
+
+
+def agree_with_reference(cell: Workcell, obj: str, kind: str, random_count: int, boundaries: int, seed: int) -> None:
+    """Random and near-contact configurations for four contexts (each hand,
+    with and without a held object): the fast path answers exactly as the
+    PyBullet-FK reference, and defers to it only near contact."""
+    rng = np.random.default_rng(seed)
+    checked = deferred = colliding = near_total = near_deferred = 0
+    for context in _contexts(cell, obj, kind):
+        random_qs = [cell.world.random_configuration(context.hand, rng) for _ in range(random_count)]
+        near_qs = near_contact_configurations(context, rng, boundaries)
+        counter = _CountingReference(context)
+        try:
+            calls_before_near = 0
+            for k, q in enumerate(random_qs + near_qs):
+                if k == len(random_qs):
+                    calls_before_near = counter.calls
+                fast = context.in_collision(q)
+                assert fast == counter.reference(q), q  # (called directly: not counted)
+                colliding += fast
+            checked += len(random_qs) + len(near_qs)
+            deferred += counter.calls
+            near_total += len(near_qs)
+            near_deferred += counter.calls - calls_before_near
+        finally:
+            del context.in_collision_reference
+    print(f"\n{cell.scene.name}: {checked} checks agree ({colliding} colliding); {deferred} deferred to the reference, {near_deferred} of them among {near_total} near-contact configurations")
+    assert 0.2 * checked < colliding < 0.8 * checked
+    assert near_deferred > 0  # the band is exercised: configurations within it exist and are deferred
+    assert deferred - near_deferred <= 0.02 * (checked - near_total)  # random configurations rarely are
+
+
+@pytest.mark.parametrize("scene", ["demo", "tray"])
+def test_fast_check_gives_the_reference_verdict(scene: str, demo_cell: Workcell, tray_cell: Workcell) -> None:
+    if scene == "demo":
+        agree_with_reference(demo_cell, "cup1", "cup", 250, 25, seed=11)
+    else:
+        agree_with_reference(tray_cell, "can1", "can", 250, 25, seed=11)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("scene", ["demo", "tray"])
+def test_fast_check_gives_the_reference_verdict_many(scene: str, demo_cell: Workcell, tray_cell: Workcell) -> None:
+    if scene == "demo":
+        agree_with_reference(demo_cell, "cup1", "cup", 5000, 250, seed=21)
+    else:
+        agree_with_reference(tray_cell, "can1", "can", 5000, 250, seed=21)
+
+
+def test_batched_checks_match_single_checks(tray_cell: Workcell) -> None:
+    rng = np.random.default_rng(12)
+    for context in _contexts(tray_cell, "can1", "can"):
+        qs = np.array([tray_cell.world.random_configuration(context.hand, rng) for _ in range(90)])
+        assert list(context.collisions_along(qs)) == [context.in_collision(tuple(q)) for q in qs]
+
+
+def test_bounds_never_drop_a_pair_that_may_touch(tray_cell: Workcell) -> None:
+    """Every pair whose grown shapes FCL finds in contact is a candidate of
+    the numpy bounding test (sphere covers, boxes): the prefilter only ever
+    skips pairs that are apart."""
+    rng = np.random.default_rng(13)
+    tested = 0
+    for context in _contexts(tray_cell, "can1", "can"):
+        moving = context._moving
+        bodies = len(moving.objects)
+        pairs = [(i, j) for i, j in tray_cell.checker.self_collision_pairs]
+        if context.held is not None:
+            pairs += [(i, bodies - 1) for i in context.held_against_links]
+        for q in near_contact_configurations(context, rng, 5) + [
+            tray_cell.world.random_configuration(context.hand, rng) for _ in range(40)
+        ]:
+            frames = context.kinematics.link_frames(q, context.finger_opening)
+            candidates = set(context._candidates(frames))
+            moving.start()
+            grown = [moving.get(b, moving.GROWN, frames) for b in range(bodies)]
+            for b in range(bodies):
+                for f, fixed in enumerate(context.fixed):
+                    if context._collide(grown[b], fixed.obj):
+                        tested += 1
+                        assert b * context._width + f in candidates, (b, fixed.name)
+            for i, j in pairs:
+                if context._collide(grown[i], grown[j]):
+                    tested += 1
+                    assert i * context._width + context._fixed_count + j in candidates, (i, j)
+    assert tested > 50
+
+
+def test_sphere_cover_holds_the_hull_and_offsets_bound_it(demo_cell: Workcell) -> None:
+    from scipy.spatial import ConvexHull
+
+    rng = np.random.default_rng(14)
+    for shape in demo_cell.checker.link_shapes:
+        hull = shape.hull
+        faces = ConvexHull(hull.vertices).equations
+        points = rng.uniform(hull.vertices.min(axis=0), hull.vertices.max(axis=0), (4000, 3))
+        inside = np.all(points @ faces[:, :3].T + faces[:, 3] <= 0.0, axis=1)
+        points = np.vstack([points[inside], hull.vertices])
+        for pieces in (1, 2, 3):
+            cover = hull.sphere_cover(pieces)
+            covered = np.zeros(len(points), dtype=bool)
+            for centre, radius in cover:
+                covered |= np.linalg.norm(points - centre, axis=1) <= radius + 1e-12
+            assert covered.all(), (shape.link_name, pieces)
+        # Grown by d: holds every point d from the hull; shrunk by d: inside by d.
+        d = 0.002
+        grown = ConvexHull(hull.offset(d).vertices)
+        directions = rng.normal(size=(len(hull.vertices), 3))
+        directions /= np.linalg.norm(directions, axis=1)[:, None]
+        pushed = hull.vertices + d * directions
+        assert np.all(pushed @ grown.equations[:, :3].T + grown.equations[:, 3] <= 1e-12)
+        shrunk = hull.offset(-d).vertices
+        original = ConvexHull(hull.vertices)
+        assert np.all(shrunk @ original.equations[:, :3].T + original.equations[:, 3] <= -d + 1e-12)
+
+
+# -- which entities a collision involves --------------------------------------------
+
+
+def entity_sets(cell: Workcell, context: ArmCollisionContext, q: tuple[float, ...]) -> tuple[set[str], set[str]]:
+    """From PyBullet's contact queries: the entities of pairs clearly in
+    contact (deeper than NEAR_CONTACT) and of pairs that may touch (closer
+    than NEAR_CONTACT), over the pairs the checker checks."""
+    world, checker, state, hand = cell.world, cell.checker, context.state, context.hand
+    client = world.client
+    pybullet_in_collision(cell, context, q)  # places every body for this query
+    arm_body = world.arms[hand].body
+    held = state.held_object(hand)
+    moving = [((arm_body, shape.link_index), {hand}) for shape in checker.link_shapes]
+    if held is not None:
+        moving.append(((world.object_bodies[held], -1), {hand, held}))
+    fixed = [((body, -1), set()) for body in world.box_bodies.values()]
+    fixed += [((world.object_bodies[name], -1), {name}) for name, _ in state.resting_objects()]
+    for other in world.hands:
+        if other != hand:
+            fixed += [((world.arms[other].body, shape.link_index), {other}) for shape in checker.link_shapes]
+            other_held = state.held_object(other)
+            if other_held is not None:
+                fixed.append(((world.object_bodies[other_held], -1), {other, other_held}))
+    pairs = [(a, b, ea | eb) for a, ea in moving for b, eb in fixed]
+    pairs += [((arm_body, checker.link_shapes[i].link_index), (arm_body, checker.link_shapes[j].link_index), {hand})
+              for i, j in checker.self_collision_pairs]
+    if held is not None:
+        pairs += [((world.object_bodies[held], -1), (arm_body, checker.link_shapes[i].link_index), {hand, held})
+                  for i in context.held_against_links]
+    clear: set[str] = set()
+    possible: set[str] = set()
+    for (body_a, link_a), (body_b, link_b), entities in pairs:
+        points = pybullet.getClosestPoints(body_a, body_b, NEAR_CONTACT, link_a, link_b, physicsClientId=client)
+        if points:
+            distance = min(point[8] for point in points)
+            possible |= entities
+            if distance < -NEAR_CONTACT:
+                clear |= entities
+    return clear, possible
+
+
+def test_colliding_entities_agree_with_pybullet_contacts(demo_cell: Workcell) -> None:
+    cell = demo_cell
+    rng = np.random.default_rng(15)
+    states = [cell.initial_state(), holding_state(cell), holding(cell, "right", "cup2", "cup")]
+    seen: set[frozenset[str]] = set()
+    for state in states:
+        for hand in cell.world.hands:
+            context = cell.checker.context(state, hand)
+            for _ in range(60):
+                q = cell.world.random_configuration(hand, rng)
+                entities = context.colliding_entities(q)
+                clear, possible = entity_sets(cell, context, q)
+                if not possible:
+                    assert entities == frozenset()
+                if clear:
+                    assert hand in entities
+                if entities:
+                    assert hand in entities and context.in_collision(q)
+                    assert clear <= entities <= possible | {hand}, (sorted(entities), sorted(clear), sorted(possible))
+                else:
+                    assert not context.in_collision(q) and not clear
+                seen.add(entities)
+    assert any(len(entities) >= 2 for entities in seen)  # objects and the other hand get named
+
+
+def test_colliding_entities_in_made_situations(demo_cell: Workcell) -> None:
+    cell, world = demo_cell, demo_cell.world
+    rng = np.random.default_rng(0)
+    free = cell.initial_state()
+    left = cell.checker.context(free, "left")
+    assert left.colliding_entities(world.home("left")) == frozenset()
+    # The arm into the table: tables are not entities.
+    assert left.colliding_entities((0.0, 1.7, 0.0, -0.2, 0.0, 1.6, 0.0)) == {"left"}
+    # The hand closing on a resting cup from above, too low: the cup is named.
+    cup2 = cell.scene.object("cup2").initial_pose
+    down = Pose((cup2.x, cup2.y, cup2.z + 0.06), holding_state(cell).placement("cup1").tcp_in_object.orientation)
+    q = world.solve_ik("left", down, world.home("left"), 6, rng)
+    assert q is not None
+    assert left.colliding_entities(q) == {"left", "cup2"}
+    # The held cup into the table: the cup and its hand, not the table.
+    holding_left = holding_state(cell)
+    context = cell.checker.context(holding_left, "left")
+    placement = holding_left.placement("cup1")
+    tcp_z = cell.scene.tables[0].top_z - 0.02 + placement.tcp_in_object.position[2]
+    q = world.solve_ik("left", Pose((0.5, 0.35, tcp_z), placement.tcp_in_object.orientation), world.home("left"), 6, rng)
+    assert q is not None
+    assert context.colliding_entities(q) == {"left", "cup1"}
+    # The left hand where the right hand is: both hands.
+    right_tcp = world.tcp_pose("right", free.arm("right"))
+    q = world.solve_ik("left", right_tcp, world.home("left"), 6, rng)
+    assert q is not None
+    assert left.colliding_entities(q) >= {"left", "right"}
+    # The right hand holds cup2 at home; the left hand goes for that cup.
+    holding_right = holding(cell, "right", "cup2", "cup")
+    context = cell.checker.context(holding_right, "left")
+    held_pose = holding_right.placement("cup2").object_pose(world.tcp_pose("right", holding_right.arm("right")))
+    target = Pose(held_pose.transform_point((0.0, 0.0, 0.05)), down.orientation)
+    q = world.solve_ik("left", target, world.home("left"), 6, rng)
+    assert q is not None
+    assert {"left", "right", "cup2"} <= context.colliding_entities(q) <= {"left", "right", "cup2"}
+
+
+# -- segment checks ------------------------------------------------------------------
+
+
+def test_segment_checker_records_the_last_collision(demo_cell: Workcell) -> None:
+    from attachments.robot.motion import SegmentChecker
+
+    world = demo_cell.world
+    context = demo_cell.checker.context(demo_cell.initial_state(), "left")
+    segments = SegmentChecker(world, context, 0.02)
+    home = world.home("left")
+    assert segments.last_collision is None
+    assert segments.state_free(home) and segments.segment_free(home, tuple(v + 0.1 for v in home))
+    assert segments.last_collision is None
+    into_table = (0.0, 1.7, 0.0, -0.2, 0.0, 1.6, 0.0)
+    assert not segments.state_free(into_table)
+    assert segments.last_collision == into_table
+    segments.last_collision = None
+    checked = segments.states_checked
+    assert not segments.segment_free(home, into_table)
+    blocked = segments.last_collision
+    assert blocked is not None and blocked != into_table  # an interior configuration
+    assert context.in_collision(blocked) and context.in_collision_reference(blocked)
+    assert context.colliding_entities(blocked) == {"left"}
+    # Bisection order: the collision is found after a few checks, all counted.
+    assert 1 <= segments.states_checked - checked < segments.steps(home, into_table)
+
+
+def test_segment_checks_match_one_by_one_reference_checks(tray_cell: Workcell) -> None:
+    """Same verdicts, same first colliding configuration and same counts as
+    testing the interpolated configurations one at a time with the
+    reference (how segments were checked before batching)."""
+    from attachments.robot.motion import SegmentChecker, bisection_order
+
+    rng = np.random.default_rng(16)
+    world = tray_cell.world
+    for context in _contexts(tray_cell, "can1", "can")[:3]:
+        segments = SegmentChecker(world, context, 0.02)
+        for _ in range(30):
+            a = world.random_configuration(context.hand, rng)
+            b = tuple(x + d for x, d in zip(a, rng.normal(0.0, 0.4, len(a))))
+            n = segments.steps(a, b)
+            expected_count, expected_hit = 0, None
+            for k in bisection_order(n):
+                q = tuple(x + k / n * (y - x) for x, y in zip(a, b))
+                expected_count += 1
+                if context.in_collision_reference(q):
+                    expected_hit = q
+                    break
+            segments.last_collision = None
+            before = segments.states_checked
+            assert segments.segment_free(a, b) == (expected_hit is None)
+            assert segments.states_checked - before == expected_count
+            assert segments.last_collision == expected_hit
