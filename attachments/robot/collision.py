@@ -368,11 +368,12 @@ class ArmCollisionContext:
         Each moving body is covered by spheres (of its grown shape; centres
         in its link frame), each fixed body by bounds (boxes and spheres).
         Two tables list what to test: every moving sphere against every
-        fixed bound (`_fixed_*`, rows x bounds), and the sphere pairs of the
-        moving-body pairs that are checked (`_pair_*`, a flat list). Each
-        entry has the squared distance below which the two may meet and a
-        code naming the pair of bodies: body * width + target, target being
-        the fixed body's index or len(fixed) + the other moving body's.
+        fixed box (rows x boxes), and against every fixed sphere and every
+        moving sphere (rows x (spheres + rows); entries of moving pairs that
+        are not checked never pass). Each entry has the squared distance
+        below which the two may meet (`_limits`) and a code naming the pair
+        of bodies (`_codes`): body * width + target, target being the fixed
+        body's index or len(fixed) + the other moving body's.
         """
         checker = self.checker
         shapes = checker.link_shapes
@@ -403,81 +404,114 @@ class ArmCollisionContext:
         rows = len(row_body)
         # The sphere centres (3, rows) are entries of one product: all link
         # frames stacked (4 * (links + 1), 4) times the centres in their
-        # link frames (4, rows); `_row_pick` selects row s's link rows.
+        # link frames (4, rows); `_pick` (flat indices) selects them.
         self._row_centres = np.ones((4, rows))
         self._row_centres[:3] = np.array([centre for cover in covers for centre, _ in cover]).T
         slots = np.array([links[body] for body in row_body], dtype=int) % (self.kinematics.chain.link_count + 1)
-        self._row_pick = (4 * slots[None, :] + np.arange(3)[:, None], np.broadcast_to(np.arange(rows), (3, rows)))
-        # Moving spheres x fixed bounds, laid out (3, rows, bounds) so that
-        # each numpy call runs over one contiguous block.
+        # Fixed bounds: boxes (half extents, no radius) and spheres.
         bounds = [(f, bound) for f, body in enumerate(self.fixed) for bound in body.bounds]
-        target = np.array([f for f, _ in bounds], dtype=int)
-        centre = np.array([bound[0] for _, bound in bounds]).reshape(-1, 3).T
-        half = np.array([bound[1] for _, bound in bounds]).reshape(-1, 3).T
-        radius = np.array([bound[2] for _, bound in bounds])
-        self._fixed_centres = np.ascontiguousarray(np.broadcast_to(centre[:, None, :], (3, rows, len(bounds))))
-        self._fixed_half = np.ascontiguousarray(np.broadcast_to(half[:, None, :], (3, rows, len(bounds))))
-        fixed_limits = (row_radius[:, None] + radius[None, :]) ** 2
-        fixed_codes = row_body[:, None] * self._width + target[None, :]
-        # Sphere pairs of the checked moving-body pairs.
+        boxes = [(f, bound) for f, bound in bounds if np.any(bound[1] > 0.0)]
+        spheres = [(f, bound) for f, bound in bounds if not np.any(bound[1] > 0.0)]
+        # Spheres x boxes, laid out (3, rows, boxes) so that each numpy call
+        # runs over one contiguous block: squared distance from each sphere
+        # centre to each box.
+        box_target = np.array([f for f, _ in boxes], dtype=int)
+        box_centre = np.array([bound[0] for _, bound in boxes]).reshape(-1, 3).T
+        box_half = np.array([bound[1] for _, bound in boxes]).reshape(-1, 3).T + np.array([bound[2] for _, bound in boxes])
+        self._box_centres = box_centre[:, :, None].copy()  # (3, boxes, 1)
+        self._box_half = np.ascontiguousarray(np.broadcast_to(box_half[:, :, None], (3, len(boxes), rows)))
+        box_limits = np.broadcast_to((row_radius**2)[None, :], (len(boxes), rows))
+        box_codes = box_target[:, None] + row_body[None, :] * self._width
+        # Spheres x (fixed spheres, then the moving spheres themselves): all
+        # squared distances from one product, |c - p|^2 = (c, 1, |c|^2) .
+        # (-2p, |p|^2, 1). Moving pairs that are not checked get limit -1.
+        sphere_target = np.array([f for f, _ in spheres], dtype=int)
+        sphere_centre = np.array([bound[0] for _, bound in spheres]).reshape(-1, 3)
+        sphere_radius = np.array([bound[2] for _, bound in spheres])
+        # Column vectors, one per row of `_columns`: the fixed spheres', then
+        # the moving spheres' (written for each configuration).
+        self._columns = np.zeros((len(spheres) + rows, 5))
+        self._columns[: len(spheres), :3] = -2.0 * sphere_centre
+        self._columns[: len(spheres), 3] = np.sum(sphere_centre**2, axis=1)
+        self._columns[: len(spheres), 4] = 1.0
+        self._moving_columns = self._columns[len(spheres) :]
+        self._as_column = np.zeros((5, 5))  # (c, 1, |c|^2) -> (-2c, |c|^2, 1)
+        self._as_column[[0, 1, 2], [0, 1, 2]] = -2.0
+        self._as_column[4, 3] = 1.0
+        self._as_column[3, 4] = 1.0
         checked = np.zeros((body_count, body_count), dtype=bool)
         for i, j in checker.self_collision_pairs:
             checked[i, j] = True
         if self.held is not None:
             checked[self.held_against_links, body_count - 1] = True
-        first, second = np.nonzero(checked[row_body[:, None], row_body[None, :]])
-        # centres (3, rows) @ _pair_difference = first centre - second centre
-        # for every pair: one BLAS call instead of two gathers and a difference.
-        self._pair_difference = np.zeros((rows, len(first)))
-        self._pair_difference[first, np.arange(len(first))] = 1.0
-        self._pair_difference[second, np.arange(len(first))] -= 1.0
-        pair_limits = (row_radius[first] + row_radius[second]) ** 2
-        pair_codes = row_body[first] * self._width + fixed_count + row_body[second]
+        moving_checked = checked[row_body[:, None], row_body[None, :]]
+        sphere_limits = np.concatenate(
+            [
+                (row_radius[:, None] + sphere_radius[None, :]) ** 2,
+                np.where(moving_checked, (row_radius[:, None] + row_radius[None, :]) ** 2, -1.0),
+            ],
+            axis=1,
+        )
+        sphere_codes = np.concatenate(
+            [row_body[:, None] * self._width + sphere_target[None, :], row_body[:, None] * self._width + fixed_count + row_body[None, :]],
+            axis=1,
+        )
         # Both tables end to end: squared distances are written into one
         # buffer and compared with one call.
-        self._limits = np.concatenate([fixed_limits.ravel(), pair_limits])
-        self._codes = np.concatenate([fixed_codes.ravel(), pair_codes])
+        self._limits = np.concatenate([box_limits.ravel(), sphere_limits.ravel()])
+        self._codes = np.concatenate([box_codes.ravel(), sphere_codes.ravel()])
         self._distances = np.empty(len(self._limits))
-        self._fixed_distance = self._distances[: fixed_limits.size].reshape(fixed_limits.shape)
-        self._pair_distance = self._distances[fixed_limits.size :]
+        self._box_distance = self._distances[: box_codes.size].reshape(box_codes.shape)
+        self._sphere_distance = self._distances[box_codes.size :].reshape(sphere_codes.shape)
+        self._rows = np.ones((5, rows))  # (c, 1, |c|^2) per moving sphere
+        self._pick = (4 * slots[None, :] + np.arange(3)[:, None]) * rows + np.arange(rows)[None, :]
+        self._ones = np.ones(3)
 
     def _candidates(self, frames: np.ndarray) -> list[int]:
         """Codes of the body pairs whose bounds meet, for the link frames
-        (links + 1, 4, 4) of one configuration (with repeats)."""
-        rows = frames.reshape(-1, 4).dot(self._row_centres)[self._row_pick]  # (3, rows)
-        gap = rows[:, :, None] - self._fixed_centres
+        (links + 1, 4, 4) of one configuration (with repeats). About fifteen
+        numpy calls on small arrays into preallocated buffers: the fixed
+        cost per call is what counts here."""
+        rows = self._rows
+        centres = rows[:3]
+        frames.reshape(-1, 4).dot(self._row_centres).take(self._pick, out=centres)
+        squares = centres * centres
+        self._ones.dot(squares, out=rows[4])
+        gap = centres[:, None, :] - self._box_centres  # (3, boxes, rows)
         np.abs(gap, out=gap)
-        gap -= self._fixed_half
+        gap -= self._box_half
         np.maximum(gap, 0.0, out=gap)
         np.square(gap, out=gap)
-        np.add(gap[0], gap[1], out=self._fixed_distance)
-        self._fixed_distance += gap[2]
-        apart = rows.dot(self._pair_difference)
-        np.square(apart, out=apart)
-        np.add(apart[0], apart[1], out=self._pair_distance)
-        self._pair_distance += apart[2]
+        np.add(gap[0], gap[1], out=self._box_distance)
+        self._box_distance += gap[2]
+        np.dot(rows.T, self._as_column.T, out=self._moving_columns)
+        np.dot(rows.T, self._columns.T, out=self._sphere_distance)
         return self._codes[self._distances <= self._limits].tolist()
 
     def _batch_candidates(self, frames: np.ndarray) -> list[list[int]]:
         """`_candidates` for each configuration of a batch of link frames
         (n, links + 1, 4, 4): the same tests with a batch axis."""
         count = len(frames)
-        stacked = np.matmul(frames.reshape(count, -1, 4), self._row_centres)  # (n, 4 * slots, rows)
-        rows = np.ascontiguousarray(np.moveaxis(stacked[:, self._row_pick[0], self._row_pick[1]], 0, 1))  # (3, n, rows)
-        gap = rows[:, :, :, None] - self._fixed_centres[:, None]
+        rows = np.ones((count, 5, self._rows.shape[1]))
+        centres = rows[:, :3]
+        stacked = np.matmul(frames.reshape(count, -1, 4), self._row_centres).reshape(count, -1)
+        stacked.take(self._pick, axis=1, out=centres)
+        np.matmul(self._ones, centres * centres, out=rows[:, 4])
+        gap = centres[:, :, None, :] - self._box_centres  # (n, 3, boxes, rows)
         np.abs(gap, out=gap)
-        gap -= self._fixed_half[:, None]
+        gap -= self._box_half
         np.maximum(gap, 0.0, out=gap)
         np.square(gap, out=gap)
         distances = np.empty((count, len(self._limits)))
-        fixed = distances[:, : self._fixed_distance.size].reshape((count,) + self._fixed_distance.shape)
-        np.add(gap[0], gap[1], out=fixed)
-        fixed += gap[2]
-        apart = np.matmul(rows, self._pair_difference)
-        np.square(apart, out=apart)
-        pairs = distances[:, self._fixed_distance.size :]
-        np.add(apart[0], apart[1], out=pairs)
-        pairs += apart[2]
+        boxes = distances[:, : self._box_distance.size].reshape((count,) + self._box_distance.shape)
+        np.add(gap[:, 0], gap[:, 1], out=boxes)
+        boxes += gap[:, 2]
+        by_row = rows.transpose(0, 2, 1)  # (n, rows, 5)
+        columns = np.empty((count,) + self._columns.shape)
+        columns[:] = self._columns
+        np.matmul(by_row, self._as_column.T, out=columns[:, -self._moving_columns.shape[0] :])
+        spheres = distances[:, self._box_distance.size :].reshape((count,) + self._sphere_distance.shape)
+        np.matmul(by_row, columns.transpose(0, 2, 1), out=spheres)
         near = distances <= self._limits
         return [self._codes[near[k]].tolist() for k in range(count)]
 

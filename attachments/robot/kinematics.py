@@ -105,14 +105,14 @@ def _cross_matrix(axis: np.ndarray) -> np.ndarray:
 class KinematicChain:
     """The link frames of one URDF body as a function of its joint values.
 
-    Each link's transform in its parent's frame is
-    origin @ motion(value), and with Rodrigues' formula the motion of a
-    revolute joint is I + sin(v) K + (1 - cos(v)) K^2 (K the cross-product
-    matrix of the axis), that of a prismatic joint a translation v * axis.
-    So a link's local transform is linear in (1, sin v, 1 - cos v, v), and
-    the chain stores the four 4x4 coefficient matrices per link: one small
-    matrix product gives every local transform at once, and one product per
-    link along the tree gives the world frames.
+    Each link's transform in its parent's frame is origin @ motion(v). With
+    Rodrigues' formula the motion of a revolute joint is
+    I + sin(v) K + (1 - cos(v)) K^2 (K the cross-product matrix of the
+    axis), that of a prismatic joint a translation by v * axis. So a link's
+    local transform is linear in (1, sin v, cos v, v): the chain keeps four
+    4x4 coefficient matrices per link (`basis`), one small product gives
+    every local transform at once, and one product per link along the tree
+    gives the world frames.
     """
 
     def __init__(self, urdf_path: Path, link_names: Sequence[str], base: Pose) -> None:
@@ -138,8 +138,9 @@ class KinematicChain:
             basis[i, 0] = joint.origin
             if joint.kind in REVOLUTE_KINDS:
                 revolute[i] = True
+                basis[i, 0] += joint.origin @ k @ k
                 basis[i, 1] = joint.origin @ k
-                basis[i, 2] = joint.origin @ k @ k
+                basis[i, 2] = -joint.origin @ k @ k
             elif joint.kind in PRISMATIC_KINDS:
                 prismatic[i] = True
                 basis[i, 3] = joint.origin @ slide
@@ -148,23 +149,14 @@ class KinematicChain:
         self.revolute = revolute
         self.prismatic = prismatic
         self.base = pose_matrix(base)
-        # (link, coefficient, 16): local = coefficients @ basis, per link.
-        self._basis = basis.reshape(count, 4, 16)
-        # The same as one block-diagonal matrix: for a single configuration
-        # one vector-matrix product (BLAS) beats a stack of small products.
-        self._block_basis = np.zeros((4 * count, 16 * count))
-        for i in range(count):
-            self._block_basis[4 * i : 4 * i + 4, 16 * i : 16 * i + 16] = self._basis[i]
-        self._revolute_mask = revolute.astype(float)
-        self._prismatic_mask = prismatic.astype(float)
-        self._unit_coefficients = np.zeros((count, 4))
-        self._unit_coefficients[:, 0] = 1.0
-        # Scratch space of `frames_from_coefficients` (the base slot is set
-        # once and never written again).
+        # (link, coefficient, 16): local = (1, sin v, cos v, v) @ basis, per link.
+        self.basis = basis.reshape(count, 4, 16)
+        # Scratch space of `frames_from_local` (the base slot is set once and
+        # never written again), with the views of each step made once.
         self._scratch_frames = np.empty((count + 1, 4, 4))
         self._scratch_frames[-1] = self.base
-        self._scratch_local = np.empty(16 * count)
-        local = self._scratch_local.reshape(count, 4, 4)
+        self.scratch_local = np.empty(16 * count)
+        local = self.scratch_local.reshape(count, 4, 4)
         self._scratch_steps = [
             (self._scratch_frames[parent], local[i], self._scratch_frames[i]) for i, parent in enumerate(parents)
         ]
@@ -178,16 +170,18 @@ class KinematicChain:
         PyBullet joint (ignored for fixed joints). Returns (..., links + 1,
         4, 4), the last slot holding the base frame."""
         values = np.asarray(values, dtype=float)
-        if values.ndim == 1:
-            return self._frames_of_one(values)
         batch = values.shape[:-1]
-        coefficients = np.empty(batch + (self.link_count, 1, 4))
         angles = np.where(self.revolute, values, 0.0)
+        coefficients = np.empty(batch + (self.link_count, 1, 4))
         coefficients[..., 0, 0] = 1.0
         np.sin(angles, out=coefficients[..., 0, 1])
-        coefficients[..., 0, 2] = 1.0 - np.cos(angles)
+        np.cos(angles, out=coefficients[..., 0, 2])
         np.multiply(values, self.prismatic, out=coefficients[..., 0, 3])
-        local = np.matmul(coefficients, self._basis).reshape(batch + (self.link_count, 4, 4))
+        local = np.matmul(coefficients, self.basis)
+        if not batch:
+            self.scratch_local[:] = local.reshape(-1)
+            return self.frames_from_local()
+        local = local.reshape(batch + (self.link_count, 4, 4))
         # Link-major layout: each link's frames are one contiguous block.
         frames = np.empty((self.link_count + 1,) + batch + (4, 4))
         frames[-1] = self.base
@@ -195,25 +189,12 @@ class KinematicChain:
             np.matmul(frames[parent], local[..., i, :, :], out=frames[i])
         return np.moveaxis(frames, 0, -3)
 
-    def _frames_of_one(self, values: np.ndarray) -> np.ndarray:
-        coefficients = self._unit_coefficients.copy()
-        angles = values * self._revolute_mask
-        np.sin(angles, out=coefficients[:, 1])
-        np.cos(angles, out=coefficients[:, 2])
-        np.subtract(1.0, coefficients[:, 2], out=coefficients[:, 2])
-        np.multiply(values, self._prismatic_mask, out=coefficients[:, 3])
-        return self.frames_from_coefficients(coefficients)
-
-    def frames_from_coefficients(self, coefficients: np.ndarray) -> np.ndarray:
-        """Link frames (links + 1, 4, 4) of one configuration given each
-        link's row (1, sin v, 1 - cos v, v) (`coefficients`, links x 4).
-
-        This runs for every collision check, where the fixed cost of a numpy
-        call (about a microsecond) is what counts: one BLAS product gives
-        all local transforms, then one `dot` per link writes into scratch
-        buffers whose views were made once. The result is a copy.
-        """
-        np.dot(coefficients.reshape(-1), self._block_basis, out=self._scratch_local)
+    def frames_from_local(self) -> np.ndarray:
+        """The link frames (links + 1, 4, 4) of one configuration whose
+        local transforms the caller has written into `scratch_local`
+        (16 per link, row-major): one `dot` per link into scratch buffers,
+        then a copy. This runs for every collision check, where the fixed
+        cost of a numpy call (about a microsecond) is what counts."""
         for parent_frame, local, frame in self._scratch_steps:
             parent_frame.dot(local, out=frame)
         return self._scratch_frames.copy()
@@ -231,7 +212,7 @@ class ArmLike(Protocol):
 class ArmKinematics:
     """Forward kinematics of one arm of the `RobotWorld`: its arm joints
     take a configuration, every finger joint the same opening (as
-    `RobotWorld.set_arm` does)."""
+    `RobotWorld.set_arm` does), any other joint stays at zero."""
 
     def __init__(
         self,
@@ -244,19 +225,14 @@ class ArmKinematics:
         self.chain = KinematicChain(urdf_path, link_names, base)
         self.arm_joints = np.array(arm_joints, dtype=int)
         self.finger_joints = np.array(finger_joints, dtype=int)
-        # 1 at the finger joints, 0 elsewhere (other joints stay at zero, as
-        # PyBullet leaves joints nobody sets).
+        # 1 at the finger joints, 0 elsewhere.
         self._finger_pattern = np.zeros(self.chain.link_count)
         self._finger_pattern[self.finger_joints] = 1.0
-        # The arm joints as a slice when they are consecutive revolute
-        # joints (as on the Panda), for the single-configuration fast path.
-        self._arm_slice: slice | None = None
-        first = int(self.arm_joints[0]) if len(self.arm_joints) else 0
-        if list(self.arm_joints) == list(range(first, first + len(self.arm_joints))) and all(
-            self.chain.revolute[self.arm_joints]
-        ):
-            self._arm_slice = slice(first, first + len(self.arm_joints))
-        self._coefficient_rows: dict[float, np.ndarray] = {}
+        # One configuration: (sin q, cos q, 1) @ a matrix per finger opening
+        # gives every local transform (see `_single_basis`).
+        self._single = bool(np.all(self.chain.revolute[self.arm_joints]))
+        self._vector = np.ones(2 * len(self.arm_joints) + 1)
+        self._single_bases: dict[float, np.ndarray] = {}
 
     @staticmethod
     def for_arm(urdf_path: Path, arm: ArmLike) -> ArmKinematics:
@@ -265,36 +241,43 @@ class ArmKinematics:
     def joint_values(self, q: np.ndarray | Sequence[float], finger_opening: float) -> np.ndarray:
         """Per-joint values (..., links) for arm configurations (..., dof)."""
         q = np.asarray(q, dtype=float)
-        fingers = self._finger_pattern * finger_opening
-        if q.ndim == 1:
-            fingers[self.arm_joints] = q
-            return fingers
         values = np.empty(q.shape[:-1] + (self.chain.link_count,))
-        values[...] = fingers
+        values[...] = self._finger_pattern * finger_opening
         values[..., self.arm_joints] = q
         return values
 
     def link_frames(self, q: np.ndarray | Sequence[float], finger_opening: float) -> np.ndarray:
         """Frames (..., links + 1, 4, 4) of every link (base last, at -1)
         for one configuration (dof,) or a batch (n, dof)."""
-        if self._arm_slice is not None and len(q) == len(self.arm_joints) and np.ndim(q[0]) == 0:
-            # One configuration: fill the chain's coefficient rows directly.
-            coefficients = self._coefficients(finger_opening).copy()
-            arm = coefficients[self._arm_slice]
-            np.sin(q, out=arm[:, 1])
-            np.cos(q, out=arm[:, 2])
-            np.subtract(1.0, arm[:, 2], out=arm[:, 2])
-            return self.chain.frames_from_coefficients(coefficients)
+        q = np.asarray(q, dtype=float)
+        if q.ndim == 1 and self._single:
+            dof = len(q)
+            vector = self._vector
+            np.sin(q, out=vector[:dof])
+            np.cos(q, out=vector[dof : 2 * dof])
+            np.dot(vector, self._single_basis(finger_opening), out=self.chain.scratch_local)
+            return self.chain.frames_from_local()
         return self.chain.link_frames(self.joint_values(q, finger_opening))
 
-    def _coefficients(self, finger_opening: float) -> np.ndarray:
-        """The chain's coefficient rows with the arm joints at zero and the
-        fingers at `finger_opening` (kept per opening: a context uses one)."""
-        rows = self._coefficient_rows.get(finger_opening)
-        if rows is None:
-            if len(self._coefficient_rows) >= 16:
-                self._coefficient_rows.clear()
-            rows = self.chain._unit_coefficients.copy()
-            rows[:, 3] = self._finger_pattern * finger_opening * self.chain._prismatic_mask
-            self._coefficient_rows[finger_opening] = rows
-        return rows
+    def _single_basis(self, finger_opening: float) -> np.ndarray:
+        """The (2 dof + 1, 16 links) matrix taking (sin q, cos q, 1) to all
+        local transforms, row-major, with the fingers at `finger_opening`:
+        the arm joints' sine and cosine rows, and a constant row holding
+        every other joint at its value. Kept per opening (a collision
+        context uses one)."""
+        basis = self._single_bases.get(finger_opening)
+        if basis is None:
+            chain, dof, count = self.chain, len(self.arm_joints), self.chain.link_count
+            values = self._finger_pattern * finger_opening
+            constant = np.stack([np.ones(count), np.sin(values * chain.revolute), np.cos(values * chain.revolute), values * chain.prismatic], axis=1)
+            constant[self.arm_joints] = (1.0, 0.0, 0.0, 0.0)
+            basis = np.zeros((2 * dof + 1, count, 16))
+            for k, link in enumerate(self.arm_joints):
+                basis[k, link] = chain.basis[link, 1]
+                basis[dof + k, link] = chain.basis[link, 2]
+            basis[-1] = np.einsum("lc,lcj->lj", constant, chain.basis)
+            basis = basis.reshape(2 * dof + 1, 16 * count)
+            if len(self._single_bases) >= 16:
+                self._single_bases.clear()
+            self._single_bases[finger_opening] = basis
+        return basis
