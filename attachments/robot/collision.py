@@ -69,6 +69,11 @@ BOUND_PAD = 1e-6
 BATCH_SIZES = (4, 16, 64)
 # Bounding spheres per link shape at most (see `_tightest_cover`).
 MAX_COVER_SPHERES = 3
+# Metres: self-collision pairs provably farther apart than this for every
+# configuration are left out of the fast path (`CollisionChecker.apart_pairs`).
+APART_CLEARANCE = 1e-3 + 2 * SAFETY_BAND
+# Samples per full turn of a joint when bounding a pair's distance.
+APART_SAMPLES = 360
 
 
 def _fcl_transform(pose: Pose) -> fcl.Transform:
@@ -161,6 +166,36 @@ class CollisionChecker:
             (shape.link_index, *shape.hull.bounding_sphere) for shape in self.link_shapes
         )
         self._contexts: OrderedDict[tuple[GeometricState, str], ArmCollisionContext] = OrderedDict()
+        self._apart_pairs: dict[float, frozenset[tuple[int, int]]] = {}
+
+    def apart_pairs(self, finger_opening: float) -> frozenset[tuple[int, int]]:
+        """The self-collision pairs that can never meet with the fingers at
+        `finger_opening`, whatever the arm joints (kept per opening).
+
+        Only the joints between two links move them relative to each other.
+        With no arm joint between them (a finger and the hand's parent) their
+        distance is one number; with one revolute joint between them (the
+        wrist link and the hand) it is a function of that joint's angle on a
+        full turn, sampled every degree: between samples neither link can
+        move closer by more than the turn times the moving side's reach from
+        the joint. A pair whose lower bound exceeds APART_CLEARANCE is never
+        in contact for the reference check and never a candidate of the fast
+        path, so leaving it out of the fast path changes no verdict; it saves
+        a narrow-phase test on every check for the wrist pair whose bounding
+        spheres always overlap.
+        """
+        apart = self._apart_pairs.get(finger_opening)
+        if apart is None:
+            arm = next(iter(self.world.arms.values()))
+            kinematics = self.kinematics[arm.hand]
+            apart = frozenset(
+                (i, j)
+                for i, j in self.self_collision_pairs
+                if _lower_distance_bound(arm, kinematics, self.link_shapes[i], self.link_shapes[j], finger_opening)
+                > APART_CLEARANCE
+            )
+            self._apart_pairs[finger_opening] = apart
+        return apart
 
     def _self_collision_pairs(self) -> tuple[tuple[int, int], ...]:
         """Pairs of link-shape indices to test against each other.
@@ -440,8 +475,9 @@ class ArmCollisionContext:
         self._as_column[4, 3] = 1.0
         self._as_column[3, 4] = 1.0
         checked = np.zeros((body_count, body_count), dtype=bool)
+        apart = checker.apart_pairs(self.finger_opening)
         for i, j in checker.self_collision_pairs:
-            checked[i, j] = True
+            checked[i, j] = (i, j) not in apart
         if self.held is not None:
             checked[self.held_against_links, body_count - 1] = True
         moving_checked = checked[row_body[:, None], row_body[None, :]]
@@ -702,3 +738,56 @@ def _shaped_parents(arm: ArmModel, shaped: set[int]) -> dict[int, int]:
             p = arm.parent_links[p]
         shaped_parent[index] = p
     return shaped_parent
+
+
+def _lower_distance_bound(arm: ArmModel, kinematics: ArmKinematics, a: LinkShape, b: LinkShape, finger_opening: float) -> float:
+    """A lower bound on the distance between two link shapes over all arm
+    configurations, or -inf when more than one arm joint lies between them
+    (see `CollisionChecker.apart_pairs`)."""
+    joints = [j for j in _joints_between(arm, a.link_index, b.link_index) if j in arm.arm_joints]
+    if len(joints) > 1:
+        return -math.inf
+    objects = [fcl.CollisionObject(shape.geometry, fcl.Transform()) for shape in (a, b)]
+    q = list(arm.home)
+    angles = [0.0]
+    reach = 0.0
+    if joints:
+        joint = joints[0]
+        angles = list(np.linspace(-math.pi, math.pi, APART_SAMPLES, endpoint=False))
+        # The side beyond the joint turns about its axis through the joint
+        # link's origin: no point of it moves faster than its distance from
+        # that origin.
+        frames = kinematics.link_frames(q, finger_opening)
+        moving = a if arm.descends_from(a.link_index, joint) else b
+        frame = frames[moving.link_index]
+        points = moving.hull.vertices @ frame[:3, :3].T + frame[:3, 3]
+        reach = float(np.max(np.linalg.norm(points - frames[joint][:3, 3], axis=1)))
+    distances = []
+    for angle in angles:
+        if joints:
+            q[arm.arm_joints.index(joints[0])] = angle
+        frames = kinematics.link_frames(q, finger_opening)
+        for obj, shape in zip(objects, (a, b)):
+            obj.setRotation(frames[shape.link_index][:3, :3])
+            obj.setTranslation(frames[shape.link_index][:3, 3])
+        distance = fcl.distance(objects[0], objects[1], fcl.DistanceRequest(), fcl.DistanceResult())
+        if distance <= 0.0:
+            return -math.inf
+        distances.append(distance)
+    step = 2.0 * math.pi / len(angles) if joints else 0.0
+    return min(distances) - reach * step / 2.0
+
+
+def _joints_between(arm: ArmModel, a: int, b: int) -> list[int]:
+    """The joints (PyBullet indices, = their child links) on the tree path
+    between links a and b."""
+
+    def chain(link: int) -> list[int]:
+        links = []
+        while link != BASE_LINK:
+            links.append(link)
+            link = arm.parent_links[link]
+        return links
+
+    up_a, up_b = chain(a), chain(b)
+    return [link for link in up_a if link not in up_b] + [link for link in up_b if link not in up_a]

@@ -513,3 +513,30 @@ def test_segment_checks_match_one_by_one_reference_checks(tray_cell: Workcell) -
             assert segments.segment_free(a, b) == (expected_hit is None)
             assert segments.states_checked - before == expected_count
             assert segments.last_collision == expected_hit
+
+
+def test_pairs_left_out_as_apart_never_come_close(tray_cell: Workcell) -> None:
+    """The self-collision pairs the fast path leaves out (`apart_pairs`)
+    keep their distance bound at random configurations, far beyond the
+    sampled joint angles; and the wrist pair whose spheres always overlap is
+    among them."""
+    checker, world = tray_cell.checker, tray_cell.world
+    rng = np.random.default_rng(17)
+    names = [shape.link_name for shape in checker.link_shapes]
+    for opening in (world.finger_open, 0.0):
+        apart = checker.apart_pairs(opening)
+        assert (names.index("panda_link6"), names.index("panda_hand")) in apart
+        assert all(pair in checker.self_collision_pairs for pair in apart)
+        objects = [fcl.CollisionObject(shape.geometry, fcl.Transform()) for shape in checker.link_shapes]
+        for _ in range(200):
+            frames = checker.kinematics["left"].link_frames(world.random_configuration("left", rng), opening)
+            for obj, shape in zip(objects, checker.link_shapes):
+                obj.setRotation(frames[shape.link_index][:3, :3])
+                obj.setTranslation(frames[shape.link_index][:3, 3])
+            for i, j in apart:
+                distance = fcl.distance(objects[i], objects[j], fcl.DistanceRequest(), fcl.DistanceResult())
+                assert distance > 1e-3, (names[i], names[j], distance)
+    # Closed fingers touch each other: that pair is not left out then.
+    left, right = names.index("panda_leftfinger"), names.index("panda_rightfinger")
+    assert (left, right) in checker.apart_pairs(world.finger_open)
+    assert (left, right) not in checker.apart_pairs(0.0)
