@@ -72,8 +72,9 @@ MAX_COVER_SPHERES = 3
 # Metres: self-collision pairs provably farther apart than this for every
 # configuration are left out of the fast path (`CollisionChecker.apart_pairs`).
 APART_CLEARANCE = 1e-3 + 2 * SAFETY_BAND
-# Samples per full turn of a joint when bounding a pair's distance.
-APART_SAMPLES = 360
+# Samples per full turn of a joint when bounding a pair's distance: a
+# coarse pass, then a fine one if needed.
+APART_SAMPLES = (36, 360)
 
 
 def _fcl_transform(pose: Pose) -> fcl.Transform:
@@ -743,39 +744,47 @@ def _shaped_parents(arm: ArmModel, shaped: set[int]) -> dict[int, int]:
 def _lower_distance_bound(arm: ArmModel, kinematics: ArmKinematics, a: LinkShape, b: LinkShape, finger_opening: float) -> float:
     """A lower bound on the distance between two link shapes over all arm
     configurations, or -inf when more than one arm joint lies between them
-    (see `CollisionChecker.apart_pairs`)."""
+    or none is found (see `CollisionChecker.apart_pairs`). A turn is first
+    sampled coarsely, then finely if the coarse bound is not enough."""
     joints = [j for j in _joints_between(arm, a.link_index, b.link_index) if j in arm.arm_joints]
     if len(joints) > 1:
         return -math.inf
     objects = [fcl.CollisionObject(shape.geometry, fcl.Transform()) for shape in (a, b)]
-    q = list(arm.home)
-    angles = [0.0]
-    reach = 0.0
-    if joints:
-        joint = joints[0]
-        angles = list(np.linspace(-math.pi, math.pi, APART_SAMPLES, endpoint=False))
-        # The side beyond the joint turns about its axis through the joint
-        # link's origin: no point of it moves faster than its distance from
-        # that origin.
-        frames = kinematics.link_frames(q, finger_opening)
-        moving = a if arm.descends_from(a.link_index, joint) else b
-        frame = frames[moving.link_index]
-        points = moving.hull.vertices @ frame[:3, :3].T + frame[:3, 3]
-        reach = float(np.max(np.linalg.norm(points - frames[joint][:3, 3], axis=1)))
-    distances = []
-    for angle in angles:
-        if joints:
-            q[arm.arm_joints.index(joints[0])] = angle
-        frames = kinematics.link_frames(q, finger_opening)
-        for obj, shape in zip(objects, (a, b)):
-            obj.setRotation(frames[shape.link_index][:3, :3])
-            obj.setTranslation(frames[shape.link_index][:3, 3])
+    home = np.array(arm.home)
+    if not joints:
+        return _smallest_distance(objects, (a, b), kinematics.link_frames(home[None, :], finger_opening))
+    joint = joints[0]
+    # The side beyond the joint turns about its axis through the joint
+    # link's origin: no point of it moves faster than its distance from it.
+    frames = kinematics.link_frames(home, finger_opening)
+    moving = a if arm.descends_from(a.link_index, joint) else b
+    frame = frames[moving.link_index]
+    points = moving.hull.vertices @ frame[:3, :3].T + frame[:3, 3]
+    reach = float(np.max(np.linalg.norm(points - frames[joint][:3, 3], axis=1)))
+    bound = -math.inf
+    for samples in APART_SAMPLES:
+        configurations = np.repeat(home[None, :], samples, axis=0)
+        configurations[:, arm.arm_joints.index(joint)] = np.linspace(-math.pi, math.pi, samples, endpoint=False)
+        smallest = _smallest_distance(objects, (a, b), kinematics.link_frames(configurations, finger_opening))
+        bound = smallest - reach * math.pi / samples  # half a step of the turn
+        if bound > APART_CLEARANCE or smallest <= APART_CLEARANCE:
+            break
+    return bound
+
+
+def _smallest_distance(objects: list[fcl.CollisionObject], shapes: tuple[LinkShape, LinkShape], frames: np.ndarray) -> float:
+    """The smallest FCL distance between two link shapes over a batch of
+    link frames (n, links + 1, 4, 4); -inf if they touch."""
+    smallest = math.inf
+    for configuration in frames:
+        for obj, shape in zip(objects, shapes):
+            obj.setRotation(configuration[shape.link_index][:3, :3])
+            obj.setTranslation(configuration[shape.link_index][:3, 3])
         distance = fcl.distance(objects[0], objects[1], fcl.DistanceRequest(), fcl.DistanceResult())
         if distance <= 0.0:
             return -math.inf
-        distances.append(distance)
-    step = 2.0 * math.pi / len(angles) if joints else 0.0
-    return min(distances) - reach * step / 2.0
+        smallest = min(smallest, distance)
+    return smallest
 
 
 def _joints_between(arm: ArmModel, a: int, b: int) -> list[int]:

@@ -85,7 +85,9 @@ class ConvexHullMesh:
         axis = np.linalg.svd(centred, full_matrices=False)[2][0]
         heights = self.vertices @ axis
         cuts = np.linspace(heights.min(), heights.max(), pieces + 1)
-        edges = np.unique(np.sort(np.vstack([self.triangles[:, [0, 1]], self.triangles[:, [1, 2]], self.triangles[:, [0, 2]]]), axis=1), axis=0)
+        ends = np.sort(np.vstack([self.triangles[:, [0, 1]], self.triangles[:, [1, 2]], self.triangles[:, [0, 2]]]), axis=1)
+        codes = np.unique(ends[:, 0] * len(self.vertices) + ends[:, 1])
+        edges = np.stack([codes // len(self.vertices), codes % len(self.vertices)], axis=1)
         start, end = self.vertices[edges[:, 0]], self.vertices[edges[:, 1]]
         h0, h1 = heights[edges[:, 0]], heights[edges[:, 1]]
         spheres = []
