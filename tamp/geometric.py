@@ -105,7 +105,7 @@ class StepGeometry:
             parts.append(part)
         return tuple(parts)
 
-    def changes(self) -> "tuple[tuple[str, frozenset[str] | None], ...] | None":
+    def changes(self) -> "dict[str, frozenset[str] | None] | None":
         """Entities this step's effects set, each with the entities its new value reads.
 
         None when some effect does not declare what it changes.
@@ -120,7 +120,7 @@ class StepGeometry:
                 new = None if reads is None else frozenset(call.arguments[r] for r in reads)
                 old = changed.get(name, frozenset())
                 changed[name] = None if new is None or old is None else old | new
-        return tuple(changed.items())
+        return changed
 
 
 @dataclass(frozen=True)

@@ -31,6 +31,9 @@ class RobotState:
     def __post_init__(self) -> None:
         object.__setattr__(self, "cell_id", id(self.cell))
 
+    def __hash__(self) -> int:  # the geometry keeps its hash: states are hashed for every memoised check
+        return hash(self.geometry) ^ self.cell_id
+
     def entities(self) -> dict[str, object]:
         """Each hand's configuration and each movable object's placement, by name.
 

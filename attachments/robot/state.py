@@ -9,7 +9,7 @@ and use them as dictionary keys. The object shapes stay in the `Scene`.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from typing import Iterator
 
 from attachments.robot.pose import Pose, UprightPose
@@ -44,10 +44,20 @@ ObjectPlacement = UprightPose | HeldPlacement
 
 @dataclass(frozen=True)
 class GeometricState:
-    """Arm configurations and object placements, each sorted by name."""
+    """Arm configurations and object placements, each sorted by name.
+
+    The planner hashes states for every memoised check, so the hash is computed once.
+    """
 
     arms: tuple[tuple[str, Configuration], ...]
     objects: tuple[tuple[str, ObjectPlacement], ...]
+    _hash: int = field(init=False, compare=False, repr=False, default=0)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "_hash", hash((self.arms, self.objects)))
+
+    def __hash__(self) -> int:
+        return self._hash
 
     def arm(self, hand: str) -> Configuration:
         for name, q in self.arms:

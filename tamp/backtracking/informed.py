@@ -68,6 +68,10 @@ class Episode:
             self.kept[k] = chain.indices[k]
         self.pending: dict[int, tuple[int, Success]] = {}
         self.first_changed = chain.last + 1
+        self.declared = [spec.changes() for spec in chain.specs]
+        # With every effect declared, provenance depends on the actions only, not on the samples.
+        self.static = all(changes is not None for changes in self.declared[:-1])
+        self.known: dict[tuple[str, int], frozenset[int]] = {}
 
     def run(self) -> HybridState | None:
         if len(self.geometric) < 2:
@@ -184,8 +188,17 @@ class Episode:
             found |= self._provenance(entity, k)
         return found
 
-    def _provenance(self, entity: str, k: int) -> set[int]:
+    def _provenance(self, entity: str, k: int) -> frozenset[int]:
         """The positions before k whose choices can change ``entity``'s value in the state before k."""
+        if not self.static:
+            return frozenset(self._trace_provenance(entity, k))
+        key = (entity, k)
+        found = self.known.get(key)
+        if found is None:
+            found = self.known[key] = frozenset(self._trace_provenance(entity, k))
+        return found
+
+    def _trace_provenance(self, entity: str, k: int) -> set[int]:
         for position in range(k - 1, -1, -1):
             changes = self._changes(position)
             own = {position} if position in self.is_geometric else set()
@@ -203,10 +216,9 @@ class Episode:
 
     def _changes(self, k: int) -> Changes | None:
         """What step k's effects change: declared, else seen in the entities, else unknown (None)."""
-        spec = self.chain.specs[k]
-        declared = spec.changes()
+        declared = self.declared[k]
         if declared is not None:
-            return dict(declared)
+            return declared
         before, after = _entities(self.calls, self.chain.before[k]), _entities(self.calls, self.chain.before[k + 1])
         if before is None or after is None:
             return None
