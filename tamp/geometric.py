@@ -55,6 +55,9 @@ class GeometricStatistics:
     deferred_completed: int = 0  # deferred witness parts (motion plans) computed
     deferred_failed: int = 0  # ... of which failed (each also counted in '#fail conf')
     backjumps: int = 0  # informed backtracking: jumps over actions that cannot help
+    costly_failures: int = 0  # failed calls of checkers that do not defer, and failed deferred parts
+    episodes_cut: int = 0  # informed backtracking: episodes stopped at their budget (then deepened)
+    passes: int = 1  # searches run (iterative deepening of the budget or the resolution)
 
 
 @dataclass(frozen=True)
@@ -209,6 +212,7 @@ class GeometricCalls:
 
     def __init__(self, memoise: bool, trace: bool) -> None:
         self.statistics = GeometricStatistics()
+        self.deferring: set[str] = set()  # checkers seen returning Deferred: their first part is cheap
         self.trace: list[TraceEvent] | None = [] if trace else None
         self.memo = Memo() if memoise else None
         self.deadline: Any = None  # a tamp.search.base.Deadline, set by whoever runs the search
@@ -307,6 +311,12 @@ class GeometricCalls:
             memo.learn(check, geometry, answer)
         return answer, "call"
 
+    def _note(self, call: CheckerCall, answer: Any) -> None:
+        if isinstance(answer, Deferred):
+            self.deferring.add(call.attachment.name)
+        elif isinstance(answer, Failure) and call.attachment.name not in self.deferring:
+            self.statistics.costly_failures += 1
+
     def _call_checker(self, call: CheckerCall, geometry: Any, index: int, label: str) -> Any:
         if self.deadline is not None:
             self.deadline.check()
@@ -321,7 +331,9 @@ class GeometricCalls:
                                     f"{index})") from error
         finally:
             self.statistics.attachment_time += time.perf_counter() - start
-        return normal_answer(answer)
+        answer = normal_answer(answer)
+        self._note(call, answer)
+        return answer
 
     def _finish(self, call: CheckerCall, deferred: Deferred, geometry: Any, index: int,
                 label: str) -> tuple[Any, str]:
@@ -354,6 +366,7 @@ class GeometricCalls:
         self.statistics.deferred_completed += 1
         if isinstance(answer, Failure):
             self.statistics.deferred_failed += 1
+            self.statistics.costly_failures += 1
         if memo is not None:
             memo.remember(key, answer)
             if isinstance(answer, Failure):

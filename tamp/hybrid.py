@@ -69,6 +69,14 @@ class HybridSpace:
         """The backtracker's name ("off" without one)."""
         return self.backtracker.name if self.backtracker is not None else "off"
 
+    def deepen(self) -> bool:
+        """Prepare another search after one without a plan; False when its verdict is final."""
+        deepen = getattr(self.backtracker, "deepen", None)
+        if deepen is not None and deepen():
+            self.statistics.passes += 1
+            return True
+        return False
+
     def spec_of(self, operator: Operator) -> StepGeometry:
         return self.geometry_of[operator.index]
 
@@ -107,12 +115,12 @@ class HybridSpace:
             child = self.backtracker.backtrack(self, parent, operator, symbolic)
             if child is None:
                 return None
-        self.statistics.partial_plans += 1
-        if self.goal_geometry.checkers and self.task.is_goal(child.symbolic) and not self.goal_holds(child) \
-                and self.backtracker is not None:
+        if self.goal_geometry.checkers and self.backtracker is not None and self.task.is_goal(child.symbolic) \
+                and not self.goal_holds(child):
             fixed = self.backtracker.fix_goal(self, child)
             if fixed is not None:
-                return fixed
+                child = fixed
+        self.statistics.partial_plans += 1
         return child
 
     def goal_holds(self, state: HybridState) -> bool:

@@ -106,6 +106,9 @@ def solve(domain: str | Path, problem: str | Path, search: str | None = None,
         space.calls.deadline = deadline
     try:
         result = run_engine(search, space, estimator, deadline, stats, weight)
+        # A hybrid search may be run again with more effort (tamp.hybrid.HybridSpace.deepen).
+        while result.status == UNSOLVABLE and hybrid and space.deepen():
+            result = run_engine(search, space, estimator, deadline, stats, weight)
     except SearchTimeout:
         result = SearchResult(TIMEOUT, statistics=stats)
     end = time.perf_counter()
@@ -197,6 +200,7 @@ def _table1_columns(space, stats: SearchStatistics, statistics: dict[str, Any], 
         "resolution": resolution, "backtracking": space.backtracking,
         "geometric_backtracking": space.backtracking != "off",
         "cache_hits": geo.cache_hits, "nogood_hits": geo.nogood_hits, "backjumps": geo.backjumps,
+        "episodes_cut": geo.episodes_cut, "passes": geo.passes,
         "deferred_completed": geo.deferred_completed, "deferred_failed": geo.deferred_failed,
     }
 

@@ -189,11 +189,15 @@ def test_conflict_sets_follow_the_culprits_writers(tmp_path: Path) -> None:
 def test_undeclared_effects_are_compared_through_the_entities(tmp_path: Path) -> None:
     from tamp.attachment import Failure
 
-    episode = _hand_episode(tmp_path)
-    for spec in episode.chain.specs:  # forget the declarations: the planner must diff the states
+    from tamp.backtracking.informed import Episode
+
+    declared = _hand_episode(tmp_path)
+    for spec in declared.chain.specs:  # forget the declarations: the planner must diff the states
         for call in spec.effects:
             object.__setattr__(call.attachment, "changes", None)
     try:
+        episode = Episode(declared.calls, declared.chain)
+        assert not episode.static
         # Place d2 changed d2 (seen in the entities), computed from anything before it.
         assert episode._explain(5, Failure("disc-overlap", frozenset({"d2"}))) == {1, 3}
         assert episode._explain(5, Failure("disc-overlap", frozenset({"d1"}))) == {1}

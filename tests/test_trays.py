@@ -82,8 +82,13 @@ def test_tight_problem_is_solved_with_geometric_backtracking(domain: Path, probl
     assert sorted(step[1] for step in places) == [f"d{k}" for k in range(1, discs + 1)]
     geometry = result.statistics["geometry"]
     assert geometry["conf_bt"] > 0 and geometry["geometric_backtracks"] >= 1
-    assert geometry["sym_bt"] == 0  # geometry, not the symbolic search, did the work
     assert_valid_placements(result, (TRAYS / problem).with_suffix(".toml"))
+    # The paper's odometer never gives a sequence up while it has samples left: geometry, not the
+    # symbolic search, does the work.  (Informed episodes have a budget; a cut one lets the
+    # search try other orders first.)
+    chronological = solve(domain, TRAYS / problem, resolutions={"can-place": resolution} if resolution else None,
+                          backtracking="chronological")
+    assert chronological.status == "solved" and chronological.statistics["geometry"]["sym_bt"] == 0
 
 
 @pytest.mark.parametrize("domain, problem, discs, resolution", TIGHT, ids=TIGHT_IDS)

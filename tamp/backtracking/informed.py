@@ -38,15 +38,49 @@ from tamp.geometric import Failure, GeometricCalls, HybridState, Success, entity
 from tamp.task import Operator
 
 
+FIRST_BUDGET = 16  # costly failures an episode may meet in the first search
+
+
 class InformedBacktracker:
+    """Conflict-directed backjumping, with a budget per episode that grows between searches.
+
+    An episode on a sequence that cannot work symbolically well (a hand left in the way, an
+    arm that cannot reach) may have to try every combination of samples before it gives up,
+    while another action would have worked at once.  So an episode stops after ``budget``
+    costly failures (failed calls of checkers that do not defer, and failed deferred parts)
+    and the search goes on with other actions.  If the search then ends without a plan and
+    some episode was cut, it runs again with twice the budget, reusing every memoised
+    answer; a search in which no episode was cut has the exact verdict.
+    """
+
     name = "informed"
     memoise = True
 
+    def __init__(self, budget: int | None = FIRST_BUDGET) -> None:
+        self.budget = budget
+        self.cut = False  # an episode stopped at its budget during this search
+
     def backtrack(self, space, parent: HybridState, operator: Operator, symbolic: int) -> HybridState | None:
-        return Episode(space.calls, Chain.for_action(parent, space.spec_of, operator, symbolic)).run()
+        return self._run(space, Chain.for_action(parent, space.spec_of, operator, symbolic))
 
     def fix_goal(self, space, state: HybridState) -> HybridState | None:
-        return Episode(space.calls, Chain.for_goal(state, space.spec_of, space.goal_geometry)).run()
+        return self._run(space, Chain.for_goal(state, space.spec_of, space.goal_geometry))
+
+    def deepen(self) -> bool:
+        """Before another search: whether one can change the verdict (an episode was cut)."""
+        if not self.cut:
+            return False
+        self.cut = False
+        self.budget = None if self.budget is None else 2 * self.budget
+        return True
+
+    def _run(self, space, chain: Chain) -> HybridState | None:
+        episode = Episode(space.calls, chain, self.budget)
+        result = episode.run()
+        if episode.cut:
+            self.cut = True
+            space.calls.statistics.episodes_cut += 1
+        return result
 
 
 Changes = dict[str, frozenset[str] | None]  # entity -> entities its new value reads (None: anything)
@@ -55,9 +89,12 @@ Changes = dict[str, frozenset[str] | None]  # entity -> entities its new value r
 class Episode:
     """One run of conflict-directed backjumping over one chain."""
 
-    def __init__(self, calls: GeometricCalls, chain: Chain) -> None:
+    def __init__(self, calls: GeometricCalls, chain: Chain, budget: int | None = None) -> None:
         self.calls = calls
         self.chain = chain
+        self.budget = budget
+        self.cut = False
+        self.costly_at_start = calls.statistics.costly_failures
         self.geometric = chain.geometric()
         self.is_geometric = set(self.geometric)
         self.conflicts: dict[int, set[int]] = {k: set() for k in self.geometric}
@@ -88,6 +125,10 @@ class Episode:
                     continue
             conflict = self.conflicts[current]
             if not conflict:
+                return None
+            if self.budget is not None and \
+                    self.calls.statistics.costly_failures - self.costly_at_start > self.budget:
+                self.cut = True
                 return None
             target = max(conflict)
             self.conflicts[target] |= conflict - {target}
