@@ -18,19 +18,23 @@ Two computations decide the same question:
   bodies in FCL broad-phase trees, narrow phase on the pairs whose FCL boxes
   overlap. This is how every check was done before the fast path existed,
   and it defines the answer.
-* The fast path (`in_collision`): link frames from numpy forward kinematics
-  (`kinematics.py`), a numpy bounding-sphere test of every pair, and FCL
-  only on the few pairs whose bounds meet, with FCL objects built once and
-  moved in place.
+* The fast path (`in_collision`, `collisions_along` for many at once): link
+  frames from numpy forward kinematics (`kinematics.py`), a numpy bounding
+  test of every pair (sphere covers of the moving bodies against the boxes
+  and sphere covers of the fixed ones and against each other), and FCL only
+  on the few pairs whose bounds meet, with FCL objects built once and moved
+  in place. Self-collision pairs that provably never meet are left out
+  (`CollisionChecker.apart_pairs`).
 
-PyBullet hands out link frames rounded to float32 (about 1e-7 m, 1e-6 rad;
-`b3GetLinkState` composes them in float), so the two see each shape shifted
-by up to a few micrometres and could disagree on a pair that just touches.
-The fast path therefore decides only when the answer holds for every shift
-within SAFETY_BAND: it tests each candidate pair with the moving body's
-shape grown by the band (no contact: free by at least the band) and, on
-contact, shrunk by it (contact: penetrating by at least the band). A pair
-inside the band, a few configurations in a million, is left to the
+PyBullet hands out link frames rounded to float32 (about 1e-7 m, 1e-6 in a
+rotation entry; `b3GetLinkState` composes them in float), so the two see
+each shape shifted by up to a fraction of a micrometre and could disagree
+on a pair that just touches. The fast path therefore decides only when the
+answer holds for every shift within SAFETY_BAND: it tests each candidate
+pair with the moving shapes grown by the band (no contact: apart by more
+than the band) and, on contact, shrunk by it (contact: penetrating by more
+than the band). A configuration with a pair inside the band (2 of 264,383
+checks of a P3 run, about 1 in 700 random configurations) is left to the
 reference, so both give the same answer for every configuration.
 """
 
@@ -57,10 +61,10 @@ BASE_LINK = -1
 # How many per-(state, hand) contexts a checker keeps for the convenience API.
 CONTEXT_CACHE_SIZE = 64
 # Metres. The fast path decides a pair only if its verdict holds with the
-# moving shape grown and shrunk by this much: far more than the float32
-# rounding of PyBullet's link frames (a few micrometres at the fingertips,
-# measured by tests/robot/test_kinematics_numpy.py) and than FCL's GJK
-# tolerance (1e-6), far less than any clearance the planner relies on.
+# moving shapes grown and shrunk by this much: far more than the float32
+# rounding of PyBullet's link frames (under 0.2 micrometres at any hull
+# vertex, measured by tests/robot/test_kinematics_numpy.py) and than FCL's
+# GJK tolerance (1e-6), far less than any clearance the planner relies on.
 SAFETY_BAND = 5e-5
 # Added to bounding radii so that round-off never drops a candidate pair.
 BOUND_PAD = 1e-6
@@ -158,7 +162,6 @@ class CollisionChecker:
             hand: ArmKinematics.for_arm(scene.robot.urdf_path, arm) for hand, arm in world.arms.items()
         }
         self.box_geometries = {box.name: (fcl.Box(*box.size), Pose(box.center)) for box in scene.static_boxes}
-        self.box_sizes = {box.name: box.size for box in scene.static_boxes}
         self.object_geometries = {obj.name: fcl.Cylinder(obj.radius, obj.height) for obj in scene.objects}
         self.object_half_heights = {obj.name: obj.height / 2.0 for obj in scene.objects}
         self.object_radii = {obj.name: obj.radius for obj in scene.objects}
@@ -173,12 +176,13 @@ class CollisionChecker:
         """The self-collision pairs that can never meet with the fingers at
         `finger_opening`, whatever the arm joints (kept per opening).
 
-        Only the joints between two links move them relative to each other.
-        With no arm joint between them (a finger and the hand's parent) their
-        distance is one number; with one revolute joint between them (the
-        wrist link and the hand) it is a function of that joint's angle on a
-        full turn, sampled every degree: between samples neither link can
-        move closer by more than the turn times the moving side's reach from
+        Only the joints between two links move them relative to each other
+        (the same for every arm: one URDF). With no arm joint between them
+        (a finger and the hand's parent) their distance is one number; with
+        one revolute joint between them (the wrist link and the hand) it is
+        a function of that joint's angle on a full turn, sampled every 10 or
+        every degree (APART_SAMPLES): between samples neither link can move
+        closer by more than half a step times the moving side's reach from
         the joint. A pair whose lower bound exceeds APART_CLEARANCE is never
         in contact for the reference check and never a candidate of the fast
         path, so leaving it out of the fast path changes no verdict; it saves

@@ -9,7 +9,9 @@ batch of them (numpy broadcasting; a segment's interpolated configurations
 in one call).
 
 Conventions are PyBullet's, so that the frames are interchangeable with
-`getLinkStates(...)[4:6]` (the URDF link frames): link i is PyBullet link i
+`getLinkStates(...)[4:6]` (the URDF link frames; PyBullet hands those out
+rounded to float32, its double-precision centre-of-mass frames agree with
+these to 1e-15): link i is PyBullet link i
 (the child of joint i in PyBullet's order), the base frame is where
 `loadURDF` put the root link, revolute joints rotate about their axis and
 prismatic joints slide along it, both in the joint frame that the joint's
