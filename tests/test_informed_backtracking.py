@@ -110,13 +110,30 @@ def _space_and_steps(tmp_path: Path, backtracker):
 def test_an_episode_jumps_over_choices_that_cannot_help(tmp_path: Path) -> None:
     from tamp.backtracking.informed import InformedBacktracker
 
-    space, step = _space_and_steps(tmp_path, InformedBacktracker())
+    space, step = _space_and_steps(tmp_path, InformedBacktracker(budget=None))
     first = step(space.initial(), "d1")
     second = step(first, "d2")
     assert step(second, "d3") is None
     assert [(e.step, e.index, e.success, e.source) for e in space.trace] == EPISODE_TRACE
     assert space.statistics.backjumps == 2  # from d3 straight to d1, twice
     assert space.statistics.geometric_backtracks == 1
+
+
+def test_an_episode_stops_at_its_budget_and_asks_for_another_search(tmp_path: Path) -> None:
+    from tamp.backtracking.informed import InformedBacktracker
+
+    backtracker = InformedBacktracker(budget=16)
+    space, step = _space_and_steps(tmp_path, backtracker)
+    assert step(step(step(space.initial(), "d1"), "d2"), "d3") is None
+    trace = [(e.step, e.index, e.success, e.source) for e in space.trace]
+    assert trace == EPISODE_TRACE[:len(trace)] and len(trace) < len(EPISODE_TRACE)
+    # The budget is looked at when the episode jumps: 12 failed calls before the first jump to d2,
+    # 13 at the jump back to d1, then d2 5.5 and three of d3's samples fail: 18 > 16 at the next
+    # jump (the trays checker does not defer, so each failed call is costly).
+    failed_calls = sum(not e.success and e.source == "call" and e.backtracking for e in space.trace)
+    assert failed_calls == 18 and backtracker.cut and space.statistics.episodes_cut == 1
+    assert space.deepen() and backtracker.budget == 32 and not backtracker.cut
+    assert not space.deepen()  # nothing was cut since: the verdict would be final
 
 
 def test_the_odometer_on_the_same_chain_makes_far_more_calls(tmp_path: Path) -> None:
