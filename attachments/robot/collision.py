@@ -68,9 +68,12 @@ CONTEXT_CACHE_SIZE = 64
 SAFETY_BAND = 5e-5
 # Added to bounding radii so that round-off never drops a candidate pair.
 BOUND_PAD = 1e-6
-# Batched segment checks: configurations per FK batch, growing, so that a
-# segment blocked near its midpoint costs little and a free one few batches.
-BATCH_SIZES = (4, 16, 64)
+# Segment checks (`collisions_along`): the first configurations one by one
+# (bisection order puts the likeliest collisions first), then the rest in
+# batches of at most BATCH_SIZE; a batch pays off from about 8 rows on.
+FIRST_ONE_BY_ONE = 3
+BATCH_SIZE = 64
+SMALLEST_BATCH = 8
 # Bounding spheres per link shape at most (see `_tightest_cover`).
 MAX_COVER_SPHERES = 3
 # Metres: self-collision pairs provably farther apart than this for every
@@ -553,8 +556,10 @@ class ArmCollisionContext:
         np.matmul(by_row, self._as_column.T, out=columns[:, -self._moving_columns.shape[0] :])
         spheres = distances[:, self._box_distance.size :].reshape((count,) + self._sphere_distance.shape)
         np.matmul(by_row, columns.transpose(0, 2, 1), out=spheres)
-        near = distances <= self._limits
-        return [self._codes[near[k]].tolist() for k in range(count)]
+        near_rows, near_columns = np.nonzero(distances <= self._limits)
+        codes = self._codes[near_columns].tolist()
+        bounds = np.searchsorted(near_rows, np.arange(count + 1)).tolist()
+        return [codes[bounds[k] : bounds[k + 1]] for k in range(count)]
 
     def _collide(self, a: fcl.CollisionObject, b: fcl.CollisionObject) -> bool:
         """One narrow-phase test, reusing one request and result."""
@@ -602,22 +607,26 @@ class ArmCollisionContext:
 
     def collisions_along(self, configurations: np.ndarray) -> Iterator[bool]:
         """`in_collision` of each row of an (n, dof) array, in order, lazily:
-        forward kinematics and bounds run on batches of rows (BATCH_SIZES),
-        the narrow phase one row at a time, so a caller that stops at the
-        first collision pays little for the rows after it."""
-        start = 0
-        sizes = iter(BATCH_SIZES)
+        the first FIRST_ONE_BY_ONE rows one by one, the others with forward
+        kinematics and bounds on batches of rows and the narrow phase row by
+        row, so that a caller that stops at the first collision pays little
+        for the rows after it."""
         total = len(configurations)
+        start = 0
         while start < total:
-            batch = configurations[start : start + next(sizes, BATCH_SIZES[-1])]
+            size = min(BATCH_SIZE, total - start)
+            if start < FIRST_ONE_BY_ONE or size < SMALLEST_BATCH:
+                yield self.in_collision(configurations[start])
+                start += 1
+                continue
+            batch = configurations[start : start + size]
             frames = self.kinematics.link_frames(batch, self.finger_opening)
-            candidates = self._batch_candidates(frames)
-            for row in range(len(batch)):
-                verdict = self._decide(frames[row], candidates[row])
+            for row, codes in enumerate(self._batch_candidates(frames)):
+                verdict = self._decide(frames[row], codes)
                 if verdict is None:
                     verdict = self.in_collision_reference(tuple(batch[row].tolist()))
                 yield verdict
-            start += len(batch)
+            start += size
 
     def is_valid(self, q: Configuration) -> bool:
         return not self.in_collision(q)
