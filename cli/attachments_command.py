@@ -29,16 +29,20 @@ def attachments_command(attachment_sources: tuple[str, ...], as_json: bool, debu
         failures = registry.load_all(strict=False)
         rows = [{"name": a.name, "kind": a.kind, "arity": a.arity, "origin": a.origin, "summary": a.summary}
                 for a in sorted(registry.attachments.values(), key=lambda a: a.name)]
-        _print_rows(rows, as_json)
+        packages = {a.package.name: a.package for a in registry.attachments.values() if a.package is not None}
+        options = [{"package": name, "option": option, "description": text}
+                   for name, package in sorted(packages.items()) for option, text in package.options.items()]
+        _print_rows(rows, as_json, options)
         for failure in failures:  # the working packages are listed; the broken ones fail the command
             click.echo(f"error: {failure}", err=True)
         if failures:
             sys.exit(INPUT_ERROR)
 
 
-def _print_rows(rows: list[dict], as_json: bool) -> None:
+def _print_rows(rows: list[dict], as_json: bool, options: list[dict]) -> None:
     if as_json:
-        click.echo(json.dumps(rows, indent=2))
+        click.echo(json.dumps(rows + [{"name": f"{option['package']}:{option['option']}", "kind": "option",
+                                       **option} for option in options], indent=2))
         return
     if not rows:
         click.echo("No attachments registered.")
@@ -50,3 +54,7 @@ def _print_rows(rows: list[dict], as_json: bool) -> None:
     click.echo("  ".join(h.ljust(w) for h, w in zip(headers, widths)) + "  " + headers[-1])
     for row in table:
         click.echo("  ".join(c.ljust(w) for c, w in zip(row, widths)) + "  " + row[-1])
+    if options:
+        click.echo("\nOptions (tamp solve --option NAME=VALUE):")
+        for option in options:
+            click.echo(f"  {option['package']}: {option['option']} -- {option['description']}")

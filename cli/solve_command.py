@@ -45,7 +45,9 @@ def _choices_help(table: dict) -> str:
                    "packages of the 'tamp.attachments' entry-point group are always available.")
 @click.option("--resolution", "resolution_text", default="", metavar="PRED=N,...",
               help="Samples per action for each condition checker, e.g. can-move-pick=6,can-move-place=60 "
-                   "(the seed paper's '6 x 60'); others keep their attachment's default.")
+                   "(the seed paper's '6 x 60'); others keep their attachment's default.  'auto' (alone or "
+                   "first, e.g. auto,can-move-place=120) deepens: one sample per checker first, doubled after "
+                   "each search without a plan, up to those resolutions; memoised checks carry over.")
 @click.option("--backtracking", "backtracking", default=None, type=click.Choice(list(BACKTRACKERS)),
               help=f"Geometric backtracking [default: {DEFAULT_BACKTRACKING}]. " + _choices_help(BACKTRACKERS))
 @click.option("--no-geometric-backtracking", is_flag=True,
@@ -59,13 +61,16 @@ def _choices_help(table: dict) -> str:
 @click.option("--program", "program_file", type=click.Path(dir_okay=False, path_type=Path), default=None,
               help="Write the plan as a robot program (a Python script that replays it), if the "
                    "attachments can.")
+@click.option("--option", "package_options", multiple=True, metavar="NAME=VALUE",
+              help="An option of the domain's attachment packages (repeatable), e.g. --option placement=border "
+                   "for the robot package; 'tamp attachments' lists them.")
 @click.option("--trace", is_flag=True, help="Record every checker attempt (step, cursor index, outcome) in --json.")
 @click.option("--debug", is_flag=True, help="Show a traceback for errors.")
 def solve_command(domain: Path, problem: Path, search: str | None, heuristic: str, weight: float,
                   time_limit: float | None, plan_file: Path | None, as_json: bool, validate: bool,
                   quiet: bool, attachment_sources: tuple[str, ...], resolution_text: str,
                   backtracking: str | None, no_geometric_backtracking: bool, scene: Path | None, render_dir: Path | None,
-                  program_file: Path | None, trace: bool, debug: bool) -> None:
+                  program_file: Path | None, package_options: tuple[str, ...], trace: bool, debug: bool) -> None:
     """Solve the PDDL problem PROBLEM of the domain DOMAIN.
 
     With no files, solves the built-in example (see the README).
@@ -84,11 +89,13 @@ def solve_command(domain: Path, problem: Path, search: str | None, heuristic: st
             if not as_json:
                 click.echo(f"Built-in example: {domain} {problem}" + (f" --scene {scene}" if scene else ""))
         progress = None if as_json or quiet else _progress_printer()
+        resolutions, deepen_resolution = parse_resolutions(resolution_text)
         options = {name: str(value) for name, value in
                    (("scene", scene), ("render", render_dir), ("program", program_file)) if value is not None}
+        options.update(parse_options(package_options))
         result = solve(domain, problem, search=search, heuristic=heuristic, time_limit=time_limit,
                        weight=weight, progress=progress, attachments=attachment_sources,
-                       resolutions=parse_resolutions(resolution_text),
+                       resolutions=resolutions, deepen_resolution=deepen_resolution,
                        backtracking=_backtracking(backtracking, no_geometric_backtracking), options=options,
                        trace=trace)
         verdict = None
@@ -117,15 +124,43 @@ def _backtracking(name: str | None, no_geometric_backtracking: bool) -> str | No
     return name
 
 
-def parse_resolutions(text: str) -> dict[str, int]:
-    """``can-move-pick=6,can-move-place=60`` -> {"can-move-pick": 6, "can-move-place": 60}."""
+def parse_options(items: tuple[str, ...]) -> dict[str, str]:
+    """``("placement=border",)`` -> {"placement": "border"}; the packages check the values."""
+    options: dict[str, str] = {}
+    for item in items:
+        name, equals, value = item.partition("=")
+        name = name.strip().lower()
+        if not equals or not name or not value.strip():
+            raise InputError(f"--option: expected NAME=VALUE, got '{item}'")
+        if name in ("scene", "render", "program"):
+            raise InputError(f"--option {name}: use --{name} for that")
+        options[name] = value.strip()
+    return options
+
+
+MAX_RESOLUTION = 1_000_000  # samples per checker: beyond this no run ends in reasonable time
+
+
+def parse_resolutions(text: str) -> tuple[dict[str, int], bool]:
+    """``auto,can-move-pick=6,can-move-place=60`` -> ({"can-move-pick": 6, "can-move-place": 60}, True).
+
+    ``auto`` asks for iterative resolution deepening up to the given (or default) resolutions.
+    """
     resolutions: dict[str, int] = {}
+    auto = False
     for item in filter(None, (part.strip() for part in text.split(","))):
+        if item.lower() == "auto":
+            auto = True
+            continue
         name, _, value = item.partition("=")
-        if not value.strip().isdigit() or int(value) < 1:
-            raise InputError(f"--resolution: expected PREDICATE=N with N >= 1, got '{item}'")
+        value = value.strip()
+        if not value.isdigit() or int(value) < 1:
+            raise InputError(f"--resolution: expected PREDICATE=N with N >= 1 (or 'auto'), got '{item}'")
+        if len(value) > 7 or int(value) > MAX_RESOLUTION:
+            raise InputError(f"--resolution: {name.strip()}={value} is more than {MAX_RESOLUTION} samples per "
+                             f"action; use a smaller resolution (or 'auto' to let the planner deepen it)")
         resolutions[name.strip().lower()] = int(value)
-    return resolutions
+    return resolutions, auto
 
 
 def _progress_printer():

@@ -160,7 +160,13 @@ class AttachmentPackage:
         self.initial_state_builder = initial_state
         self.plan_output_hook: Callable[[SolvedPlan], list[str]] | None = None
         self.attachments: dict[str, Attachment] = {}
+        self.options: dict[str, str] = {}  # option name -> what it does (``--option NAME=VALUE``)
         self.origin = ""
+
+    def option(self, name: str, description: str) -> None:
+        """Declare an option users set with ``--option NAME=VALUE``; the value reaches
+        ``initial_state(context)`` as ``context.options[NAME]`` (a string)."""
+        self.options[name] = description
 
     def checker(self, predicate: str, arity: int | None = None, dimensions: int = 1,
                 resolution: int = 10) -> Callable[[Checker], Checker]:

@@ -41,20 +41,31 @@ class HybridSpace:
     key_is_symbolic = False
 
     def __init__(self, task: Task, bindings: Bindings, initial_geometry: Any, resolutions: dict[str, int],
-                 backtracker: Backtracker | None = None, trace: bool = False, context: Any = None) -> None:
+                 backtracker: Backtracker | None = None, trace: bool = False, context: Any = None,
+                 deepen_resolution: bool = False) -> None:
+        """``deepen_resolution``: iterative resolution deepening (``--resolution auto``).
+
+        The searches start with one sample per checker and double the samples after each
+        search without a plan, up to ``resolutions`` (or the attachments' defaults).  Sample i
+        is the same point whatever the resolution, so memoised answers carry over.
+        """
         self.task = task
         self.context = context
         self.bindings = bindings
         self.backtracker = backtracker
         self.generator = SuccessorGenerator(task.operators)
         self.calls = GeometricCalls(memoise=bool(backtracker and backtracker.memoise), trace=trace)
-        self.resolutions = resolutions
-        self.geometry_of = [self._operator_geometry(op) for op in task.operators]
-        self.goal_geometry = StepGeometry("the goal", tuple(
-            CheckerCall(call.attachment, call.arguments(()), self._resolution(call.attachment, call.predicate))
-            for call in bindings.goal), ())
+        self.maxima = resolutions
+        self.level: int | None = 0 if deepen_resolution else None  # samples are 2 ** level, capped
+        self._build_geometry()
         check_hashable(initial_geometry, "the initial-state builder")
         self.initial_state = HybridState(task.init, initial_geometry)
+
+    def _build_geometry(self) -> None:
+        self.geometry_of = [self._operator_geometry(op) for op in self.task.operators]
+        self.goal_geometry = StepGeometry("the goal", tuple(
+            CheckerCall(call.attachment, call.arguments(()), self._resolution(call.attachment, call.predicate))
+            for call in self.bindings.goal), ())
 
     @property
     def statistics(self) -> GeometricStatistics:
@@ -70,18 +81,40 @@ class HybridSpace:
         return self.backtracker.name if self.backtracker is not None else "off"
 
     def deepen(self) -> bool:
-        """Prepare another search after one without a plan; False when its verdict is final."""
+        """Prepare another search after one without a plan; False when its verdict is final.
+
+        First a cut backtracking episode gets a larger budget; then, with ``--resolution
+        auto``, the resolutions double until they reach their maxima.
+        """
         deepen = getattr(self.backtracker, "deepen", None)
         if deepen is not None and deepen():
             self.statistics.passes += 1
             return True
+        if self.level is not None and self._below_maxima():
+            self.level += 1
+            self._build_geometry()
+            self.statistics.passes += 1
+            return True
         return False
+
+    def _below_maxima(self) -> bool:
+        calls = [call for spec in self.geometry_of for call in spec.checkers] + list(self.goal_geometry.checkers)
+        predicates = {call.attachment.name: call for call in calls}
+        return any(call.resolution < self._maximum(call.attachment, self._predicate_of(call.attachment))
+                   for call in predicates.values())
+
+    def _predicate_of(self, attachment) -> str:
+        return next(p for p, a in self.bindings.attachments.items() if a is attachment)
+
+    def _maximum(self, attachment, predicate: str) -> int:
+        return self.maxima.get(predicate, attachment.resolution)
 
     def spec_of(self, operator: Operator) -> StepGeometry:
         return self.geometry_of[operator.index]
 
     def _resolution(self, attachment, predicate: str) -> int:
-        return self.resolutions.get(predicate, attachment.resolution)
+        maximum = self._maximum(attachment, predicate)
+        return maximum if self.level is None else min(maximum, 2 ** self.level)
 
     def _operator_geometry(self, operator: Operator) -> StepGeometry:
         checkers = tuple(CheckerCall(call.attachment, call.arguments(operator.args),

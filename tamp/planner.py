@@ -16,6 +16,7 @@ from tamp.search.base import (SOLVED, TIMEOUT, UNSOLVABLE, Deadline, SearchResul
                               SearchTimeout)
 
 DEFAULT_SEARCH = "lazy-gbfs"
+BUILT_IN_OPTIONS = {"scene", "render", "program"}  # set by --scene, --render, --program
 HYBRID_SEARCH = "dfs"
 DEFAULT_HEURISTIC = "hff"
 
@@ -53,13 +54,15 @@ def solve(domain: str | Path, problem: str | Path, search: str | None = None,
           weight: float = 2.0, progress: "Callable[[str], None] | None" = None,
           attachments: tuple[str, ...] = (), resolutions: dict[str, int] | None = None,
           geometric_backtracking: bool = True, options: dict[str, str] | None = None,
-          trace: bool = False, backtracking: str | None = None) -> PlanResult:
+          trace: bool = False, backtracking: str | None = None, deepen_resolution: bool = False) -> PlanResult:
     """Load, ground and search.  Raises ``tamp.sexpr.InputError`` on bad input or options.
 
     ``search`` None picks the default: lazy GBFS for classical tasks, depth-first search
     (the seed paper's progressive search) for tasks with attachments.  ``backtracking``
     names the geometric backtracker (``tamp.backtracking``; default informed);
     ``geometric_backtracking=False`` is the older spelling of ``backtracking="off"``.
+    ``deepen_resolution`` (``--resolution auto``) starts with one sample per checker and
+    doubles them after each search without a plan, up to ``resolutions``.
     """
     from tamp.backtracking import BACKTRACKERS, DEFAULT_BACKTRACKING
     from tamp.grounding import GOAL_ACTION
@@ -81,13 +84,16 @@ def solve(domain: str | Path, problem: str | Path, search: str | None = None,
     hybrid = loaded.bindings is not None
     search = search or (HYBRID_SEARCH if hybrid else DEFAULT_SEARCH)
     search_start = time.perf_counter()
-    if not hybrid and (resolutions or attachments):
-        option = "--resolution" if resolutions else "--attachments"
+    if not hybrid and set(options or {}) - {"scene"}:
+        raise InputError(f"--{sorted(set(options or {}) - {'scene'})[0]} was given but the domain declares no "
+                         f"external predicates (no (:modules ...) section)")
+    if not hybrid and (resolutions or attachments or deepen_resolution):
+        option = "--resolution" if resolutions or deepen_resolution else "--attachments"
         raise InputError(f"{option} was given but the domain declares no external predicates "
                          f"(no (:modules ...) section)")
     if hybrid:
         space = _hybrid_space(loaded, Path(domain), Path(problem), resolutions or {}, backtracking,
-                              options or {}, trace)
+                              options or {}, trace, deepen_resolution)
     else:
         from tamp.classical import ClassicalSpace
         space = ClassicalSpace(task)
@@ -144,7 +150,7 @@ def solve(domain: str | Path, problem: str | Path, search: str | None = None,
 
 
 def _hybrid_space(loaded, domain: Path, problem: Path, resolutions: dict[str, int], backtracking: str,
-                  options: dict[str, str], trace: bool):
+                  options: dict[str, str], trace: bool, deepen_resolution: bool):
     from tamp.attachment import ProblemContext
     from tamp.backtracking import make_backtracker
     from tamp.hybrid import HybridSpace
@@ -155,6 +161,12 @@ def _hybrid_space(loaded, domain: Path, problem: Path, resolutions: dict[str, in
     if unknown:
         raise InputError(f"--resolution names {', '.join(unknown)}, which is not a condition checker of this "
                          f"domain (checkers: {', '.join(sorted(_checker_predicates(bindings))) or 'none'})")
+    declared = {name for package in bindings.packages for name in package.options} | BUILT_IN_OPTIONS
+    unknown_options = sorted(set(options) - declared)
+    if unknown_options:
+        offered = ", ".join(f"{name} ({package.name})" for package in bindings.packages for name in package.options)
+        raise InputError(f"--option {unknown_options[0]}: no attachment package of this domain has that option "
+                         f"(options: {offered or 'none'})")
     context = ProblemContext(domain, problem, loaded.objects, loaded.init_atoms, loaded.goal_atoms, options)
     geometry = None
     for package in bindings.packages:
@@ -167,7 +179,8 @@ def _hybrid_space(loaded, domain: Path, problem: Path, resolutions: dict[str, in
                 raise InputError(f"attachment package {package.name} could not build the initial geometric "
                                  f"state: {type(error).__name__}: {error}") from error
             break
-    return HybridSpace(loaded.task, bindings, geometry, resolutions, make_backtracker(backtracking), trace, context)
+    return HybridSpace(loaded.task, bindings, geometry, resolutions, make_backtracker(backtracking), trace, context,
+                       deepen_resolution)
 
 
 def _plan_outputs(space, states: list, kept: list) -> list[str]:

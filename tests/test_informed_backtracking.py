@@ -122,17 +122,18 @@ def test_an_episode_jumps_over_choices_that_cannot_help(tmp_path: Path) -> None:
 def test_an_episode_stops_at_its_budget_and_asks_for_another_search(tmp_path: Path) -> None:
     from tamp.backtracking.informed import InformedBacktracker
 
-    backtracker = InformedBacktracker(budget=16)
+    backtracker = InformedBacktracker(budget=16 // 3)  # per geometric action: 15 for the chain of three
     space, step = _space_and_steps(tmp_path, backtracker)
     assert step(step(step(space.initial(), "d1"), "d2"), "d3") is None
     trace = [(e.step, e.index, e.success, e.source) for e in space.trace]
     assert trace == EPISODE_TRACE[:len(trace)] and len(trace) < len(EPISODE_TRACE)
     # The budget is looked at when the episode jumps: 12 failed calls before the first jump to d2,
     # 13 at the jump back to d1, then d2 5.5 and three of d3's samples fail: 18 > 16 at the next
-    # jump (the trays checker does not defer, so each failed call is costly).
+    # jump (the trays checker does not defer, so each failed call is costly).  The budget is 5 per
+    # geometric action of the chain: 15.
     failed_calls = sum(not e.success and e.source == "call" and e.backtracking for e in space.trace)
     assert failed_calls == 18 and backtracker.cut and space.statistics.episodes_cut == 1
-    assert space.deepen() and backtracker.budget == 32 and not backtracker.cut
+    assert space.deepen() and backtracker.budget == 10 and not backtracker.cut
     assert not space.deepen()  # nothing was cut since: the verdict would be final
 
 

@@ -21,8 +21,9 @@ scene named like the problem (``pddl/robot/demo1.pddl`` -> ``tamp_scenes/demo1.t
 The problem's hands, movable objects, regions and grasps must be the scene's (a mismatch
 is an input error naming the scene file and the entry).
 
-Seed: the environment variable ``TAMP_ROBOT_SEED`` (default 1) seeds IK restarts and
-OMPL.  A run is deterministic for a given seed: the same command gives the same plan and
+Options (``tamp solve --option NAME=VALUE``): ``seed`` (else the environment variable
+``TAMP_ROBOT_SEED``, else 1) seeds IK restarts and OMPL; ``placement=border`` makes a
+place try the region's border first.  A run is deterministic for a given seed: the same command gives the same plan and
 the same counters.  OMPL is seeded once per process, so one process uses one seed.
 """
 
@@ -45,6 +46,10 @@ if TYPE_CHECKING:  # PyBullet, FCL and OMPL load only when a robot problem is so
     from attachments.robot.workcell import Workcell
 
 robot = AttachmentPackage("robot", description="two-arm pick, place and hand-over (PyBullet, FCL, OMPL)")
+robot.option("placement", "where a place samples first: 'uniform' (default: the Halton points over the region) "
+                          "or 'border' (its first 8 samples go round the region's border, then uniform)")
+robot.option("seed", "seed of the IK restarts and of OMPL (default: TAMP_ROBOT_SEED, else 1); one seed per process")
+PLACEMENTS = ("uniform", "border")
 
 SEED_VARIABLE = "TAMP_ROBOT_SEED"
 DEFAULT_SEED = 1
@@ -70,13 +75,16 @@ def initial_state(context: ProblemContext) -> RobotState:
     from attachments.robot.scene import SceneError, load_scene
 
     path = scene_path(context)
-    seed = seed_from_environment()
+    seed = seed_from_option(context.options["seed"]) if "seed" in context.options else seed_from_environment()
+    placement = context.options.get("placement", "uniform")
+    if placement not in PLACEMENTS:
+        raise InputError(f"robot: --option placement={placement}: choose one of {', '.join(PLACEMENTS)}")
     try:
         scene = load_scene(path)
     except SceneError as error:
         raise InputError(f"robot: {error}") from None
     check_problem_against_scene(context, scene)
-    return RobotState(workcell(scene, seed), _initial_geometry(scene))
+    return RobotState(workcell(scene, seed, placement), _initial_geometry(scene))
 
 
 def scene_path(context: ProblemContext) -> Path:
@@ -103,6 +111,12 @@ def scene_path(context: ProblemContext) -> Path:
                      f"'; scene: NAME.toml' to the problem, or name the problem like a scene in {shipped}")
 
 
+def seed_from_option(text: str) -> int:
+    if not text.strip().isdigit() or len(text.strip()) > 18:
+        raise InputError(f"robot: --option seed={text}: the seed must be a non-negative integer")
+    return int(text)
+
+
 def seed_from_environment() -> int:
     text = os.environ.get(SEED_VARIABLE, str(DEFAULT_SEED)).strip()
     if not text.isdigit():
@@ -110,16 +124,16 @@ def seed_from_environment() -> int:
     return int(text)
 
 
-def workcell(scene: "Scene", seed: int) -> "Workcell":
-    """The process's workcell for this scene file and seed (built on first use)."""
+def workcell(scene: "Scene", seed: int, placement: str = "uniform") -> "Workcell":
+    """The process's workcell for this scene file, seed and placement (built on first use)."""
     from attachments.robot.witnesses import PrimitiveStats
-    from attachments.robot.workcell import Workcell
+    from attachments.robot.workcell import PrimitiveSettings, Workcell
 
-    key = (scene.path.resolve(), seed)
+    key = (scene.path.resolve(), seed, placement)
     cell = _workcells.get(key)
     if cell is None or cell.scene != scene:  # a scene file edited since: build it again
         try:
-            cell = Workcell(scene, seed=seed)
+            cell = Workcell(scene, seed=seed, settings=PrimitiveSettings(placement=placement))
         except RuntimeError as error:  # OMPL already seeded differently in this process
             raise InputError(f"robot: {error}") from None
         _workcells[key] = cell
@@ -229,9 +243,16 @@ def can_move_place(state: RobotState, args: tuple[str, ...], cursor: Cursor) -> 
     """
     from attachments.robot.primitives import check_place
 
+    from attachments.robot.placement import BORDER_SAMPLES
+
     hand, region, obj = args
-    return _in_robot_states(check_place(state.cell, state.geometry, hand, region, obj, cursor.sample(),
-                                        tally(state)))
+    cell = state.cell
+    if cell.settings.placement == "border":
+        if cursor.index < BORDER_SAMPLES:  # round the border first, at van der Corput fractions
+            return _in_robot_states(check_place(cell, state.geometry, hand, region, obj, cursor.sample(),
+                                                tally(state), border=cursor.value))
+        cursor = cursor.at(cursor.index - BORDER_SAMPLES)  # then the uniform samples from the first
+    return _in_robot_states(check_place(cell, state.geometry, hand, region, obj, cursor.sample(), tally(state)))
 
 
 # The object's new pose is the sample's spot in the region (its heading is the scene's): it depends on

@@ -37,6 +37,36 @@ def pose_in_region(region: RegionSpec, obj: ObjectSpec, u_x: float, u_y: float, 
     return UprightPose(x, y, region.z + RESTING_CLEARANCE, yaw)
 
 
+# With the "border" placement, a place's first samples go round the region's border: a
+# can put against the rim (or a corner) leaves the most room for the next ones, which is
+# where a uniform sampler needs backtracking on a tray that just fits.
+BORDER_SAMPLES = 8
+
+
+def pose_on_border(region: RegionSpec, obj: ObjectSpec, t: float, yaw: float) -> UprightPose | None:
+    """The pose at fraction t of the way round the border of the region's rectangle of
+    centres (starting at its lower corner), so that the footprint touches the border."""
+    (x_lo, x_hi), (y_lo, y_hi) = region.x_range, region.y_range
+    keep_off = obj.radius + REGION_BORDER_MARGIN
+    x_lo, x_hi = x_lo + keep_off, x_hi - keep_off
+    y_lo, y_hi = y_lo + keep_off, y_hi - keep_off
+    if x_lo > x_hi or y_lo > y_hi:
+        return None
+    width, depth = x_hi - x_lo, y_hi - y_lo
+    along = min(max(t, 0.0), 1.0) * 2.0 * (width + depth)
+    for length, start, direction in (
+        (width, (x_lo, y_lo), (1.0, 0.0)),
+        (depth, (x_hi, y_lo), (0.0, 1.0)),
+        (width, (x_hi, y_hi), (-1.0, 0.0)),
+        (depth, (x_lo, y_hi), (0.0, -1.0)),
+    ):
+        if along <= length:
+            x, y = start[0] + direction[0] * along, start[1] + direction[1] * along
+            return UprightPose(x, y, region.z + RESTING_CLEARANCE, yaw)
+        along -= length
+    return UprightPose(x_lo, y_lo, region.z + RESTING_CLEARANCE, yaw)
+
+
 def overlapping_object(scene: Scene, state: GeometricState, obj: ObjectSpec, pose: UprightPose) -> str | None:
     """The first resting object whose footprint overlaps `pose`'s, if any."""
     for name, other_pose in state.resting_objects():

@@ -39,7 +39,7 @@ import numpy as np
 
 from attachments.robot.grasping import approach_pose, finger_opening_for, tcp_in_object, yaw_from_unit
 from attachments.robot.motion import ArmPath, SegmentChecker, interpolate_cartesian, run_rrt_connect
-from attachments.robot.placement import overlapping_object, pose_in_region
+from attachments.robot.placement import overlapping_object, pose_in_region, pose_on_border
 from attachments.robot.pose import Pose, UprightPose
 from attachments.robot.state import Configuration, GeometricState, HeldPlacement
 from attachments.robot.witnesses import (MoveAwayWitness, PickGrip, PickWitness, PlaceSpot, PlaceWitness,
@@ -332,11 +332,13 @@ def check_place(
     obj: str,
     u: tuple[float, ...],
     stats: PrimitiveStats | None = None,
+    border: float | None = None,
 ) -> Failure | Deferred:
     """can-move-place(hand, region, obj) at the spot u[0], u[1] of the region
-    (and heading u[2] * 2*pi if given; else the object's heading in the scene):
-    region, overlap and reach now, IK, lines and the transit in `finish(state)`."""
-    return _evaluate(stats, lambda tally: _plan_place(cell, state, hand, region, obj, u, tally))
+    (and heading u[2] * 2*pi if given; else the object's heading in the scene), or, with
+    `border`, at that fraction of the way round the region's border: region, overlap and
+    reach now, IK, lines and the transit in `finish(state)`."""
+    return _evaluate(stats, lambda tally: _plan_place(cell, state, hand, region, obj, u, tally, border))
 
 
 def plan_place(
@@ -353,7 +355,8 @@ def plan_place(
 
 
 def _plan_place(
-    cell: Workcell, state: GeometricState, hand: str, region: str, obj: str, u: tuple[float, ...], tally: _Tally
+    cell: Workcell, state: GeometricState, hand: str, region: str, obj: str, u: tuple[float, ...], tally: _Tally,
+    border: float | None = None,
 ) -> Failure | _Later:
     world, scene = cell.world, cell.scene
     if len(u) < 2:
@@ -365,7 +368,10 @@ def _plan_place(
     # Objects are put down with the heading they have in the scene (picks
     # and places never turn them), so the pose depends on the sample alone.
     yaw = yaw_from_unit(u[2]) if len(u) > 2 else obj_spec.initial_pose.yaw
-    target = pose_in_region(region_spec, obj_spec, u[0], u[1], yaw)
+    if border is None:
+        target = pose_in_region(region_spec, obj_spec, u[0], u[1], yaw)
+    else:
+        target = pose_on_border(region_spec, obj_spec, border, yaw)
     if target is None:
         return Failure("region-too-small", frozenset())
     if not region_spec.contains_disc(target.x, target.y, obj_spec.radius):

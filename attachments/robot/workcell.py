@@ -25,6 +25,7 @@ class PrimitiveSettings:
     """How hard the predicates try before they answer "no"."""
 
     ik_restarts: int = 6  # random restarts per IK query (the first is seeded)
+    placement: str = "uniform"  # "border": a place's first samples go round the region's border
     cartesian_step: float = 0.02  # metres of TCP travel per interpolation step
     motion: MotionSettings = field(default_factory=MotionSettings)
 

@@ -38,7 +38,7 @@ from tamp.geometric import Failure, GeometricCalls, HybridState, Success, entity
 from tamp.task import Operator
 
 
-FIRST_BUDGET = 16  # costly failures an episode may meet in the first search
+FIRST_BUDGET = 8  # costly failures per geometric action of the sequence, in the first search
 
 
 class InformedBacktracker:
@@ -48,7 +48,7 @@ class InformedBacktracker:
     arm that cannot reach) may have to try every combination of samples before it gives up,
     while another action would have worked at once.  So an episode stops after ``budget``
     costly failures (failed calls of checkers that do not defer, and failed deferred parts)
-    and the search goes on with other actions.  If the search then ends without a plan and
+    per geometric action of its sequence, and the search goes on with other actions.  If the search then ends without a plan and
     some episode was cut, it runs again with twice the budget, reusing every memoised
     answer; a search in which no episode was cut has the exact verdict.
     """
@@ -75,7 +75,8 @@ class InformedBacktracker:
         return True
 
     def _run(self, space, chain: Chain) -> HybridState | None:
-        episode = Episode(space.calls, chain, self.budget)
+        budget = None if self.budget is None else self.budget * len(chain.geometric())
+        episode = Episode(space.calls, chain, budget)
         result = episode.run()
         if episode.cut:
             self.cut = True
