@@ -208,6 +208,6 @@ def test_entry_point_whose_package_name_is_taken(tmp_path: Path) -> None:
 @pytest.mark.parametrize("source", [OUTSIDE, DATA / "flaky_pkg.py"])
 def test_loading_a_file_does_not_change_the_builtin_package(source: Path) -> None:
     code, output = tamp("solve", ROOT / "pddl" / "trays" / "domain.pddl", ROOT / "pddl" / "trays" / "tight-2.pddl",
-                        "--attachments", source, "--json")
+                        "--attachments", source, "--json", "--backtracking", "chronological")
     assert code == 0, output
-    assert json.loads(output)["statistics"]["geometry"]["conf"] == 5
+    assert json.loads(output)["statistics"]["geometry"]["conf"] == 5  # the paper's odometer, as by hand
