@@ -33,18 +33,20 @@ class PrimitiveSettings:
 class Workcell:
     """Scene + RobotWorld + CollisionChecker + settings, and the seed."""
 
-    def __init__(self, scene: Scene, seed: int = 1, settings: PrimitiveSettings | None = None) -> None:
+    def __init__(self, scene: Scene, seed: int = 1, settings: PrimitiveSettings | None = None,
+                 contact_shapes: bool = False) -> None:
         seed_ompl(seed)
         self.scene = scene
         self.seed = seed
         self.settings = settings or PrimitiveSettings()
-        self.world = RobotWorld(scene)
+        self.world = RobotWorld(scene, contact_shapes)
         self.checker = CollisionChecker(self.world)
         self.finger_screen = FingerScreen(self.checker)
 
     @classmethod
-    def from_scene_file(cls, path: str | Path, seed: int = 1, settings: PrimitiveSettings | None = None) -> Workcell:
-        return cls(load_scene(path), seed=seed, settings=settings)
+    def from_scene_file(cls, path: str | Path, seed: int = 1, settings: PrimitiveSettings | None = None,
+                        contact_shapes: bool = False) -> Workcell:
+        return cls(load_scene(path), seed=seed, settings=settings, contact_shapes=contact_shapes)
 
     def initial_state(self) -> GeometricState:
         return initial_state(self.scene)

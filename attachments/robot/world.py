@@ -102,10 +102,17 @@ class IkCounter:
 
 
 class RobotWorld:
-    """Owns one PyBullet DIRECT client with the scene's arms and boxes."""
+    """Owns one PyBullet DIRECT client with the scene's arms and boxes.
 
-    def __init__(self, scene: Scene) -> None:
+    Planning needs PyBullet only for kinematics (collisions are FCL's), so by default the
+    arms are loaded without their visual and collision meshes: a quarter of a second per
+    arm saved at start-up, and the same kinematics.  ``contact_shapes=True`` loads them, for
+    tests that compare FCL with PyBullet's own contact queries.
+    """
+
+    def __init__(self, scene: Scene, contact_shapes: bool = False) -> None:
         self.scene = scene
+        self.contact_shapes = contact_shapes
         self.client = pybullet.connect(pybullet.DIRECT)
         self.arms: dict[str, ArmModel] = {}
         for arm_spec in scene.robot.arms:
@@ -142,6 +149,7 @@ class RobotWorld:
             basePosition=spec.base.position,
             baseOrientation=spec.base.orientation,
             useFixedBase=True,
+            flags=0 if self.contact_shapes else pybullet.URDF_IGNORE_VISUAL_SHAPES | pybullet.URDF_IGNORE_COLLISION_SHAPES,
             physicsClientId=c,
         )
         arm_joints: list[int] = []

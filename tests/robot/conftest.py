@@ -26,13 +26,13 @@ SEED = int(os.environ.get("ROBOT_TEST_SEED", "1"))
 
 @pytest.fixture(scope="session")
 def demo_cell() -> Workcell:
-    cell = Workcell.from_scene_file(SCENES / "demo1.toml", seed=SEED)
+    cell = Workcell.from_scene_file(SCENES / "demo1.toml", seed=SEED, contact_shapes=True)
     yield cell
     cell.close()
 
 
 @pytest.fixture(scope="session")
 def box_cell() -> Workcell:
-    cell = Workcell.from_scene_file(SCENES / "p1_box.toml", seed=SEED)
+    cell = Workcell.from_scene_file(SCENES / "p1_box.toml", seed=SEED, contact_shapes=True)
     yield cell
     cell.close()

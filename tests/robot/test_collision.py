@@ -182,7 +182,7 @@ def test_self_collision_is_detected(demo_cell: Workcell, hand: str) -> None:
 def tray_cell() -> Workcell:
     from conftest import SCENES, SEED
 
-    cell = Workcell.from_scene_file(SCENES / "p3_tray3.toml", seed=SEED)
+    cell = Workcell.from_scene_file(SCENES / "p3_tray3.toml", seed=SEED, contact_shapes=True)
     yield cell
     cell.close()
 
