@@ -10,12 +10,13 @@ origin already applied, so a link's FCL transform is just its link frame.
 from __future__ import annotations
 
 import functools
+import hashlib
+import os
 import xml.etree.ElementTree as ElementTree
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from scipy.spatial import ConvexHull
 
 from attachments.robot.pose import Pose
 from attachments.robot.scene import resolve_urdf_mesh
@@ -124,12 +125,49 @@ def read_obj_vertices(path: Path) -> np.ndarray:
     return np.array(points)
 
 
+CACHE_VARIABLE = "TAMP_CACHE_DIR"  # where computed hulls are kept (default: the user's cache folder)
+
+
 def convex_hull(points: np.ndarray) -> ConvexHullMesh:
+    """The convex hull of the points (Qhull via scipy), kept on disk by the points' digest.
+
+    Importing scipy.spatial and running Qhull costs about half a second at every start;
+    Qhull's answer for the same points is always the same, so it is computed once per mesh
+    and machine.  An unusable cache folder only means computing it again.
+    """
+    points = np.ascontiguousarray(points, dtype=float)
+    cached = _hull_cache_file(points)
+    if cached is not None:
+        try:
+            with np.load(cached) as stored:
+                return ConvexHullMesh(vertices=stored["vertices"], triangles=stored["triangles"])
+        except (OSError, ValueError, KeyError):
+            pass
+    from scipy.spatial import ConvexHull  # only when the hull is not known yet
+
     hull = ConvexHull(points)
     used = np.unique(hull.simplices)
     remap = {old: new for new, old in enumerate(used)}
     triangles = np.array([[remap[i] for i in simplex] for simplex in hull.simplices], dtype=int)
-    return ConvexHullMesh(vertices=points[used].copy(), triangles=triangles)
+    mesh = ConvexHullMesh(vertices=points[used].copy(), triangles=triangles)
+    if cached is not None:
+        try:
+            cached.parent.mkdir(parents=True, exist_ok=True)
+            partial = cached.with_suffix(f".{os.getpid()}.tmp.npz")
+            np.savez(partial, vertices=mesh.vertices, triangles=mesh.triangles)
+            os.replace(partial, cached)
+        except OSError:
+            pass
+    return mesh
+
+
+def _hull_cache_file(points: np.ndarray) -> Path | None:
+    root = os.environ.get(CACHE_VARIABLE) or os.environ.get("XDG_CACHE_HOME")
+    folder = Path(root) if root else Path.home() / ".cache"
+    if not root:
+        folder = folder / "tamp-planner"
+    digest = hashlib.sha256(repr(points.shape).encode() + points.tobytes()).hexdigest()[:32]
+    return folder / "hulls" / f"{digest}.npz"
 
 
 def _origin(element: ElementTree.Element | None) -> Pose:
