@@ -127,8 +127,7 @@ def test_p6_three_cans_on_the_roomy_tray() -> None:
 
 def test_same_run_twice_same_plan_and_counters() -> None:
     runs = [solve("p1_box") for _ in range(2)]
-    counted = [{k: v for k, v in geometry(answer).items() if k not in ("time", "attachment_time")}
-               for _, answer in runs]
+    counted = [{k: v for k, v in geometry(answer).items() if "time" not in k} for _, answer in runs]
     assert runs[0][1]["plan"] == runs[1][1]["plan"]
     assert counted[0] == counted[1]
     assert [s["cursor_index"] for s in runs[0][1]["steps"]] == [s["cursor_index"] for s in runs[1][1]["steps"]]
@@ -140,12 +139,61 @@ def test_tamp_solve_without_files_runs_demo1() -> None:
     assert {step[1] for step in plan_of(answer)} == {"left"} and len(answer["plan"]) == 4
 
 
-@pytest.mark.slow
 def test_p3_needs_geometric_backtracking() -> None:
     code, answer = solve("p3_tray3")
     assert code == 0
     assert plan_of(answer) == tray_plan(3)
     assert geometry(answer)["conf_bt"] > 0
+
+
+# (#acts, #conf, #fail conf, #conf bt, #fail c bt, #sym bt) at default settings (6 x 60, seed 1).
+# The chronological figures are the seed paper's odometer as it was before informed backtracking.
+PINNED = {
+    ("demo1", "informed"): (4, 4, 7, 0, 0, 0),
+    ("demo1", "chronological"): (4, 9, 37, 5, 30, 0),
+    ("demo2", "informed"): (7, 7, 18, 0, 0, 0),
+    ("demo2", "chronological"): (7, 12, 48, 5, 30, 0),
+    ("p1_box", "informed"): (5, 31, 186, 26, 120, 0),
+    ("p1_box", "chronological"): (5, 10, 366, 5, 300, 0),
+    ("p2_tray2", "informed"): (4, 18, 450, 15, 390, 0),
+    ("p2_tray2", "chronological"): (4, 53, 2550, 50, 2490, 0),
+    ("p3_tray3", "informed"): (6, 86, 746, 81, 670, 0),
+    ("p5_tray4", "informed"): (4, 4, 3, 0, 0, 0),
+    ("p5_tray4", "chronological"): (4, 4, 3, 0, 0, 0),
+    ("p6_tray4", "informed"): (6, 6, 9, 0, 0, 0),
+    ("p6_tray4", "chronological"): (6, 6, 9, 0, 0, 0),
+}
+SLOW_PINNED = {
+    ("p3_tray3", "chronological"): (6, 1153, 58677, 1148, 58601, 0),
+    ("p4_tray4", "chronological"): (8, 5284, 270176, 5279, 269996, 0),
+}
+
+
+def _counters(answer: dict[str, Any]) -> tuple[int, ...]:
+    g = geometry(answer)
+    return g["acts"], g["conf"], g["fail_conf"], g["conf_bt"], g["fail_conf_bt"], g["sym_bt"]
+
+
+@pytest.mark.parametrize("problem, mode", sorted(PINNED), ids=[f"{p}-{m}" for p, m in sorted(PINNED)])
+def test_scenario_counters_are_pinned(problem: str, mode: str) -> None:
+    code, answer = solve(problem, "--backtracking", mode)
+    assert code == 0 and _counters(answer) == PINNED[problem, mode]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("problem, mode", sorted(SLOW_PINNED), ids=[f"{p}-{m}" for p, m in sorted(SLOW_PINNED)])
+def test_slow_scenario_counters_are_pinned(problem: str, mode: str) -> None:
+    code, answer = solve(problem, "--backtracking", mode)
+    assert code == 0 and _counters(answer) == SLOW_PINNED[problem, mode]
+
+
+def test_informed_backtracking_needs_far_fewer_calls_than_the_odometer_on_p2() -> None:
+    calls = {}
+    for mode in ("informed", "chronological"):
+        code, answer = solve("p2_tray2", "--backtracking", mode)
+        assert code == 0 and plan_of(answer) == tray_plan(2)
+        calls[mode] = geometry(answer)["conf"] + geometry(answer)["fail_conf"]
+    assert calls["chronological"] >= 5 * calls["informed"]
 
 
 @pytest.mark.slow
