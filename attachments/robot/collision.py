@@ -40,6 +40,7 @@ reference, so both give the same answer for every configuration.
 
 from __future__ import annotations
 
+import functools
 import math
 import xml.etree.ElementTree as ElementTree
 from collections import OrderedDict
@@ -112,6 +113,11 @@ class LinkShape:
     @property
     def bounding_radius(self) -> float:
         return self.hull.bounding_radius
+
+    @functools.cached_property
+    def cover_arrays(self) -> tuple[np.ndarray, np.ndarray]:
+        """`cover` as centres (k, 3) and radii (k,)."""
+        return np.array([centre for centre, _ in self.cover]), np.array([radius for _, radius in self.cover])
 
     @staticmethod
     def build(link_index: int, link_name: str, hull: ConvexHullMesh) -> LinkShape:
@@ -278,11 +284,11 @@ class FixedBody:
 
     name: str
     obj: fcl.CollisionObject
-    # World bounds whose union holds the shape: (centre, half extents,
-    # radius) each, a box grown by a radius (an AABB has radius 0, a sphere
-    # half extents 0).
-    bounds: tuple[tuple[np.ndarray, np.ndarray, float], ...]
     entities: tuple[str, ...]
+    # World bounds whose union holds the shape: either one axis-aligned box
+    # (centre, half extents) or spheres (centres (k, 3), radii (k,)).
+    box: tuple[np.ndarray, np.ndarray] | None = None
+    spheres: tuple[np.ndarray, np.ndarray] | None = None
 
 
 class _MovingBodies:
@@ -349,8 +355,8 @@ class ArmCollisionContext:
         self.fixed: list[FixedBody] = []
         for box in world.scene.static_boxes:
             geometry, pose = checker.box_geometries[box.name]
-            bounds = ((np.array(pose.position), np.array(box.size) / 2.0, 0.0),)
-            self._add_fixed(box.name, geometry, pose, bounds, ())
+            bounds = (np.array(pose.position), np.array(box.size) / 2.0)
+            self.fixed.append(FixedBody(box.name, fcl.CollisionObject(geometry, _fcl_transform(pose)), (), box=bounds))
         for name, placement in state.resting_objects():
             self._add_object(name, self._object_centre(name, placement.to_pose()), (name,))
         for other in world.hands:
@@ -367,35 +373,24 @@ class ArmCollisionContext:
         """FCL cylinders are centred on their origin; objects on their base."""
         return base_pose * Pose((0.0, 0.0, self.checker.object_half_heights[name]))
 
-    def _add_fixed(
-        self,
-        name: str,
-        geometry: fcl.CollisionGeometry,
-        pose: Pose,
-        bounds: tuple[tuple[np.ndarray, np.ndarray, float], ...],
-        entities: tuple[str, ...],
-    ) -> None:
-        obj = fcl.CollisionObject(geometry, _fcl_transform(pose))
-        self.fixed.append(FixedBody(name, obj, bounds, entities))
-
     def _add_object(self, name: str, centre: Pose, entities: tuple[str, ...]) -> None:
         """A cylinder (centre frame `centre`) as a fixed body, bounded by the
         exact AABB of a cylinder of any orientation."""
         axis = centre.rotation_matrix()[:, 2]
         radius, half_height = self.checker.object_radii[name], self.checker.object_half_heights[name]
         half = np.abs(axis) * half_height + radius * np.sqrt(np.maximum(0.0, 1.0 - axis * axis))
-        bounds = ((np.array(centre.position), half, 0.0),)
-        self._add_fixed(name, self.checker.object_geometries[name], centre, bounds, entities)
+        obj = fcl.CollisionObject(self.checker.object_geometries[name], _fcl_transform(centre))
+        self.fixed.append(FixedBody(name, obj, entities, box=(np.array(centre.position), half)))
 
     def _add_other_arm(self, state: GeometricState, other: str) -> None:
         checker = self.checker
         frames = checker.link_frames(other, state.arm(other), checker.finger_opening(state, other))
         for shape in checker.link_shapes:
             frame = frames[shape.link_index]
-            bounds = tuple(
-                (np.array(frame.transform_point(tuple(centre))), np.zeros(3), radius) for centre, radius in shape.cover
-            )
-            self._add_fixed(f"{other}/{shape.link_name}", shape.geometry, frame, bounds, (other,))
+            centres, radii = shape.cover_arrays
+            spheres = (centres @ frame.rotation_matrix().T + np.array(frame.position), radii)
+            obj = fcl.CollisionObject(shape.geometry, _fcl_transform(frame))
+            self.fixed.append(FixedBody(f"{other}/{shape.link_name}", obj, (other,), spheres=spheres))
         held_name = state.held_object(other)
         if held_name is not None:
             placement = state.placement(held_name)
@@ -451,33 +446,33 @@ class ArmCollisionContext:
         self._row_centres = np.ones((4, rows))
         self._row_centres[:3] = np.array([centre for cover in covers for centre, _ in cover]).T
         slots = np.array([links[body] for body in row_body], dtype=int) % (self.kinematics.chain.link_count + 1)
-        # Fixed bounds: boxes (half extents, no radius) and spheres.
-        bounds = [(f, bound) for f, body in enumerate(self.fixed) for bound in body.bounds]
-        boxes = [(f, bound) for f, bound in bounds if np.any(bound[1] > 0.0)]
-        spheres = [(f, bound) for f, bound in bounds if not np.any(bound[1] > 0.0)]
-        # Spheres x boxes, laid out (3, rows, boxes) so that each numpy call
-        # runs over one contiguous block: squared distance from each sphere
-        # centre to each box.
+        # Moving spheres x fixed boxes, laid out (3, boxes, rows) so that
+        # each numpy call runs over one contiguous block: squared distance
+        # from each sphere centre to each box.
+        boxes = [(f, body.box) for f, body in enumerate(self.fixed) if body.box is not None]
         box_target = np.array([f for f, _ in boxes], dtype=int)
-        box_centre = np.array([bound[0] for _, bound in boxes]).reshape(-1, 3).T
-        box_half = np.array([bound[1] for _, bound in boxes]).reshape(-1, 3).T + np.array([bound[2] for _, bound in boxes])
+        box_centre = np.array([box[0] for _, box in boxes]).reshape(-1, 3).T
+        box_half = np.array([box[1] for _, box in boxes]).reshape(-1, 3).T
         self._box_centres = box_centre[:, :, None].copy()  # (3, boxes, 1)
         self._box_half = np.ascontiguousarray(np.broadcast_to(box_half[:, :, None], (3, len(boxes), rows)))
         box_limits = np.broadcast_to((row_radius**2)[None, :], (len(boxes), rows))
         box_codes = box_target[:, None] + row_body[None, :] * self._width
-        # Spheres x (fixed spheres, then the moving spheres themselves): all
-        # squared distances from one product, |c - p|^2 = (c, 1, |c|^2) .
-        # (-2p, |p|^2, 1). Moving pairs that are not checked get limit -1.
-        sphere_target = np.array([f for f, _ in spheres], dtype=int)
-        sphere_centre = np.array([bound[0] for _, bound in spheres]).reshape(-1, 3)
-        sphere_radius = np.array([bound[2] for _, bound in spheres])
+        # Moving spheres x (fixed spheres, then the moving spheres
+        # themselves): all squared distances from one product,
+        # |c - p|^2 = (c, 1, |c|^2) . (-2p, |p|^2, 1). Moving pairs that are
+        # not checked get limit -1.
+        with_spheres = [(f, body.spheres) for f, body in enumerate(self.fixed) if body.spheres is not None]
+        sphere_target = np.array([f for f, spheres in with_spheres for _ in spheres[1]], dtype=int)
+        sphere_centre = np.concatenate([spheres[0] for _, spheres in with_spheres] + [np.zeros((0, 3))])
+        sphere_radius = np.concatenate([spheres[1] for _, spheres in with_spheres] + [np.zeros(0)])
         # Column vectors, one per row of `_columns`: the fixed spheres', then
         # the moving spheres' (written for each configuration).
-        self._columns = np.zeros((len(spheres) + rows, 5))
-        self._columns[: len(spheres), :3] = -2.0 * sphere_centre
-        self._columns[: len(spheres), 3] = np.sum(sphere_centre**2, axis=1)
-        self._columns[: len(spheres), 4] = 1.0
-        self._moving_columns = self._columns[len(spheres) :]
+        fixed_spheres = len(sphere_target)
+        self._columns = np.zeros((fixed_spheres + rows, 5))
+        self._columns[:fixed_spheres, :3] = -2.0 * sphere_centre
+        self._columns[:fixed_spheres, 3] = np.sum(sphere_centre**2, axis=1)
+        self._columns[:fixed_spheres, 4] = 1.0
+        self._moving_columns = self._columns[fixed_spheres:]
         self._as_column = np.zeros((5, 5))  # (c, 1, |c|^2) -> (-2c, |c|^2, 1)
         self._as_column[[0, 1, 2], [0, 1, 2]] = -2.0
         self._as_column[4, 3] = 1.0
