@@ -1,20 +1,67 @@
-"""Measure the seed paper's Table 1 (Karlsson et al. 2012) with ``tamp solve`` and print it
-next to the paper's figures.
+"""Measure the seed paper's Table 1 (Karlsson et al. 2012) with ``tamp solve``, in the informed
+and the chronological backtracking modes, and print both next to the paper's figures.
 
 Each row is one problem at one resolution ("6 x 60": 6 grasp yaws per pick, 60 poses per
-place).  The script runs ``tamp solve pddl/robot/domain.pddl pddl/robot/<problem>.pddl
---json --resolution can-move-pick=A,can-move-place=B`` in a fresh process ``--runs`` times
-and reports the median of every column.
+place).  For every mode of ``--modes`` the script runs ``tamp solve pddl/robot/domain.pddl
+pddl/robot/<problem>.pddl --json --backtracking MODE --resolution
+can-move-pick=A,can-move-place=B`` in a fresh process (``--runs`` times for informed,
+``--chronological-runs`` times for chronological) and prints three lines per row: the
+median of every column for informed, the same for chronological, and the paper's average
+of 10 runs.
 
-The planner is deterministic: with one seed every run makes the same choices and gives the
-same counters, so the medians of repeated runs measure only timing noise.  ``--vary-seed``
-gives run k the seed k (environment variable TAMP_ROBOT_SEED), which changes IK restarts
-and RRT-Connect; the Halton samples, which decide most counters, stay the same.  A run that
-hits ``--time-limit`` is shown with ">" before its time; with one seed it is not repeated,
-since it would time out again.
+Columns:
+
+* Time: the whole-process wall time, measured by this script around the subprocess
+  (``time.perf_counter()``): Python start-up, imports, parsing, grounding, building the
+  PyBullet/FCL/OMPL world and planning -- what a user of ``tamp solve`` waits for.  The
+  paper's Time is its planner's total time.
+* Time plan: ``planning_time``, the seconds spent after the geometric world was built.
+* Checker calls: ``conf + fail_conf``, every call of a geometric checker (the paper's
+  #conf + #fail conf).
+* #plans, #sym bt, #acts, Time attach, #conf, #fail conf, #conf bt, #fail c bt: the
+  paper's Table 1 counters as ``statistics.geometry`` reports them.
+* Runs: the statuses of the runs (e.g. "solved 5/5").
+
+Every figure is the median of the runs of its mode (of the per-run sums for Checker calls),
+so one slow run on a shared machine does not move it.  The planner is deterministic: with
+one seed every run makes the same choices and gives the same counters, so repeated runs
+measure only timing noise; that is why chronological, which is deterministic and slow
+(minutes on the largest rows: about 220 s on P4, 294 s on P3 16 x 120), runs once by
+default.  ``--vary-seed`` gives run k the seed k (environment variable TAMP_ROBOT_SEED),
+which changes IK restarts and RRT-Connect; the Halton samples, which decide most counters,
+stay the same.  A run that hits ``--time-limit`` is shown with ">" before its time; with
+one seed it is not repeated, since it would time out again.
+
+A higher resolution only adds samples: sample i of a pick or place is the same point
+whatever the resolution.  So a counter that is not monotone in the resolution (more calls at a
+lower resolution, or the same calls at two resolutions) comes from the order in which the
+samples are enumerated, not from different samples.
+
+The last three columns, on the informed line, are the project's targets for the informed
+mode; each prints "ok" or "MISS" with its figure:
+
+* Target time: bound = min(paper Time / 5, 3 s), except P4 16 x 120 whose bound is 10 s.
+  The whole-process Time is held to it, except where paper Time / 5 is below the
+  process start-up -- the median over the informed runs of whole-process time minus
+  planning_time, i.e. Python start-up + parsing + grounding + ``setup_time`` -- where no
+  process could meet it; there the bound applies to Time plan.  The cell names the rule
+  ("process" or "planning", with the start-up).  The start-up measured on the development
+  machine (2 shared cores) was 0.7 to 1.3 s, depending on its load, so: the process rule
+  applies to P1 6 x 60 (paper / 5 = 3.47 s), P3 16 x 120 (2.39 s) and the three P4 rows;
+  the planning rule to P2 6 x 60 and 2 x 30, P3 2 x 60, P5 and P6 (paper / 5 <= 0.44 s);
+  P1 2 x 60 (1.09 s), P2 16 x 120 (0.94 s) and P3 6 x 60 (0.82 s) are within the start-up's
+  spread and go by the start-up measured in the runs (P3 6 x 60 took the planning rule at
+  1.0 s).
+* Target calls: informed Checker calls <= the paper's #conf + #fail conf.
+* Chrono/informed: on P3 6 x 60 and P4 6 x 60, chronological Checker calls / informed
+  Checker calls >= 20 (">=" when chronological timed out: its calls are then a lower
+  bound).
+
+A target counts as met only when every run of the mode solved the problem.
 
     python scripts/table1.py --runs 5 --time-limit 600 --save table1.json
     python scripts/table1.py --load table1.json --markdown
+    python scripts/table1.py --problems P2,P5 --runs 1
 """
 
 from __future__ import annotations
@@ -25,6 +72,7 @@ import os
 import statistics
 import subprocess
 import sys
+import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
@@ -33,8 +81,20 @@ ROOT = Path(__file__).resolve().parent.parent
 DOMAIN = ROOT / "pddl" / "robot" / "domain.pddl"
 PROBLEM_FILES = {"P1": "p1_box", "P2": "p2_tray2", "P3": "p3_tray3", "P4": "p4_tray4", "P5": "p5_tray4",
                  "P6": "p6_tray4"}
-COLUMNS = ["time", "plans", "sym_bt", "acts", "attachment_time", "conf", "fail_conf", "conf_bt", "fail_conf_bt"]
-HEADERS = ["Time", "#plans", "#sym bt", "#acts", "Time attach", "#conf", "#fail conf", "#conf bt", "#fail c bt"]
+MODES = ("informed", "chronological")
+# The paper's figures, in the order of PaperRow.figures.
+PAPER_COLUMNS = ["time", "plans", "sym_bt", "acts", "attachment_time", "conf", "fail_conf", "conf_bt",
+                 "fail_conf_bt"]
+# Printed columns: "wall_time", "planning_time" and "calls" are derived per run (Run.value).
+COLUMNS = ["wall_time", "planning_time", "calls", "plans", "sym_bt", "acts", "attachment_time", "conf", "fail_conf",
+           "conf_bt", "fail_conf_bt"]
+HEADERS = ["Time", "Time plan", "Checker calls", "#plans", "#sym bt", "#acts", "Time attach", "#conf",
+           "#fail conf", "#conf bt", "#fail c bt"]
+SECONDS = {"wall_time", "planning_time", "attachment_time"}
+TIME_CAP = 3.0  # seconds: the time target is min(paper / 5, 3 s) ...
+TIME_BOUNDS = {("P4", 16, 120): 10.0}  # ... except on these rows
+RATIO_ROWS = {("P3", 6, 60), ("P4", 6, 60)}  # where chronological / informed calls must be >= RATIO_TARGET
+RATIO_TARGET = 20.0
 
 
 @dataclass(frozen=True)
@@ -44,7 +104,20 @@ class PaperRow:
     problem: str
     picks: int
     places: int
-    figures: tuple[float, ...]  # in the order of COLUMNS
+    figures: tuple[float, ...]  # in the order of PAPER_COLUMNS
+
+    @property
+    def key(self) -> tuple[str, int, int]:
+        return self.problem, self.picks, self.places
+
+    def value(self, column: str) -> float | None:
+        """The paper's figure for a printed column (it has no planning-only time)."""
+        figures = dict(zip(PAPER_COLUMNS, self.figures))
+        if column == "wall_time":
+            return figures["time"]
+        if column == "calls":
+            return figures["conf"] + figures["fail_conf"]
+        return figures.get(column)
 
 
 # Karlsson et al. 2012, Table 1.
@@ -71,27 +144,53 @@ PAPER = [
 
 @dataclass
 class Run:
+    """One ``tamp solve`` process: its answer's geometry statistics and the wall time we measured."""
+
     seed: int
     exit_code: int
     status: str
     geometry: dict[str, Any]
+    wall_time: float | None = None  # None in files saved before the whole-process time was measured
+
+    def value(self, column: str) -> float | None:
+        """A printed column's figure for this run (derived columns computed here, per run)."""
+        if column == "wall_time":
+            return self.wall_time
+        if column == "calls":
+            conf, fail = self.value("conf"), self.value("fail_conf")
+            return None if conf is None or fail is None else conf + fail
+        if column == "startup":
+            planning = self.value("planning_time")
+            return None if self.wall_time is None or planning is None else self.wall_time - planning
+        value = self.geometry.get(column)
+        return value if isinstance(value, int | float) and not isinstance(value, bool) else None
 
 
 @dataclass
 class Measured:
+    """The runs of one row in one backtracking mode."""
+
     problem: str
     picks: int
     places: int
+    mode: str = "informed"  # files saved before the modes existed hold informed runs
     runs: list[Run] = field(default_factory=list)
 
+    @property
+    def key(self) -> tuple[str, int, int]:
+        return self.problem, self.picks, self.places
+
     def median(self, column: str) -> float | None:
-        values = [run.geometry.get(column) for run in self.runs]
-        numbers = [v for v in values if isinstance(v, int | float)]
+        numbers = [v for v in (run.value(column) for run in self.runs) if v is not None]
         return statistics.median(numbers) if numbers else None
 
     @property
     def timed_out(self) -> bool:
         return any(run.status == "timeout" for run in self.runs)
+
+    @property
+    def all_solved(self) -> bool:
+        return bool(self.runs) and all(run.status == "solved" for run in self.runs)
 
     @property
     def status(self) -> str:
@@ -101,96 +200,222 @@ class Measured:
         return ", ".join(f"{status} {n}/{len(self.runs)}" for status, n in sorted(counts.items()))
 
 
-def run_once(row: PaperRow, seed: int, time_limit: float | None) -> Run:
-    """One ``tamp solve --json`` in a fresh process (a fresh process is a fresh OMPL seed)."""
+# --- running -----------------------------------------------------------------------------------
+
+def run_once(row: PaperRow, mode: str, seed: int, time_limit: float | None) -> Run:
+    """One ``tamp solve --json`` in a fresh process (a fresh process is a fresh OMPL seed), timed whole."""
     command = [sys.executable, "-m", "cli.main", "solve", str(DOMAIN),
                str(ROOT / "pddl" / "robot" / f"{PROBLEM_FILES[row.problem]}.pddl"), "--json",
+               "--backtracking", mode,
                "--resolution", f"can-move-pick={row.picks},can-move-place={row.places}"]
     if time_limit is not None:
         command += ["--time-limit", str(time_limit)]
     env = {**os.environ, "TAMP_ROBOT_SEED": str(seed)}
+    start = time.perf_counter()
     done = subprocess.run(command, cwd=ROOT, env=env, capture_output=True, text=True)
+    wall_time = time.perf_counter() - start
     try:
         answer = json.loads(done.stdout)
     except json.JSONDecodeError:
-        return Run(seed, done.returncode, "error", {"message": done.stderr.strip()[-500:]})
-    return Run(seed, done.returncode, answer["status"], answer["statistics"].get("geometry", {}))
+        return Run(seed, done.returncode, "error", {"message": done.stderr.strip()[-500:]}, wall_time)
+    return Run(seed, done.returncode, answer["status"], answer["statistics"].get("geometry", {}), wall_time)
 
 
-def measure(rows: list[PaperRow], runs: int, time_limit: float | None, vary_seed: bool) -> list[Measured]:
+def measure(rows: list[PaperRow], modes: list[str], runs: dict[str, int], time_limit: float | None,
+            vary_seed: bool) -> list[Measured]:
+    """Every row in every mode, ``runs[mode]`` fresh processes each; progress goes to stderr."""
     results = []
     for row in rows:
-        measured = Measured(row.problem, row.picks, row.places)
-        for k in range(runs):
-            seed = k + 1 if vary_seed else 1
-            run = run_once(row, seed, time_limit)
-            measured.runs.append(run)
-            print(f"{row.problem} {row.picks}x{row.places} run {k + 1}/{runs} (seed {seed}): {run.status} "
-                  f"{run.geometry.get('time', '?')} s", file=sys.stderr, flush=True)
-            if run.status == "timeout" and not vary_seed:
-                break  # the same deterministic run would time out again
-        results.append(measured)
+        for mode in modes:
+            measured = Measured(row.problem, row.picks, row.places, mode)
+            for k in range(runs[mode]):
+                seed = k + 1 if vary_seed else 1
+                run = run_once(row, mode, seed, time_limit)
+                measured.runs.append(run)
+                detail = run.geometry.get("message", "") if run.status == "error" else \
+                    f"process {_seconds(run.wall_time)} s, planning {_seconds(run.value('planning_time'))} s, " \
+                    f"calls {_number(run.value('calls'), 'calls')}"
+                print(f"{row.problem} {row.picks}x{row.places} {mode} run {k + 1}/{runs[mode]} (seed {seed}): "
+                      f"{run.status}, {detail}", file=sys.stderr, flush=True)
+                if run.status == "timeout" and not vary_seed:
+                    break  # the same deterministic run would time out again
+            results.append(measured)
     return results
+
+
+# --- targets -------------------------------------------------------------------------------------
+
+def time_verdict(row: PaperRow, informed: Measured | None) -> str:
+    """Whole process (or, where paper / 5 is below the start-up, planning) <= min(paper / 5, 3 s)."""
+    if informed is None or not informed.runs:
+        return "-"
+    paper_fifth = row.figures[0] / 5
+    bound = TIME_BOUNDS.get(row.key, min(paper_fifth, TIME_CAP))
+    startup = informed.median("startup")
+    use_planning = startup is not None and paper_fifth < startup
+    value = informed.median("planning_time" if use_planning else "wall_time")
+    rule = f"planning; start-up {_seconds(startup)} s" if use_planning else "process"
+    if value is None:
+        return f"MISS no figure ({rule})"
+    ok = informed.all_solved and value <= bound
+    shown = (">" if informed.timed_out else "") + _seconds(value)
+    return f"{'ok' if ok else 'MISS'} {shown} {'<=' if value <= bound else '>'} {_seconds(bound)} s ({rule})"
+
+
+def calls_verdict(row: PaperRow, informed: Measured | None) -> str:
+    """Informed checker calls <= the paper's #conf + #fail conf."""
+    value = informed.median("calls") if informed is not None else None
+    if informed is None or not informed.runs:
+        return "-"
+    bound = row.value("calls") or 0.0
+    if value is None:
+        return "MISS no figure"
+    ok = informed.all_solved and value <= bound
+    shown = (">" if informed.timed_out else "") + _number(value, "calls")
+    return f"{'ok' if ok else 'MISS'} {shown} {'<=' if value <= bound else '>'} {_number(bound, 'calls')}"
+
+
+def ratio_verdict(row: PaperRow, informed: Measured | None, chronological: Measured | None) -> str:
+    """On P3 6x60 and P4 6x60: chronological calls / informed calls >= 20."""
+    if row.key not in RATIO_ROWS:
+        return ""
+    if informed is None or not informed.runs or chronological is None or not chronological.runs:
+        return "unchecked: needs both modes"
+    slow, fast = chronological.median("calls"), informed.median("calls")
+    if slow is None or not fast:
+        return "MISS no figure"
+    ratio = slow / fast
+    # A timed-out chronological run made at least these calls, so the ratio is a lower bound.
+    lower_bound = chronological.timed_out
+    finished = all(run.status in ("solved", "timeout") for run in chronological.runs)
+    ok = informed.all_solved and finished and ratio >= RATIO_TARGET
+    shown = (">=" if lower_bound else "") + f"{ratio:.1f}"
+    return f"{'ok' if ok else 'MISS'} {shown} {'>=' if ratio >= RATIO_TARGET else '<'} {RATIO_TARGET:g}"
+
+
+# --- the table -----------------------------------------------------------------------------------
+
+def _seconds(value: float | None) -> str:
+    if value is None:
+        return "-"
+    return f"{value:.3f}" if value < 10 else f"{value:.1f}"
 
 
 def _number(value: float | None, column: str) -> str:
     if value is None:
         return "-"
-    if column in ("time", "attachment_time"):
-        return f"{value:.4f}" if value < 10 else f"{value:.1f}"
+    if column in SECONDS:
+        return _seconds(value)
     return f"{value:g}" if value != int(value) else f"{int(value)}"
 
 
-def table_rows(rows: list[PaperRow], results: list[Measured]) -> list[list[str]]:
-    """Two lines per row: what we measured (median) and the paper's average."""
-    by_key = {(m.problem, m.picks, m.places): m for m in results}
+def measured_line(row: PaperRow, mode: str, measured: Measured | None) -> list[str]:
+    """The medians of one mode, or dashes when that mode was not run."""
+    if measured is None or not measured.runs:
+        return [mode, *["-"] * len(COLUMNS), "not run"]
+    cells = [_number(measured.median(c), c) for c in COLUMNS]
+    if measured.timed_out:
+        cells[0] = ">" + cells[0]
+    return [mode, *cells, measured.status]
+
+
+def table_rows(rows: list[PaperRow], results: list[Measured], modes: list[str]) -> list[list[str]]:
+    """Per row: one line per mode (medians), the paper's line (averages), the informed mode's targets."""
+    by_key = {(m.key, m.mode): m for m in results}
     lines = []
     for row in rows:
-        measured = by_key.get((row.problem, row.picks, row.places))
-        resolution = f"{row.picks} x {row.places}"
-        if measured is not None and measured.runs:
-            cells = [_number(measured.median(c), c) for c in COLUMNS]
-            if measured.timed_out:
-                cells[0] = ">" + cells[0]
-            lines.append([row.problem, resolution, "tamp", *cells, measured.status])
-        else:
-            lines.append([row.problem, resolution, "tamp", *["-"] * len(COLUMNS), "not run"])
-        lines.append(["", "", "paper", *[_number(v, c) for v, c in zip(row.figures, COLUMNS)], "avg of 10"])
+        informed, chronological = by_key.get((row.key, "informed")), by_key.get((row.key, "chronological"))
+        targets = [time_verdict(row, informed), calls_verdict(row, informed),
+                   ratio_verdict(row, informed, chronological)]
+        for k, mode in enumerate(modes):
+            label = [row.problem, f"{row.picks} x {row.places}"] if k == 0 else ["", ""]
+            verdicts = targets if mode == "informed" else [""] * len(targets)
+            lines.append([*label, *measured_line(row, mode, by_key.get((row.key, mode))), *verdicts])
+        lines.append(["", "", "paper", *[_number(row.value(c), c) for c in COLUMNS], "avg of 10",
+                      *([""] * len(targets))])
     return lines
 
 
 def render(lines: list[list[str]], markdown: bool) -> str:
-    header = ["Problem", "Resol", "Source", *HEADERS, "Runs"]
+    header = ["Problem", "Resol", "Source", *HEADERS, "Runs", "Target time", "Target calls", "Chrono/informed"]
     if markdown:
         out = ["| " + " | ".join(header) + " |", "|" + "|".join("---" for _ in header) + "|"]
         out += ["| " + " | ".join(line) + " |" for line in lines]
         return "\n".join(out)
     widths = [max(len(r[i]) for r in [header, *lines]) for i in range(len(header))]
+    numeric = range(3, 3 + len(HEADERS))
+
     def fmt(cells: list[str]) -> str:
-        return "  ".join(c.rjust(w) if i > 2 else c.ljust(w) for i, (c, w) in enumerate(zip(cells, widths)))
+        return "  ".join(c.rjust(w) if i in numeric else c.ljust(w)
+                         for i, (c, w) in enumerate(zip(cells, widths))).rstrip()
     return "\n".join([fmt(header), fmt(["-" * w for w in widths]), *map(fmt, lines)])
 
 
+# --- command line ----------------------------------------------------------------------------------
+
+def load(path: Path) -> list[Measured]:
+    """Runs saved with --save (files from before the modes existed read as informed runs)."""
+    return [Measured(m["problem"], m["picks"], m["places"], m.get("mode", "informed"),
+                     [Run(**r) for r in m["runs"]]) for m in json.loads(path.read_text())]
+
+
+def parse_modes(text: str) -> list[str]:
+    modes = [m.strip().lower() for m in text.split(",") if m.strip()]
+    unknown = [m for m in modes if m not in MODES]
+    if unknown or not modes:
+        raise argparse.ArgumentTypeError(f"choose among {', '.join(MODES)} (got {text!r})")
+    return list(dict.fromkeys(modes))
+
+
+def positive(text: str) -> int:
+    value = int(text)
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 1, got {text}")
+    return value
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--modes", type=parse_modes, default=list(MODES), metavar="MODE,...",
+                        help="backtracking modes to run and print, passed as tamp solve --backtracking MODE "
+                             "(default: informed,chronological)")
+    parser.add_argument("--runs", type=positive, default=5, metavar="N",
+                        help="fresh processes per row in the informed mode (default 5)")
+    parser.add_argument("--chronological-runs", type=positive, default=1, metavar="N",
+                        help="fresh processes per row in the chronological mode (default 1: it is deterministic "
+                             "and slow, minutes on the largest rows)")
+    parser.add_argument("--time-limit", type=float, default=600.0, metavar="SECONDS",
+                        help="tamp solve --time-limit of each run (default 600); a run that hits it shows '>'")
+    parser.add_argument("--problems", default="", metavar="P,...",
+                        help="only the rows of these problems, e.g. P2,P5 (default: all of P1-P6); also filters "
+                             "--load")
+    parser.add_argument("--vary-seed", action="store_true",
+                        help="run k uses seed k (TAMP_ROBOT_SEED) instead of seed 1 for every run")
+    parser.add_argument("--markdown", action="store_true", help="print a markdown table instead of aligned text")
+    parser.add_argument("--save", type=Path, metavar="FILE",
+                        help="also write the raw runs of every mode (statuses, geometry statistics, wall times) "
+                             "as JSON")
+    parser.add_argument("--load", type=Path, metavar="FILE",
+                        help="print the table from runs saved with --save, without running anything")
+    return parser
+
+
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--runs", type=int, default=5, help="runs per row (default 5)")
-    parser.add_argument("--time-limit", type=float, default=600.0, help="seconds per run (default 600)")
-    parser.add_argument("--problems", default="", help="only these problems, e.g. P2,P5")
-    parser.add_argument("--vary-seed", action="store_true", help="run k uses seed k (TAMP_ROBOT_SEED)")
-    parser.add_argument("--markdown", action="store_true", help="print a markdown table")
-    parser.add_argument("--save", type=Path, help="write the raw runs as JSON")
-    parser.add_argument("--load", type=Path, help="print a table from runs saved with --save (runs nothing)")
-    args = parser.parse_args(argv)
+    args = build_parser().parse_args(argv)
     wanted = {p.strip().upper() for p in args.problems.split(",") if p.strip()}
+    unknown = wanted - set(PROBLEM_FILES)
+    if unknown:
+        print(f"table1: unknown problems {', '.join(sorted(unknown))} (choose among P1-P6)", file=sys.stderr)
+        return 2
     rows = [row for row in PAPER if not wanted or row.problem in wanted]
     if args.load:
-        results = [Measured(m["problem"], m["picks"], m["places"], [Run(**r) for r in m["runs"]])
-                   for m in json.loads(args.load.read_text())]
+        results = load(args.load)
     else:
-        results = measure(rows, args.runs, args.time_limit, args.vary_seed)
+        runs = {"informed": args.runs, "chronological": args.chronological_runs}
+        results = measure(rows, args.modes, runs, args.time_limit, args.vary_seed)
         if args.save:
             args.save.write_text(json.dumps([asdict(m) for m in results], indent=1))
-    print(render(table_rows(rows, results), args.markdown))
+    print(render(table_rows(rows, results, args.modes), args.markdown))
     return 0
 
 
