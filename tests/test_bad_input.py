@@ -143,7 +143,7 @@ CASES = [
          ["Invalid fact in the initial state"], at="7"),
     Case("duplicate object", "problem",
          "(:objects hall lab - room", "(:objects hall lab hall - room",
-         ["object 'hall' is declared twice"], at="hall"),
+         ["object 'hall' is declared twice", "(first at 3:13)"], at="hall", after="lab "),
 ]
 
 
