@@ -153,21 +153,10 @@ def _record(stats: PrimitiveStats | None, tally: _Tally, outcome: object, counte
 
 def entities_hit(cell: Workcell, segments: SegmentChecker, q: Configuration | None) -> frozenset[str] | None:
     """The hands and movable objects in collision at q (for the moving hand
-    of `segments`); None when q is unknown."""
+    of `segments`; the hand itself always); None when q is unknown."""
     if q is None:
         return None
-    context = segments.context
-    hands = set(cell.world.hands)
-    objects = {obj.name for obj in cell.scene.objects}
-    found = {context.hand}
-    for a, b in context.colliding_pairs(q):
-        for name in (a, b):
-            head = name.split("/", 1)[0]
-            if head in hands:
-                found.add(head)
-            elif name in objects:
-                found.add(name)
-    return frozenset(found)
+    return frozenset({segments.context.hand}) | segments.context.colliding_entities(q)
 
 
 def _blame(cell: Workcell, segments: SegmentChecker, reason: str, involved: set[str],
@@ -176,8 +165,6 @@ def _blame(cell: Workcell, segments: SegmentChecker, reason: str, involved: set[
     whatever the configurations that were rejected touched."""
     culprits: set[str] = set(involved)
     if rejected is None:
-        if not hasattr(segments, "last_collision"):
-            return Failure(reason, None)  # cannot tell what blocked it
         rejected = [segments.last_collision] if segments.last_collision is not None else []
     for q in rejected:
         hit = entities_hit(cell, segments, q)
