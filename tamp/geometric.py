@@ -29,6 +29,20 @@ class AttachmentFailure(InputError):
     """An attachment raised or broke the API: the run stops and says which call it was."""
 
 
+# Not an attachment's failure: Ctrl-C, and running out of memory (the command line reports
+# that with its own exit code).  Everything else an attachment raises -- SystemExit from
+# sys.exit() included -- becomes an AttachmentFailure.
+PASSED_THROUGH = (KeyboardInterrupt, MemoryError)
+
+
+def raised_text(error: BaseException) -> str:
+    """``raised ZeroDivisionError: ...``; for sys.exit(), says that an attachment may not end the run."""
+    if isinstance(error, SystemExit):
+        return (f"called sys.exit({error.code!r}) (raised SystemExit); an attachment must return an answer or "
+                f"raise an exception, not end the run")
+    return f"raised {type(error).__name__}: {error}"
+
+
 @dataclass(frozen=True, eq=False)
 class HybridState:
     symbolic: int
@@ -325,10 +339,11 @@ class GeometricCalls:
         start = time.perf_counter()
         try:
             answer = attachment.function(geometry, call.arguments, cursor)
-        except Exception as error:
-            raise AttachmentFailure(f"condition checker {attachment.name}{_call_text(call.arguments)} raised "
-                                    f"{type(error).__name__}: {error} (checking {label}, cursor index "
-                                    f"{index})") from error
+        except PASSED_THROUGH:
+            raise
+        except BaseException as error:  # SystemExit too: an attachment may not end the run
+            raise AttachmentFailure(f"condition checker {attachment.name}{_call_text(call.arguments)} "
+                                    f"{raised_text(error)} (checking {label}, cursor index {index})") from error
         finally:
             self.statistics.attachment_time += time.perf_counter() - start
         answer = normal_answer(answer)
@@ -354,10 +369,11 @@ class GeometricCalls:
         start = time.perf_counter()
         try:
             answer = normal_answer(deferred.finish(geometry))
-        except Exception as error:
+        except PASSED_THROUGH:
+            raise
+        except BaseException as error:
             raise AttachmentFailure(f"finishing the witness of {call.attachment.name}{_call_text(call.arguments)} "
-                                    f"raised {type(error).__name__}: {error} (checking {label}, cursor index "
-                                    f"{index})") from error
+                                    f"{raised_text(error)} (checking {label}, cursor index {index})") from error
         finally:
             self.statistics.attachment_time += time.perf_counter() - start
         if isinstance(answer, Deferred):
@@ -380,9 +396,11 @@ class GeometricCalls:
             start = time.perf_counter()
             try:
                 geometry = attachment.function(geometry, call.arguments, witness)
-            except Exception as error:
-                raise AttachmentFailure(f"effect applier {attachment.name}{_call_text(call.arguments)} raised "
-                                        f"{type(error).__name__}: {error} (in action {spec.label})") from error
+            except PASSED_THROUGH:
+                raise
+            except BaseException as error:
+                raise AttachmentFailure(f"effect applier {attachment.name}{_call_text(call.arguments)} "
+                                        f"{raised_text(error)} (in action {spec.label})") from error
             finally:
                 self.statistics.attachment_time += time.perf_counter() - start
             try:
