@@ -6,6 +6,7 @@ It never prints; the caller decides how to show the result.
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import asdict, dataclass, field
 from collections.abc import Callable
@@ -49,12 +50,63 @@ class PlanResult:
         return result
 
 
+# What a run is doing, as SolveMonitor.phase, in words (for a message at the time limit).
+PHASES = {
+    "starting": "starting",
+    "loading": "parsing and grounding the problem and loading its attachments",
+    "setup": "building the initial geometric state",
+    "search": "searching",
+    "outputs": "writing the plan's outputs (--program, --render)",
+    "validation": "validating the plan",
+    "plan-file": "writing the plan file",
+    "printing": "printing the result",
+    "done": "done",
+}
+
+
+@dataclass
+class SolveMonitor:
+    """How far a run of ``solve`` has got, readable from another thread.
+
+    The command line's watchdog (``cli.watchdog``) reads it when the time limit has passed
+    and the run has not ended, to say what is known: the phase, the times and counters so
+    far, and the plan if the search found one (``result``, set before the plan outputs are
+    written).  ``solve`` fills it in; the caller may set ``phase`` for its own later steps.
+    """
+
+    phase: str = "starting"
+    start: float = field(default_factory=time.perf_counter)
+    search: str | None = None
+    heuristic: str = DEFAULT_HEURISTIC
+    loaded: Any = None
+    space: Any = None
+    hybrid: bool = False
+    stats: SearchStatistics | None = None
+    search_start: float | None = None
+    setup_end: float | None = None
+    result: "PlanResult | None" = None
+
+    def snapshot(self) -> "PlanResult":
+        """What is known now, as a result with status ``timeout``; the plan too, if one was found."""
+        now = time.perf_counter()
+        found = self.result
+        if found is not None:
+            statistics = {**found.statistics, "total_time": round(now - self.start, 6)}
+            plan, cost, details = found.plan, found.cost, found.details
+        else:
+            statistics = _statistics(self, now, None, None)
+            plan, cost, details = [], None, []
+        statistics["timeout_phase"] = self.phase
+        return PlanResult(TIMEOUT, plan, cost, statistics, None, details)
+
+
 def solve(domain: str | Path, problem: str | Path, search: str | None = None,
           heuristic: str = DEFAULT_HEURISTIC, time_limit: float | None = None,
           weight: float = 2.0, progress: "Callable[[str], None] | None" = None,
           attachments: tuple[str, ...] = (), resolutions: dict[str, int] | None = None,
           geometric_backtracking: bool = True, options: dict[str, str] | None = None,
-          trace: bool = False, backtracking: str | None = None, deepen_resolution: bool = False) -> PlanResult:
+          trace: bool = False, backtracking: str | None = None, deepen_resolution: bool = False,
+          monitor: SolveMonitor | None = None, started: float | None = None) -> PlanResult:
     """Load, ground and search.  Raises ``tamp.sexpr.InputError`` on bad input or options.
 
     ``search`` None picks the default: lazy GBFS for classical tasks, depth-first search
@@ -63,6 +115,9 @@ def solve(domain: str | Path, problem: str | Path, search: str | None = None,
     ``geometric_backtracking=False`` is the older spelling of ``backtracking="off"``.
     ``deepen_resolution`` (``--resolution auto``) starts with one sample per checker and
     doubles them after each search without a plan, up to ``resolutions``.
+    ``time_limit`` counts from ``started`` (a ``time.perf_counter()`` value, e.g. when the
+    process started), else from this call.  ``monitor``, if given, is kept up to date
+    (``SolveMonitor``).
     """
     from tamp.backtracking import BACKTRACKERS, DEFAULT_BACKTRACKING
     from tamp.grounding import GOAL_ACTION
@@ -78,30 +133,43 @@ def solve(domain: str | Path, problem: str | Path, search: str | None = None,
         raise InputError(f"unknown backtracking '{backtracking}'; choose one of {', '.join(BACKTRACKERS)}")
     if heuristic not in HEURISTICS:
         raise InputError(f"unknown heuristic '{heuristic}'; choose one of {', '.join(HEURISTICS)}")
-    start = time.perf_counter()
+    monitor = monitor if monitor is not None else SolveMonitor()
+    start = monitor.start = time.perf_counter()
+    monitor.search, monitor.heuristic = search, heuristic
+    monitor.phase = "loading"
     loaded = load(domain, problem, attachments)
     task = loaded.task
     hybrid = loaded.bindings is not None
     search = search or (HYBRID_SEARCH if hybrid else DEFAULT_SEARCH)
     search_start = time.perf_counter()
+    monitor.loaded, monitor.hybrid, monitor.search, monitor.search_start = loaded, hybrid, search, search_start
     if not hybrid and set(options or {}) - {"scene"}:
-        raise InputError(f"--{sorted(set(options or {}) - {'scene'})[0]} was given but the domain declares no "
-                         f"external predicates (no (:modules ...) section)")
+        option = sorted(set(options or {}) - {"scene"})[0]
+        also = (": without attachment packages nothing writes robot programs or pictures"
+                if option in ("program", "render") else "")
+        raise InputError(f"--{option} was given but the domain declares no external predicates "
+                         f"(no (:modules ...) section){also}")
     if not hybrid and (resolutions or attachments or deepen_resolution):
         option = "--resolution" if resolutions or deepen_resolution else "--attachments"
         raise InputError(f"{option} was given but the domain declares no external predicates "
                          f"(no (:modules ...) section)")
     if hybrid:
+        _check_plan_output_options(loaded.bindings, options or {})
+        monitor.phase = "setup"
         space = _hybrid_space(loaded, Path(domain), Path(problem), resolutions or {}, backtracking,
                               options or {}, trace, deepen_resolution)
     else:
         from tamp.classical import ClassicalSpace
+        monitor.phase = "search"
         space = ClassicalSpace(task)
     setup_end = time.perf_counter()  # the initial (geometric) state is built: planning starts
+    monitor.space, monitor.setup_end = space, setup_end
+    monitor.phase = "search"
     estimator = make_heuristic(heuristic, task)
     # The limit is for the whole run: loading, grounding and building the geometric state count.
-    remaining = None if time_limit is None else max(0.0, time_limit - (time.perf_counter() - start))
-    stats = SearchStatistics()
+    limit_start = start if started is None else min(started, start)
+    remaining = None if time_limit is None else max(0.0, time_limit - (time.perf_counter() - limit_start))
+    stats = monitor.stats = SearchStatistics()
 
     def report(elapsed: float) -> None:
         progress(f"[{elapsed:7.1f} s] {stats.expansions} expanded, {stats.evaluations} evaluated, "
@@ -121,21 +189,9 @@ def solve(domain: str | Path, problem: str | Path, search: str | None = None,
     kept = [(k, op) for k, op in enumerate(result.plan) if op.schema != GOAL_ACTION]
     steps = [(op.schema, *op.args) for _, op in kept]
     solved = result.status == SOLVED
-    statistics: dict[str, Any] = {
-        "search": search, "heuristic": heuristic,
-        "parse_time": round(loaded.times.parse, 6), "ground_time": round(loaded.times.ground, 6),
-        "search_time": round(end - search_start, 6), "total_time": round(end - start, 6),
-        "facts": len(task.facts), "operators": len(task.operators),
-        **asdict(stats),
-        "plan_length": len(steps) if solved else None,
-        "plan_cost": result.cost if solved else None,
-        "unit_cost": not task.has_action_costs,
-    }
+    statistics = _statistics(monitor, end, result, len(steps) if solved else None)
     details: list[dict[str, Any]] = []
     if hybrid:
-        statistics["geometry"] = _table1_columns(space, stats, statistics, len(steps) if solved else None)
-        statistics["geometry"]["setup_time"] = round(setup_end - search_start, 6)
-        statistics["geometry"]["planning_time"] = round(end - setup_end, 6)
         if solved:
             for k, op in kept:
                 state = result.states[k + 1]
@@ -144,15 +200,64 @@ def solve(domain: str | Path, problem: str | Path, search: str | None = None,
                                 "witness": to_jsonable(state.witness)})
         if trace:
             statistics["trace"] = [asdict(event) for event in space.trace or []]
-        if solved:
-            statistics["outputs"] = _plan_outputs(space, result.states, kept)
-    return PlanResult(result.status, steps, result.cost if solved else None, statistics, result, details)
+    planned = PlanResult(result.status, steps, result.cost if solved else None, statistics, result, details)
+    if hybrid and solved:
+        monitor.result = planned  # known from now on, even if writing the outputs never ends
+        monitor.phase = "outputs"
+        statistics["outputs"], errors = _plan_outputs(space, result.states, kept)
+        if errors:
+            statistics["output_errors"] = errors
+    monitor.result = planned
+    monitor.phase = "done"
+    return planned
+
+
+def _statistics(monitor: SolveMonitor, end: float, result: SearchResult | None, plan_length: int | None
+                ) -> dict[str, Any]:
+    """The statistics block's figures at ``end``; those of phases not reached are None."""
+    loaded = monitor.loaded
+    task = loaded.task if loaded is not None else None
+    stats = monitor.stats or SearchStatistics()
+    solved = result is not None and result.status == SOLVED
+    statistics: dict[str, Any] = {
+        "search": monitor.search, "heuristic": monitor.heuristic,
+        "parse_time": round(loaded.times.parse, 6) if loaded is not None else None,
+        "ground_time": round(loaded.times.ground, 6) if loaded is not None else None,
+        "search_time": round(end - monitor.search_start, 6) if monitor.search_start is not None else None,
+        "total_time": round(end - monitor.start, 6),
+        "facts": len(task.facts) if task is not None else None,
+        "operators": len(task.operators) if task is not None else None,
+        **asdict(stats),
+        "plan_length": plan_length if solved else None,
+        "plan_cost": result.cost if solved else None,
+        "unit_cost": not task.has_action_costs if task is not None else None,
+    }
+    space = monitor.space
+    if monitor.hybrid and space is not None and hasattr(space, "statistics"):
+        geometry = _table1_columns(space, stats, statistics, plan_length if solved else None)
+        geometry["setup_time"] = round(monitor.setup_end - monitor.search_start, 6)
+        geometry["planning_time"] = round(end - monitor.setup_end, 6)
+        statistics["geometry"] = geometry
+    return statistics
+
+
+def _check_plan_output_options(bindings, options: dict[str, str]) -> None:
+    """--program and --render need a package that writes plan outputs; say so before searching."""
+    from tamp.sexpr import InputError
+
+    wanted = [name for name in ("program", "render") if options.get(name)]
+    if wanted and not any(package.plan_output_hook is not None for package in bindings.packages):
+        names = ", ".join(sorted(package.name for package in bindings.packages)) or "none"
+        what = {"program": "robot programs", "render": "pictures"}[wanted[0]]
+        raise InputError(f"--{wanted[0]} was given but no attachment package of this domain ({names}) writes "
+                         f"plan outputs such as {what} (none registers a plan_output hook)")
 
 
 def _hybrid_space(loaded, domain: Path, problem: Path, resolutions: dict[str, int], backtracking: str,
                   options: dict[str, str], trace: bool, deepen_resolution: bool):
     from tamp.attachment import ProblemContext
     from tamp.backtracking import make_backtracker
+    from tamp.geometric import PASSED_THROUGH, AttachmentFailure, raised_text
     from tamp.hybrid import HybridSpace
     from tamp.sexpr import InputError
 
@@ -173,28 +278,62 @@ def _hybrid_space(loaded, domain: Path, problem: Path, resolutions: dict[str, in
         if package.initial_state_builder is not None:
             try:
                 geometry = package.initial_state_builder(context)
-            except InputError:
+            except (InputError, *PASSED_THROUGH):
                 raise
-            except Exception as error:
-                raise InputError(f"attachment package {package.name} could not build the initial geometric "
-                                 f"state: {type(error).__name__}: {error}") from error
+            except BaseException as error:  # SystemExit too: a package may not end the run
+                raise AttachmentFailure(f"attachment package {package.name} could not build the initial "
+                                        f"geometric state: its initial-state builder {raised_text(error)}"
+                                        ) from error
             break
     return HybridSpace(loaded.task, bindings, geometry, resolutions, make_backtracker(backtracking), trace, context,
                        deepen_resolution)
 
 
-def _plan_outputs(space, states: list, kept: list) -> list[str]:
-    """Give each package with a plan-output hook the solved plan; collect what they wrote."""
+def _plan_outputs(space, states: list, kept: list) -> tuple[list[str], list[str]]:
+    """Give each package with a plan-output hook the solved plan; collect what they wrote.
+
+    Returns (lines, errors).  A hook that fails -- a file it cannot write (a missing or full
+    disk, a folder where a file should be), a bug, sys.exit() -- gives an error message
+    naming the option and the file instead of losing the plan that was found.
+    """
     from tamp.attachment import PlanStep, SolvedPlan
+    from tamp.geometric import PASSED_THROUGH, raised_text
 
     steps = tuple(PlanStep(op.schema, op.args, states[k + 1].index if states[k + 1].index >= 0 else None,
                            states[k + 1].witness, states[k + 1].geometry) for k, op in kept)
     plan = SolvedPlan(space.context, states[0].geometry, steps)
+    options = space.context.options
     lines: list[str] = []
+    errors: list[str] = []
     for package in space.bindings.packages:
-        if package.plan_output_hook is not None:
+        if package.plan_output_hook is None:
+            continue
+        try:
             lines.extend(package.plan_output_hook(plan))
-    return lines
+        except PASSED_THROUGH:
+            raise
+        except OSError as error:
+            errors.append(f"{_output_option(error.filename, options)}: not written: "
+                          f"{error.strerror or error}" + (f": {error.filename}" if error.filename else "")
+                          + f" (attachment package {package.name})")
+        except BaseException as error:
+            errors.append(f"{_output_option(None, options)}: not written: the plan-output hook of attachment "
+                          f"package {package.name} {raised_text(error)}")
+    return lines, errors
+
+
+def _output_option(filename: Any, options: dict[str, str]) -> str:
+    """``--program FILE`` or ``--render DIR``: the option a failed file belongs to (both if unclear)."""
+    given = [(name, options[name]) for name in ("program", "render") if options.get(name)]
+    if filename is not None:
+        target = Path(str(filename)).absolute()
+        for name, value in given:
+            path = Path(value).absolute()
+            # the file itself, a temporary file beside it (prog.py.partial), a file in the folder,
+            # or a folder on the way to it
+            if str(target).startswith(str(path)) or target in path.parents:
+                return f"--{name} {value}"
+    return " and ".join(f"--{name} {value}" for name, value in given) or "plan outputs"
 
 
 def _checker_predicates(bindings) -> list[str]:
@@ -218,12 +357,23 @@ def _table1_columns(space, stats: SearchStatistics, statistics: dict[str, Any], 
     }
 
 
+NON_FINITE = {"nan": "NaN", "inf": "Infinity", "-inf": "-Infinity"}  # how JSON output spells them
+
+
 def to_jsonable(value: Any) -> Any:
-    """Witnesses as JSON: dataclasses, tuples, numpy arrays and mappings become plain data."""
+    """Witnesses as strict JSON data: dataclasses, tuples, numpy arrays and mappings become plain data.
+
+    JSON has no NaN or infinity: a non-finite float becomes the string ``"NaN"``,
+    ``"Infinity"`` or ``"-Infinity"`` (``NON_FINITE``), so the output always parses.
+    """
     import dataclasses
 
-    if value is None or isinstance(value, bool | int | float | str):
+    if value is None or isinstance(value, bool | str):
         return value
+    if isinstance(value, int):
+        return int(value)
+    if isinstance(value, float):
+        return float(value) if math.isfinite(value) else NON_FINITE[repr(float(value))]
     if dataclasses.is_dataclass(value) and not isinstance(value, type):
         return {f.name: to_jsonable(getattr(value, f.name)) for f in dataclasses.fields(value)}
     if isinstance(value, dict):
@@ -231,5 +381,12 @@ def to_jsonable(value: Any) -> Any:
     if isinstance(value, list | tuple | set | frozenset):
         return [to_jsonable(v) for v in value]
     if hasattr(value, "tolist"):
-        return value.tolist()
+        return to_jsonable(value.tolist())
     return repr(value)
+
+
+def json_text(value: Any, indent: int | None = 2) -> str:
+    """``value`` as strict JSON (``to_jsonable``, then ``allow_nan=False``): never a bare NaN."""
+    import json
+
+    return json.dumps(to_jsonable(value), indent=indent, allow_nan=False)
