@@ -10,7 +10,18 @@ from cli.compare_command import compare_command
 from cli.solve_command import solve_command
 
 
-@click.group(context_settings={"help_option_names": ["-h", "--help"], "max_content_width": 100},
+class TampGroup(click.Group):
+    """The command group; run from a real command line (arguments from ``sys.argv``), it lets
+    the time-limit watchdog end the process (``cli.watchdog.allow_hard_exit``)."""
+
+    def main(self, args=None, *rest, **options):  # type: ignore[override]
+        if args is None:  # the console script or ``python -m cli.main``, not a test runner's invoke
+            from cli.watchdog import allow_hard_exit
+            allow_hard_exit()
+        return super().main(args, *rest, **options)
+
+
+@click.group(cls=TampGroup, context_settings={"help_option_names": ["-h", "--help"], "max_content_width": 100},
              epilog=EXIT_CODES_HELP)
 @click.version_option(package_name="tamp-planner")
 def main() -> None:

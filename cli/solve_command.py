@@ -2,23 +2,41 @@
 
 from __future__ import annotations
 
-import json
+import math
 import sys
 from pathlib import Path
+from typing import TextIO
 
 import click
 
-from cli import exit_codes
+from cli import exit_codes, watchdog
 from cli.errors import reported_errors
+from cli.outputs import check_output_paths, write_plan_file
 from tamp.backtracking import BACKTRACKERS, DEFAULT_BACKTRACKING
 from tamp.heuristics import HEURISTICS
-from tamp.planner import DEFAULT_HEURISTIC, DEFAULT_SEARCH, HYBRID_SEARCH, PlanResult, solve
+from tamp.planner import (DEFAULT_HEURISTIC, DEFAULT_SEARCH, HYBRID_SEARCH, PHASES, PlanResult, SolveMonitor,
+                          json_text, solve)
 from tamp.sexpr import InputError
 from tamp.search import ENGINES
 
 
 def _choices_help(table: dict) -> str:
     return "; ".join(f"{name}: {text}" for name, (_, text) in table.items())
+
+
+class Seconds(click.ParamType):
+    """A finite number of seconds >= 0 (click's FloatRange lets nan and inf through)."""
+
+    name = "seconds"
+
+    def convert(self, value, param, ctx):  # type: ignore[override]
+        try:
+            number = float(value)
+        except (TypeError, ValueError):
+            self.fail(f"'{value}' is not a number of seconds", param, ctx)
+        if not math.isfinite(number) or number < 0:
+            self.fail(f"expected a finite number of seconds >= 0, got '{value}'", param, ctx)
+        return number
 
 
 @click.command("solve", epilog=exit_codes.EXIT_CODES_HELP)
@@ -31,8 +49,13 @@ def _choices_help(table: dict) -> str:
               type=click.Choice(list(HEURISTICS)), help="Heuristic. " + _choices_help(HEURISTICS))
 @click.option("--weight", default=2.0, show_default=True, type=click.FloatRange(min=1.0),
               help="Heuristic weight w of wastar.")
-@click.option("--time-limit", type=click.FloatRange(min=0.0), default=None, metavar="SECONDS",
-              help="Stop after this many seconds of wall-clock time (parse + ground + search).")
+@click.option("--time-limit", type=Seconds(), default=None, metavar="SECONDS",
+              help="Stop after this many seconds of wall-clock time, counted from the start of the process "
+                   "(parse, ground, search, attachments, outputs): exit 4 with the statistics so far, at the "
+                   f"latest {watchdog.MARGIN:g} s after the limit even if an attachment never returns.")
+@click.option("--memory-limit", type=click.IntRange(min=1), default=None, metavar="MB",
+              help="Cap the process's address space at MB megabytes (Linux RLIMIT_AS): beyond it the run ends "
+                   "with 'out of memory' and exit 5.")
 @click.option("--plan-file", type=click.Path(dir_okay=False, writable=True, path_type=Path),
               help="Write the plan here in IPC format: one (action arg ...) per line, then '; cost = N'.")
 @click.option("--json", "as_json", is_flag=True,
@@ -67,7 +90,8 @@ def _choices_help(table: dict) -> str:
 @click.option("--trace", is_flag=True, help="Record every checker attempt (step, cursor index, outcome) in --json.")
 @click.option("--debug", is_flag=True, help="Show a traceback for errors.")
 def solve_command(domain: Path, problem: Path, search: str | None, heuristic: str, weight: float,
-                  time_limit: float | None, plan_file: Path | None, as_json: bool, validate: bool,
+                  time_limit: float | None, memory_limit: int | None, plan_file: Path | None, as_json: bool,
+                  validate: bool,
                   quiet: bool, attachment_sources: tuple[str, ...], resolution_text: str,
                   backtracking: str | None, no_geometric_backtracking: bool, scene: Path | None, render_dir: Path | None,
                   program_file: Path | None, package_options: tuple[str, ...], trace: bool, debug: bool) -> None:
@@ -79,7 +103,10 @@ def solve_command(domain: Path, problem: Path, search: str | None, heuristic: st
     preferred operators, the fastest satisficing configuration measured on the IPC
     benchmarks (see the README).  For optimal plans use `--search astar --heuristic hmax`.
     """
-    with reported_errors(debug):
+    monitor = SolveMonitor()
+    guard = _start_watchdog(time_limit, monitor, as_json, quiet, plan_file)
+    claim = guard.claim if guard is not None else None
+    with reported_errors(debug, claim=claim, phase=lambda: PHASES.get(monitor.phase, monitor.phase)):
         if domain is None or problem is None:
             if domain is not None:
                 raise InputError("give both DOMAIN and PROBLEM, or neither for the built-in example")
@@ -88,32 +115,92 @@ def solve_command(domain: Path, problem: Path, search: str | None, heuristic: st
             scene = scene or builtin_scene
             if not as_json:
                 click.echo(f"Built-in example: {domain} {problem}" + (f" --scene {scene}" if scene else ""))
+        # Before any work: a plan found for an output that cannot be written would be lost.
+        check_output_paths(plan_file, program_file, render_dir,
+                           {"DOMAIN": domain, "PROBLEM": problem, "--scene": scene})
+        if memory_limit is not None:
+            from cli.memory import apply_memory_limit
+            apply_memory_limit(memory_limit)
         progress = None if as_json or quiet else _progress_printer()
         resolutions, deepen_resolution = parse_resolutions(resolution_text)
         options = {name: str(value) for name, value in
                    (("scene", scene), ("render", render_dir), ("program", program_file)) if value is not None}
         options.update(parse_options(package_options))
-        result = solve(domain, problem, search=search, heuristic=heuristic, time_limit=time_limit,
-                       weight=weight, progress=progress, attachments=attachment_sources,
-                       resolutions=resolutions, deepen_resolution=deepen_resolution,
-                       backtracking=_backtracking(backtracking, no_geometric_backtracking), options=options,
-                       trace=trace)
+        try:
+            result = solve(domain, problem, search=search, heuristic=heuristic, time_limit=time_limit,
+                           weight=weight, progress=progress, attachments=attachment_sources,
+                           resolutions=resolutions, deepen_resolution=deepen_resolution,
+                           backtracking=_backtracking(backtracking, no_geometric_backtracking), options=options,
+                           trace=trace, monitor=monitor, started=guard.started if guard is not None else None)
+        except SystemExit as ended:  # our own code never calls sys.exit inside solve(): an attachment did
+            raise InputError(f"sys.exit({ended.code!r}) was called while {PHASES.get(monitor.phase, monitor.phase)}"
+                             f": an attachment package (or a module it imports) must not end the run") from None
         verdict = None
         if validate and result.status == "solved":
             from tamp.validation import validate_plan
+            monitor.phase = "validation"
             verdict = validate_plan(domain, problem, result.plan)
             result.statistics["valid"] = verdict.valid if verdict.checked else None
             result.statistics["validation"] = verdict.reason
+        errors = list(result.statistics.get("output_errors", []))
         if plan_file is not None and result.status == "solved":
-            plan_file.write_text(result.ipc_text())
+            monitor.phase = "plan-file"
+            failure = write_plan_file(plan_file, result.ipc_text())
+            if failure is not None:
+                errors.append(failure)
+                result.statistics.setdefault("output_errors", []).append(failure)
+        monitor.phase = "printing"
+        if claim is not None and not claim():
+            watchdog.wait_for_the_end()  # the time limit passed: the watchdog prints and ends the run
         if as_json:
-            click.echo(json.dumps(result.to_json(), indent=2))
+            click.echo(json_text(result.to_json()))
         else:
             _print_human(result, quiet, verdict)
+        for message in errors:
+            click.echo(f"error: {message}", err=True)
         code = exit_codes.BY_STATUS[result.status]
+        if errors:
+            code = exit_codes.INPUT_ERROR  # the plan is printed above, but a file it was asked for is missing
         if verdict is not None and verdict.checked and not verdict.valid:
             code = exit_codes.INTERNAL_ERROR  # a plan we print must be valid: this is a bug
+    if guard is not None:
+        guard.finished(code)
     sys.exit(code)
+
+
+def _start_watchdog(time_limit: float | None, monitor: SolveMonitor, as_json: bool, quiet: bool,
+                    plan_file: Path | None) -> "watchdog.Watchdog | None":
+    """With --time-limit, on a real command line: end the run MARGIN s after the limit, whatever it does."""
+    if time_limit is None or not watchdog.hard_exit_allowed():
+        return None
+    started = watchdog.process_start()
+    guard = watchdog.Watchdog((started if started is not None else monitor.start) + time_limit + watchdog.MARGIN,
+                              lambda out, err: _print_time_up(monitor, as_json, quiet, plan_file, out, err),
+                              started)
+    return guard.start()
+
+
+def _print_time_up(monitor: SolveMonitor, as_json: bool, quiet: bool, plan_file: Path | None,
+                   out: TextIO, err: TextIO) -> None:
+    """What the watchdog prints when the run has not ended in time: what is known."""
+    result = monitor.snapshot()
+    phase = PHASES.get(monitor.phase, monitor.phase)
+    solved = monitor.result is not None and monitor.result.status == "solved"
+    if solved and plan_file is not None and monitor.phase in ("outputs", "done", "validation", "plan-file"):
+        click.echo(f"error: --plan-file {plan_file}: not written (time limit reached while {phase}); "
+                   f"the plan is printed on stdout", file=err)
+    if as_json:
+        click.echo(json_text(result.to_json()), file=out)
+        return
+    if solved:
+        click.echo("Solution found.", file=out)
+        for line in result.plan_lines():
+            click.echo(line, file=out)
+        click.echo(f"Time limit reached while {phase} (the plan above was found in time).", file=out)
+    else:
+        click.echo(f"Time limit reached before a plan was found (while {phase}).", file=out)
+    if not quiet:
+        click.echo(statistics_block(result.statistics), file=out)
 
 
 def _backtracking(name: str | None, no_geometric_backtracking: bool) -> str | None:
@@ -191,13 +278,20 @@ def _print_human(result: PlanResult, quiet: bool, verdict) -> None:
     click.echo(statistics_block(stats))
 
 
+def _seconds(value: float | None) -> str:
+    return "-" if value is None else f"{value:.4f}s"
+
+
 def statistics_block(stats: dict) -> str:
-    """The end-of-run block, in the manner of Fast Downward's."""
+    """The end-of-run block, in the manner of Fast Downward's; '-' for a phase not reached (time limit)."""
+    ground = _seconds(stats['ground_time'])
+    if stats.get("facts") is not None:
+        ground += f" ({stats['facts']} facts, {stats['operators']} operators)"
     lines = [
-        f"Search: {stats['search']} with {stats['heuristic']}",
-        f"Parse time: {stats['parse_time']:.4f}s",
-        f"Ground time: {stats['ground_time']:.4f}s ({stats['facts']} facts, {stats['operators']} operators)",
-        f"Search time: {stats['search_time']:.4f}s",
+        f"Search: {stats['search'] or '-'} with {stats['heuristic']}",
+        f"Parse time: {_seconds(stats['parse_time'])}",
+        f"Ground time: {ground}",
+        f"Search time: {_seconds(stats['search_time'])}",
         f"Expanded {stats['expansions']} state(s).",
         f"Generated {stats['generations']} state(s).",
         f"Evaluated {stats['evaluations']} state(s).",
