@@ -1,0 +1,5 @@
+(define (problem one)
+  (:domain misbehaving)
+  (:objects a - thing)
+  (:init (here a))
+  (:goal (gone a)))
