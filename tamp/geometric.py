@@ -303,10 +303,18 @@ class GeometricCalls:
         return Success(witnesses[0] if len(witnesses) == 1 else tuple(witnesses))
 
     def _check(self, call: CheckerCall, geometry: Any, index: int, label: str) -> tuple[Any, str]:
+        return self._memoised((call.attachment.name, call.arguments, index), call, geometry,
+                              lambda: self._call_checker(call, geometry, index, label))
+
+    def _memoised(self, check: tuple, call: CheckerCall, geometry: Any, compute) -> tuple[Any, str]:
+        """``compute()``'s answer for ``check`` in ``geometry``: memoised, or a stored nogood, or a call.
+
+        Returns the answer and where it came from ("cache", "nogood", "call").
+        """
         memo = self.memo
         if memo is None:
-            return self._call_checker(call, geometry, index, label), "call"
-        key = (call.attachment.name, call.arguments, index, geometry)
+            return compute(), "call"
+        key = (*check, geometry)
         try:
             found = memo.answer(key)
         except TypeError as error:
@@ -314,12 +322,11 @@ class GeometricCalls:
         if found is not _MISSING:
             self.statistics.cache_hits += 1
             return found, "cache"
-        check = key[:3]
         explained = memo.nogood(check, geometry)
         if explained is not None:
             self.statistics.nogood_hits += 1
             return explained, "nogood"
-        answer = self._call_checker(call, geometry, index, label)
+        answer = compute()
         memo.remember(key, answer)
         if isinstance(answer, Failure):
             memo.learn(check, geometry, answer)
@@ -352,18 +359,11 @@ class GeometricCalls:
 
     def _finish(self, call: CheckerCall, deferred: Deferred, geometry: Any, index: int,
                 label: str) -> tuple[Any, str]:
-        """The costly part of a deferred witness, run in ``geometry`` (memoised like a check)."""
-        memo = self.memo
-        if memo is not None:
-            key = ("finish", call.attachment.name, call.arguments, index, geometry)
-            found = memo.answer(key)
-            if found is not _MISSING:
-                self.statistics.cache_hits += 1
-                return found, "cache"
-            explained = memo.nogood(key[:4], geometry)
-            if explained is not None:
-                self.statistics.nogood_hits += 1
-                return explained, "nogood"
+        """The costly part of a deferred witness, run in ``geometry`` (memoised like a check, apart)."""
+        return self._memoised(("finish", call.attachment.name, call.arguments, index), call, geometry,
+                              lambda: self._call_finish(call, deferred, geometry, index, label))
+
+    def _call_finish(self, call: CheckerCall, deferred: Deferred, geometry: Any, index: int, label: str) -> Any:
         if self.deadline is not None:
             self.deadline.check()
         start = time.perf_counter()
@@ -383,11 +383,7 @@ class GeometricCalls:
         if isinstance(answer, Failure):
             self.statistics.deferred_failed += 1
             self.statistics.costly_failures += 1
-        if memo is not None:
-            memo.remember(key, answer)
-            if isinstance(answer, Failure):
-                memo.learn(key[:4], geometry, answer)
-        return answer, "call"
+        return answer
 
     # --- effects ------------------------------------------------------------------------------
     def apply(self, spec: StepGeometry, geometry: Any, witness: Any) -> Any:
