@@ -202,3 +202,46 @@ def test_p4_needs_geometric_backtracking() -> None:
     assert code == 0
     assert plan_of(answer) == tray_plan(4)
     assert geometry(answer)["conf_bt"] > 0
+
+
+def test_border_placement_packs_the_tight_tray_with_fewer_calls() -> None:
+    calls = {}
+    for placement in ("uniform", "border"):
+        code, answer = solve("p3_tray3", "--option", f"placement={placement}")
+        assert code == 0 and plan_of(answer) == tray_plan(3)
+        calls[placement] = geometry(answer)["conf"] + geometry(answer)["fail_conf"]
+    assert calls["border"] * 3 <= calls["uniform"]
+
+
+def test_resolution_auto_deepens_until_the_tray_is_packed() -> None:
+    code, answer = solve("p2_tray2", "--resolution", "auto")
+    assert code == 0 and plan_of(answer) == tray_plan(2)
+    g = geometry(answer)
+    assert g["passes"] > 1 and g["resolution"].startswith("6 x ")  # picks at their maximum by then
+
+
+def test_package_options_are_checked_and_listed() -> None:
+    done = subprocess.run([sys.executable, "-m", "cli.main", "solve", str(DOMAIN), str(PDDL / "p5_tray4.pddl"),
+                           "--option", "placement=sideways"], cwd=ROOT, capture_output=True, text=True, timeout=120)
+    assert done.returncode == 2 and "placement=sideways" in done.stderr and "uniform, border" in done.stderr
+    done = subprocess.run([sys.executable, "-m", "cli.main", "solve", str(DOMAIN), str(PDDL / "p5_tray4.pddl"),
+                           "--option", "colour=red"], cwd=ROOT, capture_output=True, text=True, timeout=120)
+    assert done.returncode == 2 and "colour" in done.stderr and "placement (robot)" in done.stderr
+    done = subprocess.run([sys.executable, "-m", "cli.main", "attachments"], cwd=ROOT, capture_output=True,
+                          text=True, timeout=120)
+    assert done.returncode == 0 and "robot: placement" in done.stdout and "robot: seed" in done.stdout
+    assert "Traceback" not in done.stderr
+
+
+def test_the_seed_option_is_the_environment_variable() -> None:
+    by_option = tamp("solve", DOMAIN, PDDL / "p5_tray4.pddl", "--option", "seed=3")[1]
+    env = {**os.environ, "TAMP_ROBOT_SEED": "3"}
+    done = subprocess.run([sys.executable, "-m", "cli.main", "solve", str(DOMAIN), str(PDDL / "p5_tray4.pddl"),
+                           "--json"], cwd=ROOT, env=env, capture_output=True, text=True, timeout=120)
+    def paths(answer: dict[str, Any]) -> list:  # the witnesses without their timing counters
+        return [(step["cursor_index"], {k: v for k, v in step["witness"].items() if k != "counters"})
+                for step in answer["steps"]]
+    by_variable = json.loads(done.stdout)
+    assert paths(by_variable) == paths(by_option)
+    default = tamp("solve", DOMAIN, PDDL / "p5_tray4.pddl")[1]  # seed 1: other IK restarts and paths
+    assert paths(default) != paths(by_option)
