@@ -12,11 +12,11 @@ from __future__ import annotations
 import contextlib
 import io
 import itertools
-from collections import defaultdict
 
-from fast_downward.translate import instantiate, normalize, options, pddl
+from fast_downward.translate import build_model, instantiate, normalize, options, pddl, pddl_to_prolog
 from fast_downward.translate.pddl.conditions import QuantifiedCondition
 
+from tamp.sexpr import Check, no_deadline
 from tamp.task import ConditionalEffect, Operator, Task, mask
 
 GOAL_ACTION = "__goal"
@@ -65,10 +65,11 @@ def _is_literal_conjunction(condition: pddl.Condition) -> bool:
         isinstance(part, pddl.Literal) for part in condition.parts)
 
 
-def prepare(task: pddl.Task) -> None:
+def prepare(task: pddl.Task, check: Check = no_deadline) -> None:
     """Rewrite ``task`` in place so that Fast Downward's normalisation introduces no axioms."""
     objects = _objects_by_type(task)
     for action in task.actions:
+        check()
         action.precondition = _expand_universals(action.precondition, objects)
         for effect in action.effects:
             _expand_effect_conditions(effect, objects)
@@ -92,64 +93,52 @@ def _split_name(name: str) -> tuple[str, tuple[str, ...]]:
     return words[0], tuple(words[1:])
 
 
-def ground(task: pddl.Task, keep_no_ops: bool = False) -> Task:
-    """Ground ``task`` (which ``prepare`` has rewritten); the result has only reachable operators."""
+def ground(task: pddl.Task, keep_no_ops: bool = False, check: Check = no_deadline) -> Task:
+    """Ground ``task`` (which ``prepare`` has rewritten); the result has only reachable operators.
+
+    ``check`` is called in every long loop and raises once the time limit has passed.
+    """
     arguments = ["domain.pddl", "problem.pddl"] + (["--keep-no-ops"] if keep_no_ops else [])
     options.set_options(arguments)
     with contextlib.redirect_stdout(io.StringIO()):
         normalize.normalize(task)
-        relaxed_reachable, atoms, actions, goal_literals, axioms, _ = instantiate.explore(task)
+        check()
+        relaxed_reachable, atoms, actions, goal_literals, axioms = explore(task, check)
     assert not axioms, "prepare() keeps the task free of axioms"
+    del relaxed_reachable  # an unreachable goal shows as an infinite heuristic value or an exhausted search
 
-    fact_names = sorted(fact_name(atom) for atom in atoms)
-    index = {name: number for number, name in enumerate(fact_names)}
+    # Facts are numbered in the order of their names; they are looked up by (predicate, args).
+    key_of: dict[str, tuple] = {}
+    for number, atom in enumerate(atoms):
+        if not number & 4095:
+            check()
+        key_of[fact_name(atom)] = (atom.predicate, atom.args)
+    del atoms
+    fact_names = sorted(key_of)
+    check()
+    index: dict[tuple, int] = {}
+    for number, name in enumerate(fact_names):
+        if not number & 4095:
+            check()
+        index[key_of[name]] = number
+    del key_of
 
     def facts_of(literals) -> list[int]:
-        return [index[fact_name(literal)] for literal in literals]
+        return [index[(literal.predicate, literal.args)] for literal in literals]
 
-    init_facts = {fact_name(atom) for atom in task.init if isinstance(atom, pddl.Atom)}
-    init = mask([index[name] for name in init_facts if name in index])
+    init_keys = {(atom.predicate, atom.args) for atom in task.init if isinstance(atom, pddl.Atom)}
+    init = mask([index[key] for key in init_keys if key in index])
+    del init_keys
 
+    actions.sort(key=_name)
+    check()
     operators: list[Operator] = []
-    for action in sorted(actions, key=lambda a: a.name):
-        positive = [lit for lit in action.precondition if not lit.negated]
-        negative = [lit for lit in action.precondition if lit.negated]
-        pre_facts = tuple(sorted(set(facts_of(positive))))
-        neg_facts = [f for f in facts_of(negative)]
-        plain_add: set[int] = set()
-        plain_delete: set[int] = set()
-        conditional: dict[tuple, list[set[int]]] = defaultdict(lambda: [set(), set()])
-        for condition, atom in action.add_effects:
-            fact = index[fact_name(atom)]
-            if condition:
-                conditional[tuple(sorted(map(str, condition)))][0].add(fact)
-            else:
-                plain_add.add(fact)
-        for condition, atom in action.del_effects:
-            fact = index.get(fact_name(atom))
-            if fact is None:
-                continue
-            if condition:
-                conditional[tuple(sorted(map(str, condition)))][1].add(fact)
-            else:
-                plain_delete.add(fact)
-        plain_delete -= plain_add
-        conditional_effects = []
-        for key, (adds, deletes) in sorted(conditional.items()):
-            condition = next(c for c, _ in action.add_effects + action.del_effects
-                             if tuple(sorted(map(str, c))) == key)
-            cpos = sorted(set(facts_of([lit for lit in condition if not lit.negated])))
-            cneg = facts_of([lit for lit in condition if lit.negated])
-            conditional_effects.append(ConditionalEffect(
-                mask(cpos), mask(cneg), mask(adds), mask(deletes), tuple(cpos), tuple(sorted(adds))))
-        schema, args = _split_name(action.name)
-        # Fast Downward gives every action cost 1 when there is no metric; reaching the
-        # compiled goal is not a step of the plan, so it must cost nothing.
-        cost = 0 if schema == GOAL_ACTION else action.cost
-        operators.append(Operator(
-            index=len(operators), schema=schema, args=args, pre=mask(pre_facts), neg=mask(neg_facts),
-            add=mask(plain_add), delete=mask(plain_delete), cost=cost, pre_facts=pre_facts,
-            add_facts=tuple(sorted(plain_add)), conditional=tuple(conditional_effects)))
+    for number in range(len(actions)):
+        if not number & 255:
+            check()
+        action = actions[number]
+        actions[number] = None  # let the translator's action go as soon as ours is made
+        operators.append(_operator(len(operators), action, index, facts_of))
 
     if goal_literals is None:  # the goal contradicts static facts
         goal_pos, goal_neg, goal_facts = 1 << len(fact_names), 0, (len(fact_names),)
@@ -157,9 +146,116 @@ def ground(task: pddl.Task, keep_no_ops: bool = False) -> Task:
     else:
         goal_facts = tuple(sorted(set(facts_of([g for g in goal_literals if not g.negated]))))
         goal_pos = mask(goal_facts)
-        goal_neg = mask(facts_of([g for g in goal_literals if g.negated and fact_name(g) in index]))
-    del relaxed_reachable  # an unreachable goal shows as an infinite heuristic value or an exhausted search
+        goal_neg = mask(facts_of([g for g in goal_literals if g.negated and (g.predicate, g.args) in index]))
     return Task(
         name=task.problem_name, facts=fact_names, init=init, goal=goal_pos, goal_neg=goal_neg,
         operators=operators, goal_facts=goal_facts, has_action_costs=bool(task.use_min_cost_metric),
         objects=[obj.name for obj in task.objects])
+
+
+def _name(action: pddl.PropositionalAction) -> str:
+    return action.name
+
+
+def _operator(number: int, action: pddl.PropositionalAction, index: dict, facts_of) -> Operator:
+    """Our operator for the translator's ground action."""
+    positive: set[int] = set()
+    negative: set[int] = set()
+    for literal in action.precondition:
+        (negative if literal.negated else positive).add(index[(literal.predicate, literal.args)])
+    plain_add: set[int] = set()
+    plain_delete: set[int] = set()
+    conditional: dict[tuple, list[set[int]]] = {}
+    for condition, atom in action.add_effects:
+        fact = index[(atom.predicate, atom.args)]
+        if condition:
+            conditional.setdefault(tuple(sorted(map(str, condition))), [set(), set()])[0].add(fact)
+        else:
+            plain_add.add(fact)
+    for condition, atom in action.del_effects:
+        fact = index.get((atom.predicate, atom.args))
+        if fact is None:
+            continue
+        if condition:
+            conditional.setdefault(tuple(sorted(map(str, condition))), [set(), set()])[1].add(fact)
+        else:
+            plain_delete.add(fact)
+    plain_delete -= plain_add
+    pre_facts = tuple(sorted(positive))
+    neg_facts = tuple(sorted(negative))
+    conditional_effects = []
+    for key, (adds, deletes) in sorted(conditional.items()):
+        condition = next(c for c, _ in action.add_effects + action.del_effects
+                         if tuple(sorted(map(str, c))) == key)
+        cpos = tuple(sorted(set(facts_of([lit for lit in condition if not lit.negated]))))
+        cneg = tuple(sorted(set(facts_of([lit for lit in condition if lit.negated]))))
+        conditional_effects.append(ConditionalEffect(cpos, cneg, tuple(sorted(adds)), tuple(sorted(deletes))))
+    schema, args = _split_name(action.name)
+    # Fast Downward gives every action cost 1 when there is no metric; reaching the
+    # compiled goal is not a step of the plan, so it must cost nothing.
+    cost = 0 if schema == GOAL_ACTION else action.cost
+    return Operator(index=number, schema=schema, args=args, cost=cost, pre_facts=pre_facts, neg_facts=neg_facts,
+                    add_facts=tuple(sorted(plain_add)), delete_facts=tuple(sorted(plain_delete)),
+                    conditional=tuple(conditional_effects))
+
+
+def explore(task: pddl.Task, check: Check = no_deadline) -> tuple:
+    """Fast Downward's ``instantiate.explore`` with the time limit checked in its two loops.
+
+    The translator's relaxed exploration (a Datalog fixpoint) and its instantiation of each
+    reachable action take nearly all of the grounding time of a large task (12 s of 14 for
+    a domain with a four-parameter action over 20 objects) and have no way to be stopped.
+    The steps are the translator's own functions in the translator's order, so the
+    result is the same: (relaxed_reachable, fluent atoms, actions, goal literals, axioms).
+    """
+    program = pddl_to_prolog.translate(task)
+    check()
+    rules = build_model.convert_rules(program)
+    unifier = build_model.Unifier(rules)
+    queue = build_model.Queue(sorted(fact.atom for fact in program.facts))
+    del program
+    popped = 0
+    while queue:
+        atom = queue.pop()
+        for rule, position in unifier.unify(atom):
+            rule.update_index(atom, position)
+            rule.fire(atom, position, queue.push)
+        popped += 1
+        if not popped & 15:
+            check()
+    model = queue.queue
+    del queue, rules, unifier
+    check()
+    fluent_facts = instantiate.get_fluent_facts(task, model)
+    check()
+    init_facts = set()
+    init_assignments = {}
+    for element in task.init:
+        if isinstance(element, pddl.Assign):
+            init_assignments[element.fluent] = element.expression
+        else:
+            init_facts.add(element)
+    type_to_objects = instantiate.get_objects_by_type(task.objects, task.types)
+    relaxed_reachable = False
+    actions = []
+    axioms = []
+    for number, atom in enumerate(model):
+        if not number & 255:
+            check()
+        predicate = atom.predicate
+        if isinstance(predicate, pddl.Action):
+            parameters = predicate.parameters
+            mapping = {parameter.name: arg for parameter, arg in zip(parameters, atom.args)}
+            action = predicate.instantiate(mapping, init_facts, init_assignments, fluent_facts,
+                                           type_to_objects, task.use_min_cost_metric)
+            if action:
+                actions.append(action)
+        elif isinstance(predicate, pddl.Axiom):
+            mapping = {parameter.name: arg for parameter, arg in zip(predicate.parameters, atom.args)}
+            axiom = predicate.instantiate(mapping, init_facts, fluent_facts)
+            if axiom:
+                axioms.append(axiom)
+        elif predicate == "@goal-reachable":
+            relaxed_reachable = True
+    goal = instantiate.instantiate_goal(task.goal, init_facts, fluent_facts)
+    return relaxed_reachable, fluent_facts, actions, goal, sorted(axioms)

@@ -11,13 +11,19 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Union
 
-from tamp.sexpr import Block, InputError, parse_file
+from tamp.sexpr import (MAX_NESTING, Block, Check, InputError, no_deadline, collector_paused, parse_file,
+                        recursion_room)
 
 if TYPE_CHECKING:
+    from fast_downward.translate import pddl
+
     from tamp.binding import Bindings
+    from tamp.search.base import Deadline as BaseDeadline
     from tamp.task import Task
+
+MODULES = ":modules"
 
 
 @dataclass
@@ -38,9 +44,11 @@ class LoadedTask:
     goal_atoms: frozenset[tuple[str, ...]] = frozenset()
 
 
-def read_files(domain_path: str | Path, problem_path: str | Path) -> tuple[Block, Block]:
-    domain = parse_file(domain_path)
-    problem = parse_file(problem_path)
+def read_files(domain_path: str | Path, problem_path: str | Path, located: bool = True,
+               check: Check = no_deadline) -> tuple[Block, Block]:
+    """Both files as blocks; ``located`` False gives the lean reading (see ``tamp.sexpr``)."""
+    domain = parse_file(domain_path, located, check)
+    problem = parse_file(problem_path, located, check)
     _expect_define(domain, "domain")
     _expect_define(problem, "problem")
     return domain, problem
@@ -55,15 +63,109 @@ def _expect_define(block: Block, kind: str) -> None:
         raise InputError(f"expected a {kind} file starting '(define ({kind} NAME)', found {found}", block.where)
 
 
-def load(domain_path: str | Path, problem_path: str | Path, attachment_sources: tuple[str, ...] = ()) -> LoadedTask:
-    """Read, bind external predicates (if the domain declares any) and ground."""
-    from tamp import grounding, parsing  # imported here: the Fast Downward modules are the slow part of start-up
+Deadline = Union["BaseDeadline", float, None]
+
+
+def deadline_check(deadline: Deadline) -> Check:
+    """A function that raises ``SearchTimeout`` once ``deadline`` has passed.
+
+    ``deadline`` is a ``tamp.search.base.Deadline`` (its ``end`` is read, so that loading
+    neither consumes its call count nor triggers its progress reports), an absolute
+    ``time.perf_counter()`` value, or None for no limit.
+    """
+    end = deadline if deadline is None or isinstance(deadline, int | float) else deadline.end
+    if end is None:
+        return no_deadline
+    from tamp.search.base import SearchTimeout
+
+    def check() -> None:
+        if time.perf_counter() > end:
+            raise SearchTimeout
+    return check
+
+
+def load(domain_path: str | Path, problem_path: str | Path, attachment_sources: tuple[str, ...] = (),
+         deadline: Deadline = None) -> LoadedTask:
+    """Read, bind external predicates (if the domain declares any) and ground.
+
+    With a ``deadline`` (see ``deadline_check``) reading, parsing and grounding stop with
+    ``tamp.search.base.SearchTimeout`` soon after it has passed.  Bad input raises
+    ``InputError``, also when it is so deeply nested that a pass runs out of stack.
+    """
+    from tamp import grounding  # imported here: the Fast Downward modules are the slow part of start-up
+
+    from tamp.search.base import SearchTimeout
+
+    check = deadline_check(deadline)
+    start = time.perf_counter()
+    timed_out = False
+    with collector_paused(), recursion_room():
+        try:
+            front = _front_end(domain_path, problem_path, attachment_sources, check)
+            parsed = time.perf_counter()
+            grounding.prepare(front.fd_task, check)
+            # Actions whose only effects are external must survive grounding; Fast Downward drops no-ops.
+            task = grounding.ground(front.fd_task, keep_no_ops=front.bindings is not None, check=check)
+        except RecursionError:
+            # MAX_NESTING and recursion_room should make this impossible; if not, it is still the input's depth.
+            raise InputError(f"{domain_path}, {problem_path}: formulas nested too deeply to process "
+                             f"(at most {MAX_NESTING} levels of parentheses are read)") from None
+        except SearchTimeout:
+            # Raised again below: the frames of the interrupted pass, and the millions of objects
+            # they may hold, are let go here, while the collector is still off (else it would
+            # scan them all once more before they go).
+            timed_out = True
+    if timed_out:
+        raise SearchTimeout
+    grounded = time.perf_counter()
+    return LoadedTask(task, front.domain, front.problem, LoadTimes(parse=parsed - start, ground=grounded - parsed),
+                      front.bindings, front.objects, front.init_atoms, front.goal_atoms)
+
+
+@dataclass
+class _Parsed:
+    fd_task: "pddl.Task"
+    domain: Block
+    problem: Block
+    bindings: "Bindings | None"
+    objects: dict[str, str]
+    init_atoms: frozenset[tuple[str, ...]]
+    goal_atoms: frozenset[tuple[str, ...]]
+
+
+def _front_end(domain_path: str | Path, problem_path: str | Path, attachment_sources: tuple[str, ...],
+               check: Check) -> _Parsed:
+    """Read and parse, lean first; read again located only to report a mistake at its place.
+
+    A domain with a ``(:modules ...)`` section is read located from the start: binding its
+    attachments needs the words as written (implementation names keep their case) and
+    points at them, and such tasks are small.
+    """
+    domain = parse_file(domain_path, located=False, check=check)
+    if any(isinstance(part, list) and part and part[0] == MODULES for part in domain):
+        return _parse(*read_files(domain_path, problem_path, True, check), attachment_sources, check)
+    _expect_define(domain, "domain")
+    problem = parse_file(problem_path, located=False, check=check)
+    _expect_define(problem, "problem")
+    try:
+        return _parse(domain, problem, attachment_sources, check)
+    except InputError as error:
+        lean_error = error
+    del domain, problem
+    from tamp.search.base import SearchTimeout
+    try:
+        _parse(*read_files(domain_path, problem_path, True, check), attachment_sources, check)
+    except SearchTimeout:
+        raise lean_error from None  # no time left to find the exact place: the message without it
+    raise lean_error  # not reached: both readings give the same lists, so the same mistake
+
+
+def _parse(domain: Block, problem: Block, attachment_sources: tuple[str, ...], check: Check) -> _Parsed:
+    from tamp import parsing
     from tamp.modules import split_modules
 
-    start = time.perf_counter()
-    domain, problem = read_files(domain_path, problem_path)
     domain, declarations = split_modules(domain)
-    fd_task = parsing.parse_task(domain, problem)
+    fd_task = parsing.parse_task(domain, problem, check)
     objects = {obj.name: str(obj.type_name) for obj in fd_task.objects}
     init_atoms = frozenset((atom.predicate, *atom.args) for atom in fd_task.init
                            if hasattr(atom, "predicate") and atom.predicate != "=")
@@ -75,10 +177,4 @@ def load(domain_path: str | Path, problem_path: str | Path, attachment_sources: 
         from tamp.binding import bind
         from tamp.registry import discover
         bindings = bind(fd_task, declarations, discover(attachment_sources), domain, problem)
-    parsed = time.perf_counter()
-    grounding.prepare(fd_task)
-    # Actions whose only effects are external must survive grounding; Fast Downward drops no-ops.
-    task = grounding.ground(fd_task, keep_no_ops=bindings is not None)
-    grounded = time.perf_counter()
-    return LoadedTask(task, domain, problem, LoadTimes(parse=parsed - start, ground=grounded - parsed),
-                      bindings, objects, init_atoms, goal_atoms)
+    return _Parsed(fd_task, domain, problem, bindings, objects, init_atoms, goal_atoms)

@@ -177,6 +177,11 @@ def collector_paused() -> Iterator[None]:
         yield
     finally:
         if was_enabled:
+            if not gc.get_freeze_count():
+                # What was made meanwhile goes straight to the oldest generation: else the first
+                # collections after this scan all of it twice more (2 s after a large grounding).
+                gc.freeze()
+                gc.unfreeze()
             gc.enable()
 
 

@@ -41,7 +41,7 @@ class SuccessorGenerator:
         while stack:
             node = stack.pop()
             for operator in node.operators:
-                if not state & operator.neg:
+                if not operator.neg_facts or not state & operator.neg:  # most operators have none
                     result.append(operator)
             present = state & node.child_mask
             if present:

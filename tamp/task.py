@@ -11,16 +11,29 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(frozen=True, slots=True, eq=False)
 class ConditionalEffect:
-    """Adds ``add`` and deletes ``delete`` when ``pre`` holds and no fact of ``neg`` does."""
+    """Adds ``add_facts`` and deletes ``delete_facts`` when ``pre_facts`` hold and no fact of ``neg_facts`` does."""
 
-    pre: int
-    neg: int
-    add: int
-    delete: int
     pre_facts: tuple[int, ...]
+    neg_facts: tuple[int, ...]
     add_facts: tuple[int, ...]
+    delete_facts: tuple[int, ...]
+    _masks: "tuple[int, int, int, int] | None" = field(default=None, init=False, repr=False)
+
+    @property
+    def masks(self) -> tuple[int, int, int, int]:
+        """(pre, neg, add, delete) as bitsets, made on first use (see ``Operator``)."""
+        masks = self._masks
+        if masks is None:
+            masks = (mask(self.pre_facts), mask(self.neg_facts), mask(self.add_facts), mask(self.delete_facts))
+            object.__setattr__(self, "_masks", masks)
+        return masks
+
+    pre = property(lambda self: self.masks[0])
+    neg = property(lambda self: self.masks[1])
+    add = property(lambda self: self.masks[2])
+    delete = property(lambda self: self.masks[3])
 
 
 @dataclass(frozen=True, slots=True, eq=False)
@@ -28,35 +41,55 @@ class Operator:
     """A ground action.  ``schema`` and ``args`` name it as in the PDDL file.
 
     Operators compare and hash by identity: a task holds each one once.
+
+    The bitsets ``pre``, ``neg``, ``add`` and ``delete`` are made from the fact tuples on
+    first use.  A bitset is as long as the index of its highest fact, so made eagerly they
+    cost operators x facts bits: 4 GB for a task of 137 000 operators and as many facts,
+    where a search touches a few thousand operators.
     """
 
     index: int
     schema: str
     args: tuple[str, ...]
-    pre: int
-    neg: int
-    add: int
-    delete: int
     cost: int
     pre_facts: tuple[int, ...]
+    neg_facts: tuple[int, ...]
     add_facts: tuple[int, ...]
+    delete_facts: tuple[int, ...]
     conditional: tuple[ConditionalEffect, ...] = ()
+    _masks: "tuple[int, int, int, int] | None" = field(default=None, init=False, repr=False)
 
     @property
     def name(self) -> str:
         return "(" + " ".join((self.schema, *self.args)) + ")"
 
+    @property
+    def masks(self) -> tuple[int, int, int, int]:
+        """(pre, neg, add, delete) as bitsets."""
+        masks = self._masks
+        if masks is None:
+            masks = (mask(self.pre_facts), mask(self.neg_facts), mask(self.add_facts), mask(self.delete_facts))
+            object.__setattr__(self, "_masks", masks)
+        return masks
+
+    pre = property(lambda self: self.masks[0])
+    neg = property(lambda self: self.masks[1])
+    add = property(lambda self: self.masks[2])
+    delete = property(lambda self: self.masks[3])
+
     def applicable(self, state: int) -> bool:
-        return state & self.pre == self.pre and not state & self.neg
+        pre, neg, _, _ = self._masks or self.masks
+        return state & pre == pre and not state & neg
 
     def apply(self, state: int) -> int:
+        _, _, add, delete = self._masks or self.masks
         if not self.conditional:
-            return (state & ~self.delete) | self.add
-        add, delete = self.add, self.delete
+            return (state & ~delete) | add
         for effect in self.conditional:
-            if state & effect.pre == effect.pre and not state & effect.neg:
-                add |= effect.add
-                delete |= effect.delete
+            pre, neg, effect_add, effect_delete = effect._masks or effect.masks
+            if state & pre == pre and not state & neg:
+                add |= effect_add
+                delete |= effect_delete
         # As in PDDL and Fast Downward: when an action both adds and deletes a fact, the add wins.
         return (state & ~delete) | add
 
@@ -93,7 +126,14 @@ def bits(value: int) -> list[int]:
 
 
 def mask(facts: "tuple[int, ...] | list[int] | set[int]") -> int:
-    value = 0
+    """The bitset of ``facts``.  Each ``|=`` copies the whole integer, so many facts are set in
+    a byte array instead (one pass)."""
+    if len(facts) <= 32:
+        value = 0
+        for fact in facts:
+            value |= 1 << fact
+        return value
+    bits = bytearray((max(facts) >> 3) + 1)
     for fact in facts:
-        value |= 1 << fact
-    return value
+        bits[fact >> 3] |= 1 << (fact & 7)
+    return int.from_bytes(bits, "little")
