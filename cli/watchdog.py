@@ -113,6 +113,8 @@ class Watchdog:
             code = self._code if self._done.wait(GRACE) else exit_codes.TIME_LIMIT
             self._flush()
             os._exit(code)
+        # Printing may block (a pipe nobody reads): the run ends GRACE later all the same.
+        threading.Thread(target=_exit_after, args=(GRACE,), name="tamp-time-limit-last", daemon=True).start()
         try:
             self.on_time_up(self.stdout, self.stderr)
         except BaseException as error:  # noqa: BLE001 -- whatever happens, the run ends now
@@ -136,3 +138,8 @@ def wait_for_the_end() -> None:
     """The watchdog is printing the result and will end the process: wait for it."""
     while True:
         time.sleep(_LONGEST_WAIT)
+
+
+def _exit_after(seconds: float) -> None:
+    time.sleep(seconds)
+    os._exit(exit_codes.TIME_LIMIT)

@@ -177,6 +177,17 @@ def test_a_plan_found_in_time_is_printed_when_its_outputs_never_end(tmp_path: Pa
     assert report["plan"] == ["(go a)"] and report["statistics"]["timeout_phase"] == "outputs"
 
 
+@pytest.mark.skipif(not hasattr(os, "mkfifo"), reason="needs named pipes")
+def test_a_plan_file_that_blocks_for_ever_meets_the_time_limit(tmp_path: Path) -> None:
+    fifo = tmp_path / "plan.fifo"
+    os.mkfifo(fifo)  # nobody reads it: opening it for writing never returns
+    run = misbehaving("ok", "--time-limit", LIMIT, "--plan-file", fifo, "--quiet", timeout=30)
+    assert run.code == 4 and run.seconds < LIMIT + 1.0, run
+    assert run.stdout.splitlines() == ["Solution found.", "(go a)", "Time limit reached while writing the plan "
+                                       "file (the plan above was found in time)."], run
+    assert_one_error(run, 4, f"--plan-file {fifo}", "not written", "printed on stdout")
+
+
 def test_grounding_that_outlasts_the_limit_is_stopped(tmp_path: Path) -> None:
     domain, problem = wide_problem(tmp_path / "wide", 60)  # some seconds to ground
     run = tamp(domain, problem, "--time-limit", 0.5, "--json", timeout=60)
