@@ -154,7 +154,15 @@ Outcome = Success | Failure
 def entity_values(geometry: Any) -> Mapping[str, Hashable] | None:
     """The state's named entities, if it exposes them."""
     entities = getattr(geometry, "entities", None)
-    return entities() if callable(entities) else None
+    if not callable(entities):
+        return None
+    try:
+        return entities()
+    except PASSED_THROUGH:
+        raise
+    except BaseException as error:  # the package's own code, like a checker: it may not end the run either
+        raise AttachmentFailure(f"the geometric state's entities() ({type(geometry).__name__}) "
+                                f"{raised_text(error)}") from error
 
 
 @dataclass

@@ -433,6 +433,12 @@ def test_an_attachment_that_calls_sys_exit_is_an_attachment_failure(mode: str, w
     assert run.stdout == "", run
 
 
+def test_a_state_whose_entities_call_sys_exit_is_an_attachment_failure() -> None:
+    run = misbehaving("entities-exit")  # informed backtracking reads entities() to keep the explanation
+    assert_one_error(run, 2, "the geometric state's entities() (Quitter) called sys.exit(0)")
+    assert run.stdout == "", run
+
+
 def test_an_attachment_module_that_calls_sys_exit_on_import_is_an_input_error(tmp_path: Path) -> None:
     module = tmp_path / "quits.py"
     module.write_text("import sys\nsys.exit(0)\n")

@@ -10,6 +10,8 @@ how it misbehaves (default ``ok``: a well-behaved package):
 - ``effect-exit``, ``finish-exit``, ``init-exit``, ``init-sleep``: ``sys.exit(0)`` in the
   effect applier, in the ``finish`` of a deferred witness, or in the initial-state builder
   (which may also sleep);
+- ``entities-exit``: the checker fails at its first sample blaming the thing, and the state's
+  ``entities()`` (read to remember that explanation) calls ``sys.exit(0)``;
 - ``output-exit``, ``output-raise``, ``output-sleep``: the plan-output hook calls
   ``sys.exit(0)``, raises a RuntimeError, or sleeps for 1000 s;
 - ``disk-full``: the plan-output hook fails as on a full disk (OSError ENOSPC) for the
@@ -27,7 +29,7 @@ import sys
 import time
 from pathlib import Path
 
-from tamp.attachment import AttachmentPackage, Deferred, ProblemContext, SolvedPlan
+from tamp.attachment import AttachmentPackage, Deferred, Failure, ProblemContext, SolvedPlan
 
 ALLOCATION_CAP = 1500  # MB
 
@@ -44,7 +46,14 @@ def start(context: ProblemContext) -> tuple[str, ...]:
         sys.exit(0)
     if mode == "init-sleep":
         time.sleep(1000)
-    return ()
+    return Quitter() if mode == "entities-exit" else ()
+
+
+class Quitter(tuple):
+    """A state whose entities() ends the process."""
+
+    def entities(self) -> dict:
+        sys.exit(0)
 
 
 @misbehaving.checker("can-go", arity=1, resolution=2)
@@ -68,6 +77,8 @@ def can_go(state: tuple, args: tuple[str, ...], cursor) -> object:
         return float("inf")
     if mode == "finish-exit":
         return Deferred(0, lambda geometry: sys.exit(0))
+    if mode == "entities-exit" and cursor.index == 0:
+        return Failure("in the way", {args[0]})
     return cursor.index
 
 
