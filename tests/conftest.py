@@ -10,8 +10,7 @@ rovers, satellite and visitall-sat11) find it through
 
 and are skipped, with a reason saying so, when neither is given (``-rs`` lists them; the
 summary counts them).  A test asks for the set with the ``benchmarks`` marker or
-``helpers.benchmark(domain, problem)``; as a safety net, a test that fails only because it
-reached for a file of the set that was not given is reported as skipped for that reason.
+``helpers.benchmark(domain, problem)``; any other failure is a failure.
 """
 
 from __future__ import annotations
@@ -60,18 +59,6 @@ def pytest_runtest_setup(item: pytest.Item) -> None:
     missing = [str(path) for path in wanted if not path.exists()]
     if missing:
         pytest.skip(f"the benchmark set {helpers.BENCHMARKS} has no {', '.join(missing)}")
-
-
-@pytest.hookimpl(wrapper=True)
-def pytest_runtest_makereport(item: pytest.Item, call: pytest.CallInfo):
-    """The safety net of the module docstring: without the benchmark set, a failure whose
-    report names a file under the placeholder folder is that missing set, not a bug."""
-    report = yield
-    if (report.failed and call.excinfo is not None and not helpers.benchmarks_given()
-            and str(helpers.BENCHMARKS_NOT_GIVEN) in report.longreprtext):
-        report.outcome = "skipped"
-        report.longrepr = (str(item.path), item.location[1] or 0, f"Skipped: {helpers.MISSING_BENCHMARKS}")
-    return report
 
 
 def pytest_runtest_logreport(report: pytest.TestReport) -> None:

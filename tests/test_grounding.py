@@ -29,7 +29,7 @@ from pathlib import Path
 
 import pytest
 
-from helpers import BENCHMARKS, CLASSICAL, REPO
+from helpers import CLASSICAL, REPO, benchmark
 from tamp.grounding import GOAL_ACTION
 from tamp.loading import load
 from tamp.task import Task
@@ -217,7 +217,7 @@ def _check_against_reference(domain_path: Path, problem_path: Path) -> Reference
 
 @pytest.mark.parametrize("domain, problem", BENCHMARK_CASES, ids=[f"{d}/{p}" for d, p in BENCHMARK_CASES])
 def test_benchmark_grounding_matches_reference(domain: str, problem: str) -> None:
-    expected = _check_against_reference(*_paths(BENCHMARKS, domain, problem))
+    expected = _check_against_reference(*benchmark(domain, problem))
     assert expected.reachable  # a reference that finds nothing would agree with an empty grounding
 
 
@@ -230,7 +230,7 @@ def test_feature_grounding_matches_reference(domain: str, problem: str) -> None:
                                              ("miconic", "s1-0"), ("rovers", "p01")])
 def test_benchmark_ground_action_counts(domain: str, problem: str) -> None:
     """Counts, spelled out: these STRIPS tasks have neither no-ops nor split actions."""
-    domain_path, problem_path = _paths(BENCHMARKS, domain, problem)
+    domain_path, problem_path = benchmark(domain, problem)
     expected = reference(domain_path, problem_path)
     assert not expected.no_ops
     assert len(load(domain_path, problem_path).task.operators) == len(expected.reachable)
@@ -282,4 +282,4 @@ def test_compiled_goal_costs_nothing() -> None:
 @pytest.mark.parametrize("domain, problem", [("visitall-sat11", "problem12"), ("depot", "p02"),
                                              ("satellite", "p02-pfile2"), ("rovers", "p03")])
 def test_larger_benchmark_grounding_matches_reference(domain: str, problem: str) -> None:
-    _check_against_reference(*_paths(BENCHMARKS, domain, problem))
+    _check_against_reference(*benchmark(domain, problem))

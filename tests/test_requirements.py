@@ -16,7 +16,7 @@ from pathlib import Path
 
 import pytest
 
-from helpers import (BENCHMARKS, CLASSICAL, assert_valid, feature_files, replay_on_task,
+from helpers import (CLASSICAL, benchmark, assert_valid, feature_files, replay_on_task,
                      up_optimal_cost, up_verdict, without_either)
 from tamp.loading import load
 from tamp.planner import solve
@@ -241,8 +241,7 @@ def test_glued_variables_and_repeated_parameter_names_load() -> None:
 @pytest.mark.parametrize("problem", ["probLOGISTICS-4-0", "probLOGISTICS-5-1"])
 def test_logistics00_with_a_repeated_predicate_parameter_solves(problem: str) -> None:
     """logistics00 declares ``(in ?obj ?obj)``; it must load, and its plans must validate."""
-    domain_path = BENCHMARKS / "logistics00" / "domain.pddl"
-    problem_path = BENCHMARKS / "logistics00" / f"{problem}.pddl"
+    domain_path, problem_path = benchmark("logistics00", problem)
     result = solve(domain_path, problem_path)
     assert result.status == "solved"
     assert_valid(domain_path, problem_path, load(domain_path, problem_path).task, result.plan, result.cost)

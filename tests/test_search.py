@@ -19,7 +19,8 @@ from pathlib import Path
 
 import pytest
 
-from helpers import BENCHMARKS, CLASSICAL, REPO, assert_valid, reachable_states, task_optimal_cost
+import helpers
+from helpers import CLASSICAL, REPO, assert_valid, reachable_states, task_optimal_cost
 from tamp.heuristics import HEURISTICS
 from tamp.loading import load
 from tamp.planner import solve
@@ -31,7 +32,17 @@ COUNTERS = ["expansions", "generations", "evaluations", "reopenings", "dead_ends
 
 
 def _benchmark(domain: str, problem: str) -> tuple[Path, Path]:
-    return BENCHMARKS / domain / "domain.pddl", BENCHMARKS / domain / f"{problem}.pddl"
+    return helpers.BENCHMARKS / domain / "domain.pddl", helpers.BENCHMARKS / domain / f"{problem}.pddl"
+
+
+class _Problems(dict):
+    """Problem paths by name; asking for an IPC problem without the set skips, saying why."""
+
+    def __getitem__(self, name: str) -> tuple[Path, Path]:
+        paths = super().__getitem__(name)
+        if paths[0].is_relative_to(helpers.BENCHMARKS_NOT_GIVEN):
+            pytest.skip(helpers.MISSING_BENCHMARKS)
+        return paths
 
 
 def _feature(feature: str, problem: str) -> tuple[Path, Path]:
@@ -40,7 +51,7 @@ def _feature(feature: str, problem: str) -> tuple[Path, Path]:
 
 # Small problems every configuration solves in well under a second: STRIPS benchmarks and
 # our ADL and cost domains (a compiled goal, conditional and universal effects, costs).
-MATRIX_PROBLEMS = {
+MATRIX_PROBLEMS = _Problems({
     "blocks/4-0": _benchmark("blocks", "probBLOCKS-4-0"),
     "gripper/prob01": _benchmark("gripper", "prob01"),
     "miconic/s1-0": _benchmark("miconic", "s1-0"),
@@ -49,11 +60,11 @@ MATRIX_PROBLEMS = {
     "conditional-effects/p02": _feature("conditional-effects", "p02"),
     "disjunction/p03": _feature("disjunction", "p03"),
     "universal-effects/p01": _feature("universal-effects", "p01"),
-}
+})
 
 # Problems with an independently known optimum; the cost ones have non-unit costs and a
 # cheapest plan that is not a shortest one.
-OPTIMAL_PROBLEMS = {
+OPTIMAL_PROBLEMS = _Problems({
     "blocks/4-0": _benchmark("blocks", "probBLOCKS-4-0"),
     "blocks/4-1": _benchmark("blocks", "probBLOCKS-4-1"),
     "blocks/4-2": _benchmark("blocks", "probBLOCKS-4-2"),
@@ -65,7 +76,7 @@ OPTIMAL_PROBLEMS = {
     "action-costs/p02": _feature("action-costs", "p02"),
     "road-costs/p01": _feature("road-costs", "p01"),
     "road-costs/p02": _feature("road-costs", "p02"),
-}
+})
 CHEAPEST_NOT_SHORTEST = ["action-costs/p01", "road-costs/p01"]
 
 
@@ -227,8 +238,17 @@ def test_cli_json_for_unsolvable() -> None:
     assert (statistics["evaluations"], statistics["dead_ends"], statistics["expansions"]) == (1, 1, 0)
 
 
-def test_time_limit_gives_timeout_and_exit_code_4() -> None:
-    domain_path, problem_path = _benchmark("visitall-sat11", "problem12")
+def test_time_limit_gives_timeout_and_exit_code_4(tmp_path: Path) -> None:
+    # 14 balls: blind A* cannot finish in half a second (the state space has millions of states).
+    domain_path = REPO / "pddl" / "classical" / "examples" / "gripper" / "domain.pddl"
+    balls = [f"ball{k}" for k in range(1, 15)]
+    problem_path = tmp_path / "gripper-14.pddl"
+    problem_path.write_text(
+        "(define (problem gripper-14) (:domain gripper)\n"
+        f"  (:objects rooma roomb left right {' '.join(balls)})\n"
+        "  (:init (room rooma) (room roomb) (gripper left) (gripper right) (free left) (free right) (at-robby rooma) "
+        + " ".join(f"(ball {b}) (at {b} rooma)" for b in balls) + ")\n"
+        f"  (:goal (and {' '.join(f'(at {b} roomb)' for b in balls)})))\n")
     result = solve(domain_path, problem_path, search="astar", heuristic="blind", time_limit=0.5)
     assert result.status == "timeout"
     assert result.statistics["total_time"] < 5
@@ -255,8 +275,8 @@ def test_runs_in_separate_processes_agree_whatever_the_hash_seed(name: str) -> N
     The disjunction problem has several operators of one name (split preconditions),
     whose order Fast Downward's grounding decides.
     """
-    domain, problem = {**MATRIX_PROBLEMS, "disjunction/p02": _feature("disjunction", "p02"),
-                       "depot/p01": _benchmark("depot", "p01")}[name]
+    domain, problem = _Problems({**MATRIX_PROBLEMS, "disjunction/p02": _feature("disjunction", "p02"),
+                                 "depot/p01": _benchmark("depot", "p01")})[name]
     reports = []
     for seed in ("1", "2", "3"):
         env = {**os.environ, "PYTHONHASHSEED": seed}
