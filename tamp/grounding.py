@@ -12,6 +12,8 @@ from __future__ import annotations
 import contextlib
 import io
 import itertools
+from collections.abc import Iterator
+from dataclasses import dataclass
 
 from fast_downward.translate import build_model, instantiate, normalize, options, pddl, pddl_to_prolog
 from fast_downward.translate.pddl.conditions import QuantifiedCondition
@@ -97,15 +99,20 @@ def ground(task: pddl.Task, keep_no_ops: bool = False, check: Check = no_deadlin
     """Ground ``task`` (which ``prepare`` has rewritten); the result has only reachable operators.
 
     ``check`` is called in every long loop and raises once the time limit has passed.
+
+    Each of the translator's ground actions is turned into ours as soon as it is made and
+    then let go: held all at once, they were most of the memory of a large grounding.
+    Operators are then put in the order of their names, as before (a stable sort of the
+    translator's order), so that searches expand the same states.
     """
     arguments = ["domain.pddl", "problem.pddl"] + (["--keep-no-ops"] if keep_no_ops else [])
     options.set_options(arguments)
     with contextlib.redirect_stdout(io.StringIO()):
         normalize.normalize(task)
         check()
-        relaxed_reachable, atoms, actions, goal_literals, axioms = explore(task, check)
-    assert not axioms, "prepare() keeps the task free of axioms"
-    del relaxed_reachable  # an unreachable goal shows as an infinite heuristic value or an exhausted search
+        model = relaxed_model(task, check)
+    atoms = instantiate.get_fluent_facts(task, model)
+    check()
 
     # Facts are numbered in the order of their names; they are looked up by (predicate, args).
     key_of: dict[str, tuple] = {}
@@ -113,7 +120,6 @@ def ground(task: pddl.Task, keep_no_ops: bool = False, check: Check = no_deadlin
         if not number & 4095:
             check()
         key_of[fact_name(atom)] = (atom.predicate, atom.args)
-    del atoms
     fact_names = sorted(key_of)
     check()
     index: dict[tuple, int] = {}
@@ -130,15 +136,23 @@ def ground(task: pddl.Task, keep_no_ops: bool = False, check: Check = no_deadlin
     init = mask([index[key] for key in init_keys if key in index])
     del init_keys
 
-    actions.sort(key=_name)
+    made: list[tuple] = []  # (name, operator fields), in the translator's order
+    instantiation = instantiated(task, model, atoms, check)
+    del model  # the generator holds it and lets each atom go once it has been used
+    goal_literals = None
+    for item in instantiation:
+        if isinstance(item, pddl.PropositionalAction):
+            made.append((item.name, _operator_fields(item, index, facts_of)))
+        else:
+            goal_literals = item.goal
+    del atoms, instantiation
+    made.sort(key=_first)
     check()
     operators: list[Operator] = []
-    for number in range(len(actions)):
-        if not number & 255:
-            check()
-        action = actions[number]
-        actions[number] = None  # let the translator's action go as soon as ours is made
-        operators.append(_operator(len(operators), action, index, facts_of))
+    for number in range(len(made)):
+        fields = made[number][1]
+        made[number] = None
+        operators.append(Operator(number, *fields))
 
     if goal_literals is None:  # the goal contradicts static facts
         goal_pos, goal_neg, goal_facts = 1 << len(fact_names), 0, (len(fact_names),)
@@ -153,12 +167,12 @@ def ground(task: pddl.Task, keep_no_ops: bool = False, check: Check = no_deadlin
         objects=[obj.name for obj in task.objects])
 
 
-def _name(action: pddl.PropositionalAction) -> str:
-    return action.name
+def _first(item: tuple) -> str:
+    return item[0]
 
 
-def _operator(number: int, action: pddl.PropositionalAction, index: dict, facts_of) -> Operator:
-    """Our operator for the translator's ground action."""
+def _operator_fields(action: pddl.PropositionalAction, index: dict, facts_of) -> tuple:
+    """The fields of our operator for the translator's ground action, all but its index."""
     positive: set[int] = set()
     negative: set[int] = set()
     for literal in action.precondition:
@@ -194,19 +208,18 @@ def _operator(number: int, action: pddl.PropositionalAction, index: dict, facts_
     # Fast Downward gives every action cost 1 when there is no metric; reaching the
     # compiled goal is not a step of the plan, so it must cost nothing.
     cost = 0 if schema == GOAL_ACTION else action.cost
-    return Operator(index=number, schema=schema, args=args, cost=cost, pre_facts=pre_facts, neg_facts=neg_facts,
-                    add_facts=tuple(sorted(plain_add)), delete_facts=tuple(sorted(plain_delete)),
-                    conditional=tuple(conditional_effects))
+    return (schema, args, cost, pre_facts, neg_facts, tuple(sorted(plain_add)), tuple(sorted(plain_delete)),
+            tuple(conditional_effects))
 
 
-def explore(task: pddl.Task, check: Check = no_deadline) -> tuple:
-    """Fast Downward's ``instantiate.explore`` with the time limit checked in its two loops.
+def relaxed_model(task: pddl.Task, check: Check = no_deadline) -> list:
+    """The translator's relaxed reachability analysis (a Datalog fixpoint), checking the time limit.
 
-    The translator's relaxed exploration (a Datalog fixpoint) and its instantiation of each
-    reachable action take nearly all of the grounding time of a large task (12 s of 14 for
-    a domain with a four-parameter action over 20 objects) and have no way to be stopped.
-    The steps are the translator's own functions in the translator's order, so the
-    result is the same: (relaxed_reachable, fluent atoms, actions, goal literals, axioms).
+    This and the instantiation of each reachable action take nearly all of the grounding
+    time of a large task (about 5 s each for 200 000 reachable actions) and cannot be
+    stopped from outside, so both are the translator's steps written out here with
+    ``check`` in their loops: ``build_model.compute_model`` and ``instantiate.instantiate``,
+    in the same order, so that the result is the same.
     """
     program = pddl_to_prolog.translate(task)
     check()
@@ -223,11 +236,19 @@ def explore(task: pddl.Task, check: Check = no_deadline) -> tuple:
         popped += 1
         if not popped & 15:
             check()
-    model = queue.queue
-    del queue, rules, unifier
-    check()
-    fluent_facts = instantiate.get_fluent_facts(task, model)
-    check()
+    return queue.queue
+
+
+@dataclass
+class _Goal:
+    goal: "list[pddl.Literal] | None"  # None: the goal contradicts the static facts
+
+
+def instantiated(task: pddl.Task, model: list, fluent_facts: set, check: Check = no_deadline) -> Iterator:
+    """The reachable ground actions of ``model`` in the translator's order, then the ground goal (``_Goal``).
+
+    ``model`` is emptied on the way (each atom is let go once instantiated).
+    """
     init_facts = set()
     init_assignments = {}
     for element in task.init:
@@ -236,26 +257,18 @@ def explore(task: pddl.Task, check: Check = no_deadline) -> tuple:
         else:
             init_facts.add(element)
     type_to_objects = instantiate.get_objects_by_type(task.objects, task.types)
-    relaxed_reachable = False
-    actions = []
-    axioms = []
-    for number, atom in enumerate(model):
+    for number in range(len(model)):
         if not number & 255:
             check()
+        atom = model[number]
+        model[number] = None
         predicate = atom.predicate
         if isinstance(predicate, pddl.Action):
-            parameters = predicate.parameters
-            mapping = {parameter.name: arg for parameter, arg in zip(parameters, atom.args)}
+            mapping = {parameter.name: arg for parameter, arg in zip(predicate.parameters, atom.args)}
             action = predicate.instantiate(mapping, init_facts, init_assignments, fluent_facts,
                                            type_to_objects, task.use_min_cost_metric)
             if action:
-                actions.append(action)
-        elif isinstance(predicate, pddl.Axiom):
-            mapping = {parameter.name: arg for parameter, arg in zip(predicate.parameters, atom.args)}
-            axiom = predicate.instantiate(mapping, init_facts, fluent_facts)
-            if axiom:
-                axioms.append(axiom)
-        elif predicate == "@goal-reachable":
-            relaxed_reachable = True
-    goal = instantiate.instantiate_goal(task.goal, init_facts, fluent_facts)
-    return relaxed_reachable, fluent_facts, actions, goal, sorted(axioms)
+                yield action
+        else:
+            assert not isinstance(predicate, pddl.Axiom), "prepare() keeps the task free of axioms"
+    yield _Goal(instantiate.instantiate_goal(task.goal, init_facts, fluent_facts))

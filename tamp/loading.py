@@ -151,10 +151,16 @@ def _front_end(domain_path: str | Path, problem_path: str | Path, attachment_sou
         return _parse(domain, problem, attachment_sources, check)
     except InputError as error:
         lean_error = error
-    del domain, problem
+    # Only the file the mistake is in needs its words located, when the lean message knows
+    # which: a mistake in a small domain does not make a 50 MB problem be read again.
+    file = lean_error.where.file if lean_error.where is not None else None
     from tamp.search.base import SearchTimeout
     try:
-        _parse(*read_files(domain_path, problem_path, True, check), attachment_sources, check)
+        if file != str(Path(problem_path)):
+            domain = parse_file(domain_path, located=True, check=check)
+        if file != str(Path(domain_path)):
+            problem = parse_file(problem_path, located=True, check=check)
+        _parse(domain, problem, attachment_sources, check)
     except SearchTimeout:
         raise lean_error from None  # no time left to find the exact place: the message without it
     raise lean_error  # not reached: both readings give the same lists, so the same mistake
