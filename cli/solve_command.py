@@ -264,7 +264,9 @@ def _print_human(result: PlanResult, quiet: bool, verdict) -> None:
     elif result.status == "unsolvable":
         click.echo("No plan exists: the reachable search space was exhausted.")
     else:
-        click.echo("Time limit reached before a plan was found.")
+        phase = result.statistics.get("timeout_phase")
+        click.echo("Time limit reached before a plan was found" + (f" (while {PHASES.get(phase, phase)})." if phase
+                                                                   else "."))
     for line in result.statistics.get("outputs", []):
         click.echo(line)
     if verdict is not None and not verdict.checked:

@@ -137,7 +137,17 @@ def solve(domain: str | Path, problem: str | Path, search: str | None = None,
     start = monitor.start = time.perf_counter()
     monitor.search, monitor.heuristic = search, heuristic
     monitor.phase = "loading"
-    loaded = load(domain, problem, attachments)
+    # The limit is for the whole run: loading, grounding and building the geometric state count.
+    limit_start = start if started is None else min(started, start)
+    try:
+        loaded = load(domain, problem, attachments,
+                      deadline=None if time_limit is None else limit_start + time_limit)
+    except SearchTimeout:
+        statistics = _statistics(monitor, time.perf_counter(), None, None)
+        statistics["timeout_phase"] = monitor.phase
+        monitor.result = PlanResult(TIMEOUT, statistics=statistics, search_result=SearchResult(TIMEOUT))
+        monitor.phase = "done"
+        return monitor.result
     task = loaded.task
     hybrid = loaded.bindings is not None
     search = search or (HYBRID_SEARCH if hybrid else DEFAULT_SEARCH)
@@ -166,8 +176,6 @@ def solve(domain: str | Path, problem: str | Path, search: str | None = None,
     monitor.space, monitor.setup_end = space, setup_end
     monitor.phase = "search"
     estimator = make_heuristic(heuristic, task)
-    # The limit is for the whole run: loading, grounding and building the geometric state count.
-    limit_start = start if started is None else min(started, start)
     remaining = None if time_limit is None else max(0.0, time_limit - (time.perf_counter() - limit_start))
     stats = monitor.stats = SearchStatistics()
 
@@ -190,6 +198,8 @@ def solve(domain: str | Path, problem: str | Path, search: str | None = None,
     steps = [(op.schema, *op.args) for _, op in kept]
     solved = result.status == SOLVED
     statistics = _statistics(monitor, end, result, len(steps) if solved else None)
+    if result.status == TIMEOUT:
+        statistics["timeout_phase"] = monitor.phase
     details: list[dict[str, Any]] = []
     if hybrid:
         if solved:

@@ -192,7 +192,7 @@ def test_grounding_that_outlasts_the_limit_is_stopped(tmp_path: Path) -> None:
     domain, problem = wide_problem(tmp_path / "wide", 60)  # some seconds to ground
     run = tamp(domain, problem, "--time-limit", 0.5, "--json", timeout=60)
     assert run.code == 4, run
-    assert run.seconds < 1.5, run
+    assert run.seconds < 1.5, run  # loading watches the clock itself, and the watchdog backs it up
     report = strict_json(run.stdout)
     assert report["status"] == "timeout" and report["statistics"]["timeout_phase"] == "loading"
     assert report["statistics"]["parse_time"] is None  # not finished: not made up
@@ -209,14 +209,14 @@ def test_a_search_that_outlasts_the_limit_stops_itself_with_full_statistics(tmp_
                timeout=60)
     assert run.code == 4 and run.seconds < 2.0, run
     report = strict_json(run.stdout)
-    assert report["status"] == "timeout" and "timeout_phase" not in report["statistics"]  # the search's own stop
-    assert report["statistics"]["expansions"] > 0 and report["statistics"]["facts"] > 0
+    assert report["status"] == "timeout" and report["statistics"]["timeout_phase"] == "search"
+    assert report["statistics"]["expansions"] > 0 and report["statistics"]["facts"] > 0  # the search's own stop
 
     plan_file = tmp_path / "plan.txt"
     run = tamp(domain, problem, "--search", "astar", "--heuristic", "blind", "--time-limit", 0.5,
                "--plan-file", plan_file, timeout=60)
     assert run.code == 4, run
-    assert run.stdout.startswith("Time limit reached before a plan was found."), run
+    assert run.stdout.startswith("Time limit reached before a plan was found (while searching)."), run
     assert "Expanded " in run.stdout and not plan_file.exists()
 
 
@@ -249,7 +249,7 @@ def test_an_attachment_beyond_the_memory_limit_ends_with_out_of_memory() -> None
 
 
 def test_grounding_beyond_the_memory_limit_ends_with_out_of_memory(tmp_path: Path) -> None:
-    domain, problem = wide_problem(tmp_path / "wide", 45)  # about 250 MB to ground
+    domain, problem = wide_problem(tmp_path / "wide", 45)  # about 180 MB to ground (2026-12)
     run = tamp(domain, problem, "--memory-limit", 80, timeout=120)
     assert_one_error(run, 5, "out of memory (limit 80 MB", "while parsing and grounding")
     assert run.stdout == "", run
