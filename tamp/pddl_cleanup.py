@@ -18,7 +18,7 @@ so far, each handled here:
 
 from __future__ import annotations
 
-from tamp.sexpr import Block, to_text
+from tamp.sexpr import Block, recursion_room, to_text
 
 DROPPED_DOMAIN_SECTIONS = frozenset({":modules"})
 DECLARATION_SECTIONS = frozenset({":predicates", ":functions"})
@@ -36,7 +36,8 @@ def up_readable_text(block: Block | list, external: frozenset[str] = frozenset()
         if _is_section(part, DECLARATION_SECTIONS):
             part = [part[0], *(_distinct_parameters(item) for item in part[1:])]
         if external:
-            part = _without_atoms(part, external)
+            with recursion_room():  # blocks may nest MAX_NESTING deep, past Python's default limit
+                part = _without_atoms(part, external)
         cleaned.append(part)
     return to_text(cleaned) + "\n"
 
