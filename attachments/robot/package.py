@@ -60,11 +60,9 @@ SCENE_COMMENT = re.compile(r"^\s*;+\s*scene\s*:\s*(\S+)\s*$", re.IGNORECASE | re
 # PDDL types of the domain and the scene entries they must name.
 HAND, GRASP, REGION, MOVABLE = "hand", "grasp", "region", "movable"
 
-# One workcell per (scene file, seed) and process: loading it costs a fraction of a second,
+# One workcell per (scene file, seed, placement) and process: loading it costs a fraction of a second,
 # and OMPL's generator can be seeded only once per process anyway.
-_workcells: dict[tuple[Path, int], "Workcell"] = {}
-# Running tallies per workcell (calls, failures by reason), for diagnostics and tuning.
-_tallies: dict[int, "PrimitiveStats"] = {}
+_workcells: dict[tuple[Path, int, str], "Workcell"] = {}
 
 
 # --- the initial state ---------------------------------------------------------------------
@@ -126,7 +124,6 @@ def seed_from_environment() -> int:
 
 def workcell(scene: "Scene", seed: int, placement: str = "uniform") -> "Workcell":
     """The process's workcell for this scene file, seed and placement (built on first use)."""
-    from attachments.robot.witnesses import PrimitiveStats
     from attachments.robot.workcell import PrimitiveSettings, Workcell
 
     key = (scene.path.resolve(), seed, placement)
@@ -137,13 +134,12 @@ def workcell(scene: "Scene", seed: int, placement: str = "uniform") -> "Workcell
         except RuntimeError as error:  # OMPL already seeded differently in this process
             raise InputError(f"robot: {error}") from None
         _workcells[key] = cell
-        _tallies[id(cell)] = PrimitiveStats()
     return cell
 
 
 def tally(state: RobotState) -> "PrimitiveStats":
     """What the predicates cost so far on this state's workcell: calls, failures by reason."""
-    return _tallies[id(state.cell)]
+    return state.cell.tally
 
 
 def _initial_geometry(scene: "Scene"):

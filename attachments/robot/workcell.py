@@ -14,6 +14,7 @@ from pathlib import Path
 
 from attachments.robot.collision import CollisionChecker
 from attachments.robot.finger_screen import FingerScreen
+from attachments.robot.witnesses import PrimitiveStats
 from attachments.robot.motion import MotionSettings, seed_ompl
 from attachments.robot.scene import Scene, load_scene
 from attachments.robot.state import GeometricState, initial_state
@@ -42,6 +43,8 @@ class Workcell:
         self.world = RobotWorld(scene, contact_shapes)
         self.checker = CollisionChecker(self.world)
         self.finger_screen = FingerScreen(self.checker)
+        # What the predicates cost on this workcell so far (calls, failures by reason): diagnostics.
+        self.tally = PrimitiveStats()
 
     @classmethod
     def from_scene_file(cls, path: str | Path, seed: int = 1, settings: PrimitiveSettings | None = None,
