@@ -4,6 +4,11 @@ Why the Fast Downward translator and not unified-planning's reader and grounder:
 same files it is one to two orders of magnitude faster (figures in the README), and
 ``tamp solve`` must start in well under a second.  unified-planning stays the model of
 record for validation, writing PDDL back, and the engine interface (see ``tamp.up_bridge``).
+
+Large inputs: the files are read lean (shared plain words, ``tamp.sexpr``) and read
+again with located words only when a mistake must be pointed at; Python's garbage
+collector is paused while the millions of objects of a large task are made; and an
+optional deadline stops reading, parsing and grounding soon after it has passed.
 """
 
 from __future__ import annotations
@@ -13,7 +18,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Union
 
-from tamp.sexpr import (MAX_NESTING, Block, Check, InputError, no_deadline, collector_paused, parse_file,
+from tamp.sexpr import (MAX_NESTING, Block, Check, InputError, collector_paused, no_deadline, parse_file,
                         recursion_room)
 
 if TYPE_CHECKING:
@@ -63,10 +68,10 @@ def _expect_define(block: Block, kind: str) -> None:
         raise InputError(f"expected a {kind} file starting '(define ({kind} NAME)', found {found}", block.where)
 
 
-Deadline = Union["BaseDeadline", float, None]
+DeadlineLike = Union["BaseDeadline", float, None]
 
 
-def deadline_check(deadline: Deadline) -> Check:
+def deadline_check(deadline: DeadlineLike) -> Check:
     """A function that raises ``SearchTimeout`` once ``deadline`` has passed.
 
     ``deadline`` is a ``tamp.search.base.Deadline`` (its ``end`` is read, so that loading
@@ -85,7 +90,7 @@ def deadline_check(deadline: Deadline) -> Check:
 
 
 def load(domain_path: str | Path, problem_path: str | Path, attachment_sources: tuple[str, ...] = (),
-         deadline: Deadline = None) -> LoadedTask:
+         deadline: DeadlineLike = None) -> LoadedTask:
     """Read, bind external predicates (if the domain declares any) and ground.
 
     With a ``deadline`` (see ``deadline_check``) reading, parsing and grounding stop with

@@ -13,15 +13,12 @@ import io
 import itertools
 import re
 import sys
-from collections.abc import Callable
 
 from fast_downward.translate import options, pddl
 from fast_downward.translate.pddl_parser import parsing_functions
 from fast_downward.translate.pddl_parser.parse_error import ParseError
 
-from tamp.sexpr import Block, InputError, Location, Word, location_of, recursion_room
-
-Check = Callable[[], None]  # raises tamp.search.base.SearchTimeout once the time limit has passed
+from tamp.sexpr import Block, Check, InputError, Location, Word, location_of, recursion_room
 
 SUPPORTED_REQUIREMENTS = frozenset({
     ":strips", ":typing", ":negative-preconditions", ":disjunctive-preconditions",

@@ -15,7 +15,6 @@ import io
 import os
 import random
 import re
-import subprocess
 import sys
 import time
 import tracemalloc
