@@ -230,10 +230,21 @@ def test_scene_that_is_not_toml_is_an_input_error(tmp_path: Path) -> None:
     ("radius = true", "lower = [0.0]\nupper = [4.5]", "missing finite number 'radius'"),
     ("radius = 1.0", "lower = [5.0]\nupper = [0.5]", "'lower' number must be below its 'upper'"),
     ("radius = 1.0", "lower = [0.0, 0.0, 0.0]\nupper = [1.0, 1.0, 1.0]", "1 or 2 numbers"),
-], ids=["negative", "zero", "bool", "upside-down", "3-d"])
+    ("radius = nan", "lower = [0.0]\nupper = [4.5]", "missing finite number 'radius'"),
+    ("radius = 1.0", "lower = [nan]\nupper = [4.5]", "lists 'lower' and 'upper' of finite numbers"),
+    ("radius = 1.0", "lower = [0.0]\nupper = [inf]", "lists 'lower' and 'upper' of finite numbers"),
+], ids=["negative", "zero", "bool", "upside-down", "3-d", "nan-radius", "nan-lower", "inf-upper"])
 def test_nonsense_scene_values_are_input_errors(tmp_path: Path, disc: str, tray: str, message: str) -> None:
     scene = tmp_path / "odd.toml"
     scene.write_text(f"[trays.t1]\n{tray}\n[discs.d1]\n{disc}\n[discs.d2]\nradius = 1.0\n")
     code, output = tamp("solve", DOMAIN, TRAYS / "tight-2.pddl", "--scene", scene)
     assert code == 2, output
     assert message in output and str(scene) in output and "Traceback" not in output
+
+
+@pytest.mark.parametrize("text", ["trays = 5\n", "[trays]\nt1 = 3\n", "discs = [1, 2]\n"])
+def test_a_scene_whose_tables_are_not_tables_is_an_input_error(tmp_path: Path, text: str) -> None:
+    scene = tmp_path / "flat.toml"
+    scene.write_text(text)
+    code, output = tamp("solve", DOMAIN, TRAYS / "tight-2.pddl", "--scene", scene)
+    assert code == 2 and str(scene) in output and "must be tables" in output and "Traceback" not in output

@@ -62,6 +62,9 @@ def initial_state(context: ProblemContext) -> TrayState:
         raise InputError(f"trays: scene file {scene} not found (give --scene FILE)") from None
     except tomllib.TOMLDecodeError as error:
         raise InputError(f"{scene}: not valid TOML: {error}") from None
+    for table in ("trays", "discs"):
+        if not isinstance(data.get(table, {}), dict) or not all(isinstance(e, dict) for e in data.get(table, {}).values()):
+            raise InputError(f"{scene}: [{table}.NAME] must be tables (e.g. [{table}.t1] with its keys)")
     trays = {}
     for name, entry in data.get("trays", {}).items():
         try:
