@@ -253,8 +253,10 @@ def program_text(program: RobotProgram) -> str:
 
 def write_program(plan: SolvedPlan, path: str | Path) -> str:
     """Write the plan's robot program to `path` (atomically); returns its text."""
-    text = program_text(robot_program(plan))
     target = Path(path)
+    if target.exists() and not target.is_file():  # a device, a folder, a pipe: never replace it
+        raise OSError(f"{target} exists and is not a regular file; the robot program is written only to a file")
+    text = program_text(robot_program(plan))
     target.parent.mkdir(parents=True, exist_ok=True)
     partial = target.with_name(target.name + ".partial")
     partial.write_text(text, encoding="utf-8")

@@ -219,3 +219,15 @@ def test_the_audit_rejects_any_other_call_or_import() -> None:
     for text in ("import os\n", "robot.__class__('x')\n", "open('f', 'w')\n", "robot.move_hand(__import__('os'))\n"):
         with pytest.raises(ProgramError, match="unexpected"):
             _audit(text)
+
+
+def test_the_program_writer_never_replaces_what_is_not_a_regular_file(tmp_path: Path) -> None:
+    import os
+
+    from attachments.robot.program import write_program
+
+    fifo = tmp_path / "pipe"
+    os.mkfifo(fifo)
+    with pytest.raises(OSError, match="not a regular file"):
+        write_program(None, fifo)  # refused before the plan is even looked at
+    assert not fifo.is_file() and fifo.exists()
