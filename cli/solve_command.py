@@ -317,7 +317,7 @@ def statistics_block(stats: dict) -> str:
             f"  resolution {geometry['resolution']}, geometric backtracking {geometry['backtracking']} "
             f"({geometry['geometric_backtracks']} episodes, {geometry['backjumps']} backjumps)",
             f"  memoised: {geometry['cache_hits']} cache hits, {geometry['nogood_hits']} explained failures; "
-            f"deferred motion plans: {geometry['deferred_completed']} computed, {geometry['deferred_failed']} failed",
+            f"deferred parts (IK, paths): {geometry['deferred_completed']} computed, {geometry['deferred_failed']} failed",
         ]
     lines.append(f"Total time: {stats['total_time']:.4f}s")
     return "\n".join(lines)

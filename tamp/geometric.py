@@ -66,7 +66,7 @@ class GeometricStatistics:
     attachment_time: float = 0.0  # seconds spent inside attachments
     cache_hits: int = 0  # attempts answered from memoised checker results (no call)
     nogood_hits: int = 0  # attempts answered by a stored failure explanation (no call)
-    deferred_completed: int = 0  # deferred witness parts (motion plans) computed
+    deferred_completed: int = 0  # deferred witness parts (IK, motion plans) computed
     deferred_failed: int = 0  # ... of which failed (each also counted in '#fail conf')
     backjumps: int = 0  # informed backtracking: jumps over actions that cannot help
     costly_failures: int = 0  # failed calls of checkers that do not defer, and failed deferred parts
