@@ -15,6 +15,7 @@ from __future__ import annotations
 
 from typing import Any, Protocol
 
+from tamp.attachment import CHECKER
 from tamp.binding import Bindings
 from tamp.geometric import (AttachmentFailure, CheckerCall, EffectCall, Failure, GeometricCalls,
                             GeometricStatistics, HybridState, StepGeometry, Success, TraceEvent,
@@ -22,7 +23,8 @@ from tamp.geometric import (AttachmentFailure, CheckerCall, EffectCall, Failure,
 from tamp.successors import SuccessorGenerator
 from tamp.task import Operator, Task
 
-__all__ = ["AttachmentFailure", "Backtracker", "GeometricStatistics", "HybridSpace", "HybridState", "TraceEvent"]
+__all__ = ["AttachmentFailure", "Backtracker", "Failure", "GeometricStatistics", "HybridSpace", "HybridState",
+           "TraceEvent", "depth"]
 
 
 class Backtracker(Protocol):
@@ -98,13 +100,8 @@ class HybridSpace:
         return False
 
     def _below_maxima(self) -> bool:
-        calls = [call for spec in self.geometry_of for call in spec.checkers] + list(self.goal_geometry.checkers)
-        predicates = {call.attachment.name: call for call in calls}
-        return any(call.resolution < self._maximum(call.attachment, self._predicate_of(call.attachment))
-                   for call in predicates.values())
-
-    def _predicate_of(self, attachment) -> str:
-        return next(p for p, a in self.bindings.attachments.items() if a is attachment)
+        return any(2 ** self.level < self._maximum(attachment, predicate)
+                   for predicate, attachment in self.bindings.attachments.items() if attachment.kind == CHECKER)
 
     def _maximum(self, attachment, predicate: str) -> int:
         return self.maxima.get(predicate, attachment.resolution)
@@ -188,5 +185,3 @@ def depth(state: HybridState) -> int:
         state = state.parent
     return count
 
-
-__all__ += ["Failure", "depth"]

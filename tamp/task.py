@@ -21,19 +21,11 @@ class ConditionalEffect:
     delete_facts: tuple[int, ...]
     _masks: "tuple[int, int, int, int] | None" = field(default=None, init=False, repr=False)
 
-    @property
-    def masks(self) -> tuple[int, int, int, int]:
-        """(pre, neg, add, delete) as bitsets, made on first use (see ``Operator``)."""
-        masks = self._masks
-        if masks is None:
-            masks = (mask(self.pre_facts), mask(self.neg_facts), mask(self.add_facts), mask(self.delete_facts))
-            object.__setattr__(self, "_masks", masks)
-        return masks
-
-    pre = property(lambda self: self.masks[0])
-    neg = property(lambda self: self.masks[1])
-    add = property(lambda self: self.masks[2])
-    delete = property(lambda self: self.masks[3])
+    masks = property(lambda self: fact_masks(self))
+    pre = property(lambda self: fact_masks(self)[0])
+    neg = property(lambda self: fact_masks(self)[1])
+    add = property(lambda self: fact_masks(self)[2])
+    delete = property(lambda self: fact_masks(self)[3])
 
 
 @dataclass(frozen=True, slots=True, eq=False)
@@ -63,19 +55,11 @@ class Operator:
     def name(self) -> str:
         return "(" + " ".join((self.schema, *self.args)) + ")"
 
-    @property
-    def masks(self) -> tuple[int, int, int, int]:
-        """(pre, neg, add, delete) as bitsets."""
-        masks = self._masks
-        if masks is None:
-            masks = (mask(self.pre_facts), mask(self.neg_facts), mask(self.add_facts), mask(self.delete_facts))
-            object.__setattr__(self, "_masks", masks)
-        return masks
-
-    pre = property(lambda self: self.masks[0])
-    neg = property(lambda self: self.masks[1])
-    add = property(lambda self: self.masks[2])
-    delete = property(lambda self: self.masks[3])
+    masks = property(lambda self: fact_masks(self))
+    pre = property(lambda self: fact_masks(self)[0])
+    neg = property(lambda self: fact_masks(self)[1])
+    add = property(lambda self: fact_masks(self)[2])
+    delete = property(lambda self: fact_masks(self)[3])
 
     def applicable(self, state: int) -> bool:
         pre, neg, _, _ = self._masks or self.masks
@@ -123,6 +107,16 @@ def bits(value: int) -> list[int]:
         result.append(low.bit_length() - 1)
         value ^= low
     return result
+
+
+def fact_masks(item: "Operator | ConditionalEffect") -> tuple[int, int, int, int]:
+    """(pre, neg, add, delete) of an operator or conditional effect as bitsets, made on first
+    use and kept (a large task's operators mostly never need them)."""
+    masks = item._masks
+    if masks is None:
+        masks = (mask(item.pre_facts), mask(item.neg_facts), mask(item.add_facts), mask(item.delete_facts))
+        object.__setattr__(item, "_masks", masks)
+    return masks
 
 
 def mask(facts: "tuple[int, ...] | list[int] | set[int]") -> int:

@@ -24,14 +24,22 @@ MIN_FOOTPRINT_GAP = 0.002
 REGION_BORDER_MARGIN = 0.003
 
 
-def pose_in_region(region: RegionSpec, obj: ObjectSpec, u_x: float, u_y: float, yaw: float) -> UprightPose | None:
-    """The sampled pose, or None if the region is too small for the object."""
+def _centres(region: RegionSpec, obj: ObjectSpec) -> tuple[float, float, float, float] | None:
+    """The rectangle (x_lo, x_hi, y_lo, y_hi) of centres whose footprint keeps inside the
+    region by the margin; None when the object does not fit."""
     (x_lo, x_hi), (y_lo, y_hi) = region.x_range, region.y_range
     keep_off = obj.radius + REGION_BORDER_MARGIN
     x_lo, x_hi = x_lo + keep_off, x_hi - keep_off
     y_lo, y_hi = y_lo + keep_off, y_hi - keep_off
-    if x_lo > x_hi or y_lo > y_hi:
+    return None if x_lo > x_hi or y_lo > y_hi else (x_lo, x_hi, y_lo, y_hi)
+
+
+def pose_in_region(region: RegionSpec, obj: ObjectSpec, u_x: float, u_y: float, yaw: float) -> UprightPose | None:
+    """The sampled pose, or None if the region is too small for the object."""
+    rectangle = _centres(region, obj)
+    if rectangle is None:
         return None
+    x_lo, x_hi, y_lo, y_hi = rectangle
     x = x_lo + min(max(u_x, 0.0), 1.0) * (x_hi - x_lo)
     y = y_lo + min(max(u_y, 0.0), 1.0) * (y_hi - y_lo)
     return UprightPose(x, y, region.z + RESTING_CLEARANCE, yaw)
@@ -46,12 +54,10 @@ BORDER_SAMPLES = 8
 def pose_on_border(region: RegionSpec, obj: ObjectSpec, t: float, yaw: float) -> UprightPose | None:
     """The pose at fraction t of the way round the border of the region's rectangle of
     centres (starting at its lower corner), so that the footprint touches the border."""
-    (x_lo, x_hi), (y_lo, y_hi) = region.x_range, region.y_range
-    keep_off = obj.radius + REGION_BORDER_MARGIN
-    x_lo, x_hi = x_lo + keep_off, x_hi - keep_off
-    y_lo, y_hi = y_lo + keep_off, y_hi - keep_off
-    if x_lo > x_hi or y_lo > y_hi:
+    rectangle = _centres(region, obj)
+    if rectangle is None:
         return None
+    x_lo, x_hi, y_lo, y_hi = rectangle
     width, depth = x_hi - x_lo, y_hi - y_lo
     along = min(max(t, 0.0), 1.0) * 2.0 * (width + depth)
     for length, start, direction in (

@@ -31,21 +31,22 @@ class Chain:
 
     @classmethod
     def for_action(cls, parent: HybridState, spec_of, operator: Operator, symbolic: int) -> "Chain":
-        root, nodes = _ancestry(parent)
-        operators: list[Operator | None] = [n.operator for n in nodes] + [operator]
-        specs = [spec_of(n.operator) for n in nodes] + [spec_of(operator)]
-        return cls(root, nodes, specs, operators, [n.symbolic for n in nodes] + [symbolic],
-                   [n.index for n in nodes] + [-1], [n.witness for n in nodes] + [None],
-                   [root.geometry] + [n.geometry for n in nodes] + [None], False)
+        """The parent's actions, then ``operator`` (whose samples all failed) leading to ``symbolic``."""
+        return cls._ending(parent, spec_of, operator, spec_of(operator), symbolic, ends_in_goal=False)
 
     @classmethod
     def for_goal(cls, state: HybridState, spec_of, goal: StepGeometry) -> "Chain":
+        """The actions that led to ``state``, then the goal, whose checkers failed in it."""
+        return cls._ending(state, spec_of, None, goal, state.symbolic, ends_in_goal=True)
+
+    @classmethod
+    def _ending(cls, state: HybridState, spec_of, operator: Operator | None, last: StepGeometry, symbolic: int,
+                ends_in_goal: bool) -> "Chain":
         root, nodes = _ancestry(state)
-        operators: list[Operator | None] = [n.operator for n in nodes] + [None]
-        specs = [spec_of(n.operator) for n in nodes] + [goal]
-        return cls(root, nodes, specs, operators, [n.symbolic for n in nodes] + [state.symbolic],
+        return cls(root, nodes, [spec_of(n.operator) for n in nodes] + [last],
+                   [n.operator for n in nodes] + [operator], [n.symbolic for n in nodes] + [symbolic],
                    [n.index for n in nodes] + [-1], [n.witness for n in nodes] + [None],
-                   [root.geometry] + [n.geometry for n in nodes] + [None], True)
+                   [root.geometry] + [n.geometry for n in nodes] + [None], ends_in_goal)
 
     @property
     def last(self) -> int:
