@@ -37,7 +37,8 @@ the more an attachment says about its geometry; all of it is optional:
   ``entities()`` before and after; without either, an effect may change everything;
 * a checker may return ``Deferred(witness, finish)`` after its cheap tests: the costly part
   (IK, motion plans) is run by ``finish(state)`` only once the cheap tests along the whole
-  action sequence have passed (see ``Deferred``).
+  action sequence have passed, and a finish may leave a costlier stage in turn (see
+  ``Deferred``).
 """
 
 from __future__ import annotations
@@ -107,6 +108,13 @@ class Deferred:
     settled (an arm's configuration, say) may have their real values only now; so the cheap
     tests must not read what a partial witness leaves unsettled, and the effect applier must
     accept both the partial and the full witness.
+
+    ``finish`` may itself return a ``Deferred``: a costlier stage still (the robot's paths,
+    after its IK and straight lines), whose ``witness`` the effects get meanwhile.  The
+    informed backtracker runs one stage of every action of the sequence, oldest first,
+    before any action's next stage, so a sequence whose IK fails somewhere pays for no path.
+    A later stage is finished in the same state as the stage before it (or, if an earlier
+    action's new stage changed that state, the check starts again).
     """
 
     __slots__ = ("witness", "finish")

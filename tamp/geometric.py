@@ -141,11 +141,21 @@ class StepGeometry:
 
 
 @dataclass(frozen=True)
+class PendingPart:
+    """A deferred part of one checker's witness: ``stage`` 1 came from the checker itself, stage
+    s + 1 from the finish of stage s (a costlier part still, such as paths after IK)."""
+
+    position: int  # of the checker in its step
+    deferred: Deferred
+    stage: int = 1
+
+
+@dataclass(frozen=True)
 class Success:
     """Checkers passed: ``witness`` is what the effects get; ``pending`` parts are not computed yet."""
 
     witness: Any
-    pending: tuple[tuple[int, Deferred], ...] = ()  # (checker position, deferred part)
+    pending: tuple[PendingPart, ...] = ()
 
 
 Outcome = Success | Failure
@@ -249,23 +259,23 @@ class GeometricCalls:
         if not spec.checkers:
             return Success(None)
         witnesses: list[Any] = []
-        pending: list[tuple[int, Deferred]] = []
+        pending: list[PendingPart] = []
         called = False
         source = "call"
         for position, (call, part) in enumerate(zip(spec.checkers, spec.split(index))):
             answer, how = self._check(call, geometry, part, spec.label)
-            called = called or how == "call"
-            if how != "call":
-                source = how
+            stage = 1
+            while True:
+                called = called or how == "call"
+                if how != "call":
+                    source = how
+                if not isinstance(answer, Deferred) or not complete:
+                    break
+                answer, how = self._finish(call, answer, geometry, part, spec.label, stage)
+                stage += 1
             if isinstance(answer, Deferred):
-                if complete:
-                    answer, how = self._finish(call, answer, geometry, part, spec.label)
-                    called = called or how == "call"
-                    if how != "call":
-                        source = how
-                else:
-                    pending.append((position, answer))
-                    answer = answer.witness
+                pending.append(PendingPart(position, answer))
+                answer = answer.witness
             if isinstance(answer, Failure):
                 self._count(False, backtracking, step, spec.label, index, "call" if called else source, real=called,
                             failure=answer)
@@ -285,8 +295,10 @@ class GeometricCalls:
             culprits: frozenset[str] | None = frozenset()
             for index in range(call.resolution):
                 answer, _ = self._check(call, geometry, index, spec.label)
-                if isinstance(answer, Deferred):
-                    answer, _ = self._finish(call, answer, geometry, index, spec.label)
+                stage = 1
+                while isinstance(answer, Deferred):
+                    answer, _ = self._finish(call, answer, geometry, index, spec.label, stage)
+                    stage += 1
                 if not isinstance(answer, Failure):
                     break
                 culprits = None if culprits is None or answer.culprits is None else culprits | answer.culprits
@@ -296,19 +308,28 @@ class GeometricCalls:
 
     def complete(self, spec: StepGeometry, success: Success, geometry: Any, step: int, index: int,
                  backtracking: bool) -> Outcome:
-        """Finish a success's pending parts in ``geometry``: the full witness, or the first failure."""
+        """Run the next stage of a success's pending parts in ``geometry``.
+
+        Returns the first failure, or the success with the witnesses as far as they are now
+        computed and, pending, the later stages the finishes returned (none: the full witness).
+        """
         if not success.pending:
             return success
         witnesses = list(success.witness) if len(spec.checkers) > 1 else [success.witness]
         parts = spec.split(index)
-        for position, deferred in success.pending:
-            answer, how = self._finish(spec.checkers[position], deferred, geometry, parts[position], spec.label)
+        later: list[PendingPart] = []
+        for part in success.pending:
+            answer, how = self._finish(spec.checkers[part.position], part.deferred, geometry, parts[part.position],
+                                       spec.label, part.stage)
             if isinstance(answer, Failure):
                 self._count(False, backtracking, step, spec.label, index, "deferred" if how == "call" else how,
                             real=how == "call", failure=answer)
                 return answer
-            witnesses[position] = answer
-        return Success(witnesses[0] if len(witnesses) == 1 else tuple(witnesses))
+            if isinstance(answer, Deferred):
+                later.append(PendingPart(part.position, answer, part.stage + 1))
+                answer = answer.witness
+            witnesses[part.position] = answer
+        return Success(witnesses[0] if len(witnesses) == 1 else tuple(witnesses), tuple(later))
 
     def _check(self, call: CheckerCall, geometry: Any, index: int, label: str) -> tuple[Any, str]:
         return self._memoised((call.attachment.name, call.arguments, index), call, geometry,
@@ -365,11 +386,15 @@ class GeometricCalls:
         self._note(call, answer)
         return answer
 
-    def _finish(self, call: CheckerCall, deferred: Deferred, geometry: Any, index: int,
-                label: str) -> tuple[Any, str]:
-        """The costly part of a deferred witness, run in ``geometry`` (memoised like a check, apart)."""
-        return self._memoised(("finish", call.attachment.name, call.arguments, index), call, geometry,
-                              lambda: self._call_finish(call, deferred, geometry, index, label))
+    def _finish(self, call: CheckerCall, deferred: Deferred, geometry: Any, index: int, label: str,
+                stage: int = 1) -> tuple[Any, str]:
+        """A stage of the costly part of a deferred witness, run in ``geometry`` (memoised like a check, apart).
+
+        A later stage is keyed by its number too: it continues from what the earlier stages
+        computed in the same state, so (stage, check, state) still decides its answer.
+        """
+        check = ("finish", call.attachment.name, call.arguments, index) + ((stage,) if stage > 1 else ())
+        return self._memoised(check, call, geometry, lambda: self._call_finish(call, deferred, geometry, index, label))
 
     def _call_finish(self, call: CheckerCall, deferred: Deferred, geometry: Any, index: int, label: str) -> Any:
         if self.deadline is not None:
@@ -384,9 +409,6 @@ class GeometricCalls:
                                     f"{raised_text(error)} (checking {label}, cursor index {index})") from error
         finally:
             self.statistics.attachment_time += time.perf_counter() - start
-        if isinstance(answer, Deferred):
-            raise AttachmentFailure(f"finishing the witness of {call.attachment.name}{_call_text(call.arguments)} "
-                                    f"returned another Deferred")
         self.statistics.deferred_completed += 1
         if isinstance(answer, Failure):
             self.statistics.deferred_failed += 1

@@ -252,6 +252,23 @@ def test_an_action_with_two_checkers_tries_every_combination(backtracking: str) 
     assert [e["index"] for e in result.statistics["trace"]] == [0, 1, 2, 3, 4, 5]
 
 
+@pytest.mark.parametrize("backtracking", ["informed", "chronological"])
+def test_costlier_stages_wait_until_every_action_passed_the_cheaper_ones(backtracking: str, tmp_path: Path) -> None:
+    log = tmp_path / "stages.log"
+    result = solve(TOYS / "stages-domain.pddl", TOYS / "stages-1.pddl", attachments=TOY_PACKAGES,
+                   backtracking=backtracking, options={"log": str(log)})
+    forward = ["ik a 0.5", "path a 0.5", "ik b 0.5", "ik b 0.25"]  # the search realizes each action at once
+    if backtracking == "informed":
+        # b's failures (memoised) blame a, which moves to 0.25; b first tries the sample it tried
+        # last (index 1, 0.25); both "ik" stages pass before either "path" runs.
+        assert [d["witness"] for d in result.details] == [0.25, 0.25]
+        assert log.read_text().splitlines() == forward + ["ik a 0.25", "ik b 0.25", "path a 0.25", "path b 0.25"]
+    else:  # the odometer finishes every sample at once, nothing memoised, b from index 0
+        assert [d["witness"] for d in result.details] == [0.25, 0.5]
+        assert log.read_text().splitlines() == forward + ["ik a 0.25", "path a 0.25", "ik b 0.5", "path b 0.5"]
+    assert result.status == "solved"
+
+
 def test_an_effect_that_returns_an_unhashable_state_is_the_packages_error() -> None:
     done = subprocess.run([sys.executable, "-m", "cli.main", "solve", str(TOYS / "broken-domain.pddl"),
                            str(TOYS / "broken-1.pddl"), "--attachments", str(TOYS / "toys.py")],

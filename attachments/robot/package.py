@@ -200,7 +200,7 @@ def _in_robot_states(answer):
     """The primitives' deferred parts take a GeometricState; the planner hands a RobotState."""
     if isinstance(answer, Deferred):
         finish = answer.finish
-        return Deferred(answer.witness, lambda state: finish(state.geometry))
+        return Deferred(answer.witness, lambda state: _in_robot_states(finish(state.geometry)))
     return answer
 
 

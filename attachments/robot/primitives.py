@@ -6,10 +6,12 @@ a witness, or a `Failure` saying why this sample does not work and which
 entities (hands, movable objects) are to blame; `apply_*` is the matching
 effect (is-picked, is-placed, ...) and returns the successor state.
 
-The last step of each, the RRT-Connect transit, is returned as a
-`Deferred` part of the witness: the planner computes it at once in its
-chronological mode, and only after every cheaper test along the action
-sequence has passed in its informed mode. The effects never read it.
+IK and straight lines are a `Deferred` part of the witness, and the
+RRT-Connect transit a second stage of it: the planner computes both at once
+in its chronological mode; in its informed mode it runs the first stage only
+after every cheap test along the action sequence has passed, and the transits
+only after every action's IK and lines have. The effects never read the
+transit.
 
 Culprits: a failure names the entities whose values decide it, so that any
 state agreeing on them fails this sample too. Region and size tests blame
@@ -33,6 +35,7 @@ from __future__ import annotations
 import math
 import time
 import zlib
+from dataclasses import replace
 from typing import Callable, TypeVar
 
 import numpy as np
@@ -111,25 +114,30 @@ def _evaluate(stats: PrimitiveStats | None, plan: Callable[[_Tally], W | Failure
     whose `finish(state)` runs the costly ones."""
     tally = _Tally()
     outcome = plan(tally)
-    if isinstance(outcome, _Later):
-        later = outcome
-        _record(stats, tally, later.witness, counted_call=True)
+    _record(stats, tally, outcome.witness if isinstance(outcome, _Later) else outcome, counted_call=True)
+    return _deferred(stats, outcome) if isinstance(outcome, _Later) else outcome
 
-        def finish(state: GeometricState) -> W | Failure:
-            costly = _Tally()
-            finished = later.finish(state, costly)
-            _record(stats, costly, finished, counted_call=False)
-            return finished
 
-        return Deferred(later.witness, finish)
-    _record(stats, tally, outcome, counted_call=True)
-    return outcome
+def _deferred(stats: PrimitiveStats | None, later: _Later) -> Deferred:
+    """The planner's view of a `_Later`: a finish that may leave a later stage (the transit
+    after IK and lines) as another `Deferred`."""
+
+    def finish(state: GeometricState) -> object:
+        costly = _Tally()
+        finished = later.finish(state, costly)
+        if isinstance(finished, _Later):
+            _record(stats, costly, finished.witness, counted_call=False)
+            return _deferred(stats, finished)
+        _record(stats, costly, finished, counted_call=False)
+        return finished
+
+    return Deferred(later.witness, finish)
 
 
 def eager(outcome: object, state: GeometricState) -> object | None:
     """A checker's answer with its costly tests run at once in `state`: the
     witness, or None on failure."""
-    if isinstance(outcome, Deferred):
+    while isinstance(outcome, Deferred):
         outcome = outcome.finish(state)
     return None if isinstance(outcome, Failure) else outcome
 
@@ -244,7 +252,7 @@ def _plan_pick(
         return Failure("fingers-blocked", frozenset({obj, blocker}))
     grip = PickGrip(hand, obj, grasp, yaw, tcp_obj, finger_opening_for(grasp_spec), resting)
 
-    def finish(real: GeometricState, costly: _Tally) -> PickWitness | Failure:
+    def finish(real: GeometricState, costly: _Tally) -> _Later | Failure:
         return _finish_pick(cell, real, grip, grasp_pose, above, u, costly)
 
     return _Later(grip, finish)
@@ -253,7 +261,7 @@ def _plan_pick(
 def _finish_pick(
     cell: Workcell, state: GeometricState, grip: PickGrip, grasp_pose: Pose, above: Pose, u: tuple[float, ...],
     tally: _Tally,
-) -> PickWitness | Failure:
+) -> _Later | Failure:
     world, settings, hand, obj = cell.world, cell.settings, grip.hand, grip.obj
     involved = {hand, obj}
     segments = tally.segments(cell, state, hand)
@@ -279,10 +287,7 @@ def _finish_pick(
     closed = tally.segments(cell, grasped, hand)
     if not closed.state_free(approach_line[-1]):
         return _blame(cell, closed, "grasp-closing", involved, [approach_line[-1]])
-    transit = tally.path(cell, segments, q_now, q_above)
-    if transit is None:
-        return Failure("transit", None)
-    return PickWitness(
+    witness = PickWitness(
         hand=hand,
         obj=obj,
         grasp=grip.grasp,
@@ -290,10 +295,27 @@ def _finish_pick(
         tcp_in_object=grip.tcp_in_object,
         finger_opening=grip.finger_opening,
         object_pose=grip.object_pose,
-        transit_path=transit.waypoints,
+        transit_path=(),
         approach_path=approach_line,
         counters=tally.freeze(),
     )
+    return _transit_later(cell, witness, hand, q_above)
+
+
+def _transit_later(cell: Workcell, witness: PickWitness | PlaceWitness, hand: str, q_goal: Configuration,
+                   start: Configuration | None = None) -> _Later:
+    """The last and costliest stage of a pick or place, RRT-Connect to the approach
+    configuration, left for after every action's IK and lines have passed; ``start``
+    defaults to the arm's configuration in the state."""
+
+    def finish(state: GeometricState, tally: _Tally) -> PickWitness | PlaceWitness | Failure:
+        segments = tally.segments(cell, state, hand)
+        transit = tally.path(cell, segments, state.arm(hand) if start is None else start, q_goal)
+        if transit is None:
+            return Failure("transit", None)
+        return replace(witness, transit_path=transit.waypoints, counters=witness.counters + tally.freeze())
+
+    return _Later(witness, finish)
 
 
 def apply_pick(state: GeometricState, witness: PickWitness | PickGrip) -> GeometricState:
@@ -381,7 +403,7 @@ def _plan_place(
         return Failure("fingers-blocked-on-release", frozenset({obj, blocker}))
     spot = PlaceSpot(hand, obj, region, target)
 
-    def finish(real: GeometricState, costly: _Tally) -> PlaceWitness | Failure:
+    def finish(real: GeometricState, costly: _Tally) -> _Later | Failure:
         return _finish_place(cell, real, spot, place_pose, above, grasp_spec.approach_distance, u, costly)
 
     return _Later(spot, finish)
@@ -390,7 +412,7 @@ def _plan_place(
 def _finish_place(
     cell: Workcell, state: GeometricState, spot: PlaceSpot, place_pose: Pose, above: Pose, approach_distance: float,
     u: tuple[float, ...], tally: _Tally,
-) -> PlaceWitness | Failure:
+) -> _Later | Failure:
     world, settings, hand, obj, target = cell.world, cell.settings, spot.hand, spot.obj, spot.pose
     involved = {hand, obj}
     carrying = tally.segments(cell, state, hand)
@@ -423,20 +445,18 @@ def _finish_place(
     lift = interpolate_cartesian(world, hand, q_now, lift_pose, _line_steps(cell, here, lift_pose), carrying, tally.ik)
     if lift is None:
         return _blame(cell, carrying, "lift-line", involved)
-    transit = tally.path(cell, carrying, lift[-1], q_above)
-    if transit is None:
-        return Failure("transit", None)
-    return PlaceWitness(
+    witness = PlaceWitness(
         hand=hand,
         obj=obj,
         region=spot.region,
         pose=target,
         lift_path=lift,
-        transit_path=transit.waypoints,
+        transit_path=(),
         descend_path=descend,
         retreat_path=retreat,
         counters=tally.freeze(),
     )
+    return _transit_later(cell, witness, hand, q_above, start=lift[-1])
 
 
 def apply_place(state: GeometricState, witness: PlaceWitness | PlaceSpot) -> GeometricState:

@@ -29,6 +29,12 @@ class QueryCounters:
     collision_checks: int = 0  # configurations tested by FCL
     seconds: float = 0.0
 
+    def __add__(self, other: "QueryCounters") -> "QueryCounters":
+        """The work of two stages of one evaluation (IK and lines, then the transit)."""
+        return QueryCounters(self.ik_queries + other.ik_queries, self.ik_restarts + other.ik_restarts,
+                             self.rrt_nodes + other.rrt_nodes, self.collision_checks + other.collision_checks,
+                             self.seconds + other.seconds)
+
 
 @dataclass(frozen=True)
 class PickGrip:

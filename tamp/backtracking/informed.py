@@ -104,7 +104,10 @@ class Episode:
         for k in self.geometric[:-1]:
             self.tried[k].add(chain.indices[k])
             self.kept[k] = chain.indices[k]
-        self.pending: dict[int, tuple[int, Success]] = {}
+        # Positions whose witness has parts still to compute, with the state their last stage ran in
+        # (None for the checker's own part, which may have seen a provisional state).
+        self.pending: dict[int, tuple[Success, Any]] = {}
+        self.settled: dict[int, tuple[int, Any]] = {}  # position -> (index, state) of its full witness
         self.first_changed = chain.last + 1
         self.declared = [spec.changes() for spec in chain.specs]
         # With every effect declared, provenance depends on the actions only, not on the samples.
@@ -149,10 +152,7 @@ class Episode:
             if isinstance(outcome, Success):
                 chain.assign(self.calls, k, index, outcome)
                 self.kept[k] = index
-                if outcome.pending:
-                    self.pending[k] = (index, outcome)
-                else:
-                    self.pending.pop(k, None)
+                self._note_outcome(k, index, outcome, None)
                 self.first_changed = min(self.first_changed, k)
                 return True
             self.conflicts[k] |= self._explain(k, outcome)
@@ -183,34 +183,61 @@ class Episode:
         return self._settle(), False
 
     def _settle(self) -> int | None:
-        """Run the costly parts, oldest first, each in the state where its action really happens.
+        """Run the costly parts, stage by stage, each in the state where its action really happens.
 
-        Until the oldest pending action is finished, the states after it are provisional: its
-        partial witness left some entities unsettled.  So every later action is checked again
-        in its real state: a deferred part is finished there, a plain check is repeated (both
-        memoised).  Returns the first position that fails (its sample is then used up), or None.
+        A finish may leave a costlier stage still (the robot's paths after its IK and lines):
+        each pass runs one stage of every pending part, oldest first, so that no position
+        pays for a later stage before every position's earlier stages have passed.  Until the
+        oldest pending action is finished, the states after it are provisional: its partial
+        witness left some entities unsettled.  So every later action is checked again in its
+        real state: a part is finished there, a plain check is repeated (both memoised), and
+        a later stage computed in a state that has changed since starts again from the check.
+        Returns the first position that fails (its sample is then used up), or None.
         """
-        if not self.pending:
-            return None
+        while self.pending:
+            failed = self._settle_pass(min(_stage(success) for success, _ in self.pending.values()))
+            if failed is not None:
+                return failed
+        return None
+
+    def _settle_pass(self, stage: int) -> int | None:
+        """Run the pending parts of stage ``stage`` (the lowest pending), oldest first."""
         chain = self.chain
-        first = min(self.pending)
-        for k in range(first, chain.last + 1):
+        for k in range(min(self.pending), chain.last + 1):
             if k not in self.is_geometric:
                 chain.replay(self.calls, k)
                 continue
-            index = chain.indices[k]
-            if k in self.pending:
-                _, success = self.pending.pop(k)
-                outcome = self.calls.complete(chain.specs[k], success, chain.before[k], k + 1, index,
-                                              backtracking=True)
+            index, state = chain.indices[k], chain.before[k]
+            entry = self.pending.pop(k, None)
+            if entry is not None and entry[1] is not None and entry[1] != state:
+                entry = None  # its last stage ran in a state that has changed since
+            if entry is not None:
+                if _stage(entry[0]) > stage:  # a costlier stage: after every position's cheaper ones
+                    self.pending[k] = entry
+                    continue
+                outcome = self.calls.complete(chain.specs[k], entry[0], state, k + 1, index, backtracking=True)
+            elif self.settled.get(k) == (index, state):
+                continue
             else:
-                outcome = chain.attempt(self.calls, k, index, backtracking=True, complete=True)
+                outcome = chain.attempt(self.calls, k, index, backtracking=True, complete=False)
+                if isinstance(outcome, Success) and stage == 1:
+                    outcome = self.calls.complete(chain.specs[k], outcome, state, k + 1, index, backtracking=True)
             if isinstance(outcome, Failure):
                 self.conflicts[k] |= self._explain(k, outcome)
                 self._forget_after(k)
                 return k
             chain.assign(self.calls, k, index, outcome)
+            self._note_outcome(k, index, outcome, state)
         return None
+
+    def _note_outcome(self, k: int, index: int, outcome: Success, state: Any) -> None:
+        """Position k's success: parts still pending (their last stage ran in ``state``), or settled."""
+        if outcome.pending:
+            self.pending[k] = (outcome, state)
+            self.settled.pop(k, None)
+        else:
+            self.pending.pop(k, None)
+            self.settled[k] = (index, self.chain.before[k])
 
     def _forget_after(self, k: int) -> None:
         """Positions after k start afresh: their samples are all untried again, their conflicts empty."""
@@ -219,6 +246,7 @@ class Episode:
                 self.tried[position] = set()
                 self.conflicts[position] = set()
                 self.pending.pop(position, None)
+                self.settled.pop(position, None)
 
     # --- explanations -----------------------------------------------------------------------
     def _explain(self, k: int, failure: Failure) -> set[int]:
@@ -265,6 +293,11 @@ class Episode:
         if before is None or after is None:
             return None
         return {name: None for name in set(before) | set(after) if before.get(name) != after.get(name)}
+
+
+def _stage(success: Success) -> int:
+    """The stage of a success's cheapest pending part."""
+    return min(part.stage for part in success.pending)
 
 
 def _entities(calls: GeometricCalls, geometry: Any) -> Mapping[str, Any] | None:

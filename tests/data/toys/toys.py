@@ -6,13 +6,17 @@
 * ``lamps``: a lamp put at a sampled position along [0, 1); the goal's own checker ``lit``
   wants it below 0.3, which its first sample (0.5) is not: geometric backtracking must
   revisit the place action when the goal checker fails.
+* ``stages``: lamps whose checker defers two stages, a cheap-ish "ik" and a costly "path"
+  (like the robot's IK then RRT-Connect), each appending a line to the file of the option
+  ``log``; lamp b's "ik" fails unless lamp a stands at 0.25, blaming a.  The log shows in
+  which order the planner settles the stages.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
 
-from tamp.attachment import AttachmentPackage, Failure, ProblemContext
+from tamp.attachment import AttachmentPackage, Deferred, Failure, ProblemContext
 
 dials = AttachmentPackage("dials", description="two checkers, one working combination")
 
@@ -97,3 +101,48 @@ def always(state, args, cursor) -> bool:
 @broken.effect("as-list", arity=1)
 def as_list(state, args, witness) -> list:
     return [state]
+
+
+stages = AttachmentPackage("stages", description="lamps whose witnesses are finished in two stages")
+stages.option("log", "file to which every finished stage appends a line")
+
+
+@dataclass(frozen=True)
+class StagedLamps:
+    log: str
+    positions: tuple[tuple[str, float], ...] = ()
+
+    def entities(self) -> dict[str, float]:
+        return dict(self.positions)
+
+
+@stages.initial_state
+def staged_lamps(context: ProblemContext) -> StagedLamps:
+    return StagedLamps(context.options["log"])
+
+
+def _log(state: StagedLamps, line: str) -> None:
+    with open(state.log, "a", encoding="utf-8") as log:
+        log.write(line + "\n")
+
+
+@stages.checker("can-stand", arity=1, resolution=2)
+def can_stand(state: StagedLamps, args: tuple[str, ...], cursor) -> Deferred:
+    lamp, value = args[0], cursor.value
+
+    def path(real: StagedLamps) -> float:
+        _log(real, f"path {lamp} {value}")
+        return value
+
+    def ik(real: StagedLamps) -> Deferred | Failure:
+        _log(real, f"ik {lamp} {value}")
+        if lamp == "b" and real.entities().get("a") != 0.25:
+            return Failure("ik", frozenset({"a"}))
+        return Deferred(value, path)
+
+    return Deferred(value, ik)
+
+
+@stages.effect("stands", arity=1, changes={0: ()})
+def stands(state: StagedLamps, args: tuple[str, ...], witness: float) -> StagedLamps:
+    return replace(state, positions=tuple(sorted(state.positions + ((args[0], witness),))))
