@@ -94,6 +94,11 @@ class CheckerCall:
     arguments: tuple[str, ...]
     resolution: int
 
+    @property
+    def key(self) -> tuple[str, tuple[str, ...]]:
+        """What the memo files this call's answers under (with the index and the state)."""
+        return self.attachment.name, self.arguments
+
 
 @dataclass(frozen=True)
 class EffectCall:
@@ -116,6 +121,8 @@ class StepGeometry:
 
     def split(self, index: int) -> tuple[int, ...]:
         """The per-checker indices of joint index ``index`` (the first checker's runs fastest)."""
+        if len(self.checkers) == 1:
+            return (index,)
         parts = []
         for call in self.checkers:
             index, part = divmod(index, call.resolution)
@@ -182,13 +189,17 @@ class Memo:
     A check is a pure function of (checker, arguments, cursor index, geometric state), so
     its answer is kept under that key.  A failure that names its culprits holds in every
     state where the culprits have the same values; those are kept as *nogoods* under
-    (checker, arguments, index), grouped by culprit names, and asked before calling.
+    (checker, arguments), grouped by culprit names, then by the culprits' values, then by
+    index, and asked before calling.  A position tries its indices one after the other in
+    the same state, so the indices its nogoods rule out in a state are gathered once per
+    state (``_blocked``) and kept up to date as failures are learnt.
     """
 
     capacity: int = CACHE_ENTRIES
     answers: "OrderedDict[tuple, Any]" = field(default_factory=OrderedDict)
-    nogoods: dict[tuple, dict[tuple[str, ...], dict[tuple, Failure]]] = field(default_factory=dict)
+    nogoods: dict[tuple, dict[tuple[str, ...], dict[tuple, dict[int, Failure]]]] = field(default_factory=dict)
     _entities: "OrderedDict[int, tuple[Any, Mapping[str, Hashable] | None]]" = field(default_factory=OrderedDict)
+    _blocked: dict[tuple, tuple[Any, dict[int, Failure]]] = field(default_factory=dict)
 
     def entities(self, geometry: Any) -> Mapping[str, Hashable] | None:
         key = id(geometry)
@@ -212,28 +223,51 @@ class Memo:
         if len(self.answers) > self.capacity:
             self.answers.popitem(last=False)
 
-    def nogood(self, check: tuple, geometry: Any) -> Failure | None:
-        """A stored failure of this check whose culprits have the same values in ``geometry``."""
-        groups = self.nogoods.get(check)
-        if not groups:
-            return None
-        values = self.entities(geometry)
-        if values is None:
-            return None
-        for names, seen in groups.items():
-            found = seen.get(tuple(values.get(name) for name in names))
-            if found is not None:
-                return found
-        return None
+    def nogood(self, check: tuple, index: int, geometry: Any) -> Failure | None:
+        """A stored failure of this check at ``index`` whose culprits have the same values in ``geometry``.
 
-    def learn(self, check: tuple, geometry: Any, failure: Failure) -> None:
+        Of several, the one of the culprit names stored first.
+        """
+        if check not in self.nogoods:
+            return None
+        cached = self._blocked.get(check)
+        if cached is None or cached[0] is not geometry:
+            cached = self._blocked[check] = (geometry, self._gather(check, geometry))
+        return cached[1].get(index)
+
+    def _gather(self, check: tuple, geometry: Any) -> dict[int, Failure]:
+        """Every index that a stored failure of ``check`` rules out in ``geometry``."""
+        values = self.entities(geometry)
+        blocked: dict[int, Failure] = {}
+        if values is None:
+            return blocked
+        for names, by_values in self.nogoods[check].items():
+            found = by_values.get(tuple(values.get(name) for name in names))
+            if found:
+                for index, failure in found.items():
+                    blocked.setdefault(index, failure)
+        return blocked
+
+    def learn(self, check: tuple, index: int, geometry: Any, failure: Failure) -> None:
         if failure.culprits is None:
             return
         values = self.entities(geometry)
         if values is None:
             return
         names = tuple(sorted(failure.culprits))
-        self.nogoods.setdefault(check, {}).setdefault(names, {})[tuple(values.get(n) for n in names)] = failure
+        culprit_values = tuple(values.get(n) for n in names)
+        groups = self.nogoods.setdefault(check, {})
+        new_group = names not in groups
+        groups.setdefault(names, {}).setdefault(culprit_values, {})[index] = failure
+        cached = self._blocked.get(check)
+        if cached is None:
+            return
+        if new_group or index in cached[1]:  # which stored failure comes first may change: gather again
+            del self._blocked[check]
+            return
+        seen = self.entities(cached[0])
+        if seen is not None and tuple(seen.get(n) for n in names) == culprit_values:
+            cached[1][index] = failure
 
 
 _MISSING = object()
@@ -332,18 +366,18 @@ class GeometricCalls:
         return Success(witnesses[0] if len(witnesses) == 1 else tuple(witnesses), tuple(later))
 
     def _check(self, call: CheckerCall, geometry: Any, index: int, label: str) -> tuple[Any, str]:
-        return self._memoised((call.attachment.name, call.arguments, index), call, geometry,
-                              lambda: self._call_checker(call, geometry, index, label))
+        return self._memoised(call.key, index, call, geometry, lambda: self._call_checker(call, geometry, index, label))
 
-    def _memoised(self, check: tuple, call: CheckerCall, geometry: Any, compute) -> tuple[Any, str]:
-        """``compute()``'s answer for ``check`` in ``geometry``: memoised, or a stored nogood, or a call.
+    def _memoised(self, check: tuple, index: int, call: CheckerCall, geometry: Any, compute) -> tuple[Any, str]:
+        """``compute()``'s answer for ``check`` at ``index`` in ``geometry``: memoised, or a stored
+        nogood, or a call.
 
         Returns the answer and where it came from ("cache", "nogood", "call").
         """
         memo = self.memo
         if memo is None:
             return compute(), "call"
-        key = (*check, geometry)
+        key = (check, index, geometry)
         try:
             found = memo.answer(key)
         except TypeError as error:
@@ -351,14 +385,14 @@ class GeometricCalls:
         if found is not _MISSING:
             self.statistics.cache_hits += 1
             return found, "cache"
-        explained = memo.nogood(check, geometry)
+        explained = memo.nogood(check, index, geometry)
         if explained is not None:
             self.statistics.nogood_hits += 1
             return explained, "nogood"
         answer = compute()
         memo.remember(key, answer)
         if isinstance(answer, Failure):
-            memo.learn(check, geometry, answer)
+            memo.learn(check, index, geometry, answer)
         return answer, "call"
 
     def _note(self, call: CheckerCall, answer: Any) -> None:
@@ -393,8 +427,8 @@ class GeometricCalls:
         A later stage is keyed by its number too: it continues from what the earlier stages
         computed in the same state, so (stage, check, state) still decides its answer.
         """
-        check = ("finish", call.attachment.name, call.arguments, index) + ((stage,) if stage > 1 else ())
-        return self._memoised(check, call, geometry, lambda: self._call_finish(call, deferred, geometry, index, label))
+        return self._memoised(("finish", stage, call.key), index, call, geometry,
+                              lambda: self._call_finish(call, deferred, geometry, index, label))
 
     def _call_finish(self, call: CheckerCall, deferred: Deferred, geometry: Any, index: int, label: str) -> Any:
         if self.deadline is not None:
