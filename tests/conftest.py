@@ -11,6 +11,10 @@ rovers, satellite and visitall-sat11) find it through
 and are skipped, with a reason saying so, when neither is given (``-rs`` lists them; the
 summary counts them).  A test asks for the set with the ``benchmarks`` marker or
 ``helpers.benchmark(domain, problem)``; any other failure is a failure.
+
+The RA-L 2018 TAMP benchmark scenes (hanoi, blocksworld, clutter: XML and OBJ files) are
+found the same way, through ``--rss2018 DIR`` or ``TAMP_RSS2018=DIR``; tests that need them
+carry the ``rss2018`` marker or call ``helpers.rss2018_file(relative)``.
 """
 
 from __future__ import annotations
@@ -22,8 +26,8 @@ import pytest
 
 import helpers
 
-# Node ids of the tests skipped for want of the benchmark set, for the closing summary line.
-_SKIPPED_FOR_BENCHMARKS: set[str] = set()
+# Node ids of the tests skipped for want of the benchmark set or scenes, for the closing summary lines.
+_SKIPPED: dict[str, set[str]] = {helpers.MISSING_BENCHMARKS: set(), helpers.MISSING_RSS2018: set()}
 
 
 def pytest_addoption(parser: pytest.Parser) -> None:
@@ -31,6 +35,10 @@ def pytest_addoption(parser: pytest.Parser) -> None:
                      help=f"folder of the IPC classical benchmark set (<domain>/domain.pddl and problems); "
                           f"default: the environment variable {helpers.BENCHMARKS_VARIABLE}; without either, "
                           f"the tests that need it are skipped")
+    parser.addoption("--rss2018", metavar="DIR", default=None,
+                     help=f"folder of the RA-L 2018 TAMP benchmark scenes (problem1/hanoi_xml/..., problem2/..., "
+                          f"problem3/...); default: the environment variable {helpers.RSS2018_VARIABLE}; without "
+                          f"either, the tests that need them are skipped")
 
 
 def pytest_configure(config: pytest.Config) -> None:
@@ -46,9 +54,21 @@ def pytest_configure(config: pytest.Config) -> None:
             raise pytest.UsageError(f"{source} {given}: no such folder (it should hold <domain>/domain.pddl "
                                     f"and the problems)")
         helpers.use_benchmarks(folder)
+    config.addinivalue_line("markers", "rss2018: needs the RA-L 2018 TAMP benchmark scenes (--rss2018 DIR or "
+                                       f"{helpers.RSS2018_VARIABLE}); skipped without them")
+    given = config.getoption("--rss2018") or os.environ.get(helpers.RSS2018_VARIABLE) or None
+    if given:
+        folder = Path(given).expanduser().resolve()
+        if not folder.is_dir():
+            source = "--rss2018" if config.getoption("--rss2018") else helpers.RSS2018_VARIABLE
+            raise pytest.UsageError(f"{source} {given}: no such folder (it should hold problem1/, problem2/ and "
+                                    f"problem3/ of the RA-L 2018 benchmarks)")
+        helpers.use_rss2018(folder)
 
 
 def pytest_runtest_setup(item: pytest.Item) -> None:
+    if item.get_closest_marker("rss2018") is not None and helpers.RSS2018 is None:
+        pytest.skip(helpers.MISSING_RSS2018)
     if item.get_closest_marker("benchmarks") is None:
         return
     if not helpers.benchmarks_given():
@@ -62,11 +82,13 @@ def pytest_runtest_setup(item: pytest.Item) -> None:
 
 
 def pytest_runtest_logreport(report: pytest.TestReport) -> None:
-    if report.skipped and isinstance(report.longrepr, tuple) and helpers.MISSING_BENCHMARKS in str(report.longrepr[2]):
-        _SKIPPED_FOR_BENCHMARKS.add(report.nodeid)
+    if report.skipped and isinstance(report.longrepr, tuple):
+        for reason, skipped in _SKIPPED.items():
+            if reason in str(report.longrepr[2]):
+                skipped.add(report.nodeid)
 
 
 def pytest_terminal_summary(terminalreporter, exitstatus: int, config: pytest.Config) -> None:
-    if _SKIPPED_FOR_BENCHMARKS:
-        terminalreporter.write_line(f"{len(_SKIPPED_FOR_BENCHMARKS)} test(s) skipped: {helpers.MISSING_BENCHMARKS}",
-                                    yellow=True)
+    for reason, skipped in _SKIPPED.items():
+        if skipped:
+            terminalreporter.write_line(f"{len(skipped)} test(s) skipped: {reason}", yellow=True)

@@ -36,6 +36,15 @@ MISSING_BENCHMARKS = (f"needs the IPC classical benchmark set (<domain>/domain.p
                       f"or set {BENCHMARKS_VARIABLE}=DIR")
 BENCHMARKS = BENCHMARKS_NOT_GIVEN
 
+# The RA-L 2018 TAMP benchmark scenes (Lagriffoul et al.: problem1 hanoi, problem2 blocksworld,
+# problem3 clutter, XML and OBJ files) are optional in the same way: --rss2018 DIR or $TAMP_RSS2018,
+# set by tests/conftest.py (use_rss2018); the tests marked ``rss2018`` skip, saying so, without them.
+RSS2018_VARIABLE = "TAMP_RSS2018"
+MISSING_RSS2018 = (f"needs the RA-L 2018 TAMP benchmark scenes (problem1/hanoi_xml/hanoi3.xml, problem2/..., "
+                   f"problem3/clutter.xml and their meshes), which were not given: run pytest with --rss2018 DIR "
+                   f"or set {RSS2018_VARIABLE}=DIR")
+RSS2018: Path | None = None
+
 Step = tuple[str, ...]
 
 
@@ -47,6 +56,25 @@ def use_benchmarks(folder: Path) -> None:
 
 def benchmarks_given() -> bool:
     return BENCHMARKS != BENCHMARKS_NOT_GIVEN
+
+
+def use_rss2018(folder: Path) -> None:
+    """Point RSS2018 at the given copy of the RA-L 2018 benchmark scenes."""
+    global RSS2018
+    RSS2018 = Path(folder)
+
+
+def rss2018_file(relative: str) -> Path:
+    """A file of the RA-L 2018 benchmark scenes (``problem1/hanoi_xml/hanoi3.xml``); inside a
+    test, skips it with the reason when the scenes were not given or lack the file."""
+    import pytest
+
+    if RSS2018 is None:
+        pytest.skip(MISSING_RSS2018)
+    path = RSS2018 / relative
+    if not path.exists():
+        pytest.skip(f"the RA-L 2018 benchmark scenes {RSS2018} have no {path}")
+    return path
 
 
 def feature_files(feature: str) -> tuple[Path, list[Path]]:
