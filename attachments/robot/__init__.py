@@ -8,6 +8,8 @@ plan_place, plan_move_hand_away and their apply_* effects).
 Modules, one idea each:
   pose          rigid transforms (Pose) and upright object poses
   scene         TOML scene files -> frozen dataclasses; SceneError
+  scene_xml     RA-L 2018 benchmark XML scenes -> frozen dataclasses
+  meshes        OBJ triangle meshes and their FCL and PyBullet shapes
   state         the immutable geometric state
   world         one PyBullet DIRECT client: FK, IK, limits, fingers
   link_geometry convex hulls of the URDF's collision meshes
