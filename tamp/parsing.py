@@ -18,7 +18,7 @@ from fast_downward.translate import options, pddl
 from fast_downward.translate.pddl_parser import parsing_functions
 from fast_downward.translate.pddl_parser.parse_error import ParseError
 
-from tamp.sexpr import Block, Check, InputError, Location, Word, location_of, recursion_room
+from tamp.sexpr import Block, Check, InputError, Location, Word, location_of, open_at_end_warning, recursion_room
 
 SUPPORTED_REQUIREMENTS = frozenset({
     ":strips", ":typing", ":negative-preconditions", ":disjunctive-preconditions",
@@ -200,7 +200,10 @@ def _parse_task(domain: Block, problem: Block, check: Check | None) -> pddl.Task
     check_requirements(domain)
     check_requirements(problem)
     check_supported(domain, problem)
-    check_declarations(domain, problem)
+    declared = check_declarations(domain, problem)
+    notes = [note for note in (open_at_end_warning(domain), open_at_end_warning(problem)) if note]
+    problem, dropped = without_unknown_init_atoms(problem, declared)
+    notes.extend(dropped)
     # Fast Downward's parser reads its global options for an action without effects; in a
     # fresh process none are set yet and it raises RuntimeError.  Keep such actions here:
     # grounding sets its own options and drops no-ops unless asked to keep them.
@@ -212,6 +215,8 @@ def _parse_task(domain: Block, problem: Block, check: Check | None) -> pddl.Task
     warnings = io.StringIO()
     with contextlib.redirect_stderr(warnings):
         task = _translator_task(domain, problem, context)
+    for note in notes:
+        sys.stderr.write(note + "\n")
     if warnings.getvalue():
         sys.stderr.write(warnings.getvalue())
     return task
@@ -331,7 +336,7 @@ def _is_number(word: str) -> bool:
     return True
 
 
-def check_declarations(domain: Block, problem: Block) -> None:
+def check_declarations(domain: Block, problem: Block) -> set[str]:
     """Names declared twice, which Fast Downward accepts without a word.
 
     It keeps the last of two declarations, so that a later, correct use is the one blamed
@@ -381,6 +386,50 @@ def check_declarations(domain: Block, problem: Block) -> None:
                     raise InputError(f"object '{name}' is declared twice, as {previous[0]}{first} and as "
                                      f"{kind_text}", location_of(name))
                 raise InputError(f"object '{name}' is declared twice{first}", location_of(name))
+    return set(objects)
+
+
+def without_unknown_init_atoms(problem: Block, objects: set[str]) -> tuple[Block, list[str]]:
+    """The problem without initial atoms over objects it never declares, and a warning for each.
+
+    Such an atom can make nothing true or false that the task can use, so it is dropped
+    rather than refused: published benchmark files have them (the RA-L 2018 TAMP benchmarks'
+    blocksworld C says ``(clear d)`` with no object d).  Goals and actions that name an
+    undeclared object stay errors.
+    """
+    notes: list[str] = []
+    copy: Block | None = None
+    for position, part in enumerate(problem):
+        if not (isinstance(part, list) and part and part[0] == ":init"):
+            continue
+        kept = type(part)(part.where) if isinstance(part, Block) else []
+        for atom in part:
+            unknown = _unknown_argument(atom, objects)
+            if unknown is None:
+                kept.append(atom)
+                continue
+            where = location_of(unknown)
+            at = (f"{where.file}:{where.line}:{where.column}: " if where is not None else
+                  f"{problem.where.file}: " if problem.where is not None else "")
+            notes.append(f"warning: {at}the initial atom {_type_text(atom)} names the undefined object "
+                         f"'{unknown}' (not in :objects or :constants); it is ignored")
+        if len(kept) != len(part):
+            if copy is None:
+                copy = Block(problem.where)
+                copy.extend(problem)
+                copy.open_at_end = problem.open_at_end
+            copy[position] = kept
+    return (problem if copy is None else copy), notes
+
+
+def _unknown_argument(atom: object, objects: set[str]) -> str | None:
+    """The first argument of a plain initial atom (not a function value) that is not a declared object."""
+    if not (isinstance(atom, list) and atom and isinstance(atom[0], str)) or atom[0] in (":init", "=", "not", "at"):
+        return None
+    for argument in atom[1:]:
+        if isinstance(argument, str) and argument not in objects:
+            return argument
+    return None
 
 
 def _check_types(sections: list[list]) -> None:

@@ -75,11 +75,12 @@ class Word(str):
 class Block(list):
     """A parenthesised PDDL block; ``where`` is the position of its '(' (None if unknown)."""
 
-    __slots__ = ("where",)
+    __slots__ = ("where", "open_at_end")
 
     def __init__(self, where: "Location | None") -> None:
         super().__init__()
         self.where = where
+        self.open_at_end = False  # a top-level block whose ')' is missing at the end of its file
 
 
 SExpr = Word | Block
@@ -241,7 +242,9 @@ def _parse_located(text: str, file: str, check: Check) -> Block:
             block, word = unclosed
             raise InputError(f"missing ')': the block opened here is not closed before '{word}' at "
                              f"{word.where.line}:{word.where.column}", block.where)
-        raise InputError("missing ')': the block opened here is never closed", stack[-1].where)
+        if len(stack) > 1:
+            raise InputError("missing ')': the block opened here is never closed", stack[-1].where)
+        stack[0].open_at_end = True
     if top is None:
         if text.endswith(("\n", "\r")):
             line_number -= 1  # the empty piece after the last line break is no line
@@ -306,7 +309,7 @@ def _parse_lean(text: str, file: str, check: Check) -> Block | None:
                 stack[-1].append(word)
         position = end
         check()
-    if stack or top is None:
+    if len(stack) > 1 or top is None:
         return None
     if not text.isascii() or CONTROL.search(text) is not None:
         if any(not word.isascii() or CONTROL.search(word) is not None for word in distinct):
@@ -315,7 +318,20 @@ def _parse_lean(text: str, file: str, check: Check) -> Block | None:
     lines = LINE_BREAK.split(text[:opening])
     result = Block(Location(file, len(lines), len(lines[-1]) + 1))
     result.extend(top)
+    result.open_at_end = bool(stack)
     return result
+
+
+def open_at_end_warning(block: Block) -> str | None:
+    """What to tell the user about a file whose only fault is that its top-level block is still
+    open at the end: it is read as if closed there, since published benchmark files (the RA-L
+    2018 TAMP benchmarks' blocksworld and clutter problems) end so; a file cut short after a
+    complete section looks the same, hence the warning."""
+    if not block.open_at_end:
+        return None
+    where = block.where
+    return (f"warning: {where.file}:{where.line}:{where.column}: the top-level block opened here is not closed "
+            f"at the end of the file (a ')' is missing); read as if it were")
 
 
 def _misplaced(stack: list[Block], word: Word) -> "tuple[Block, Word] | None":

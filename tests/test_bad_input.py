@@ -61,9 +61,9 @@ CASES = [
     Case("missing ')' in a precondition", "domain",
          "(running ?m) (not (alarm)))\n", "(running ?m) (not (alarm))\n",
          ["missing ')'", "':effect'"], at="(and (at ?r)"),
-    Case("missing ')' at the end", "problem",
-         "(not (running lathe)))))\n", "(not (running lathe))))\n",
-         ["missing ')'", "never closed"], at="<top>"),
+    Case("two ')' missing at the end", "problem",
+         "(not (running lathe)))))\n", "(not (running lathe)))\n",
+         ["missing ')'", "never closed"], at="(:goal"),
     Case("stray ')' at the end", "domain",
          "(not (running ?m))))\n", "(not (running ?m)))))\n",
          ["unbalanced ')'"], at=")", after="(not (running ?m))))"),
@@ -91,9 +91,6 @@ CASES = [
     Case("undefined type in a predicate declaration", "domain",
          "(running ?m - machine)", "(running ?m - device)",
          ["undefined type 'device'"], at="device"),
-    Case("undefined object in the initial state", "problem",
-         "(door hall lab)", "(door hall attic)",
-         ["undefined object 'attic'", "initial state"], at="attic"),
     Case("undefined object in the goal", "problem",
          "(:goal (and (at lab)", "(:goal (and (at roof)",
          ["undefined object 'roof'", "goal"], at="roof"),
@@ -235,8 +232,36 @@ def test_empty_file(tmp_path: Path) -> None:
 
 
 def test_debug_shows_the_traceback(tmp_path: Path) -> None:
-    domain_path, problem_path = _write(tmp_path, problem=PROBLEM.replace("(door hall lab)", "(door hall attic)"))
+    domain_path, problem_path = _write(tmp_path, problem=PROBLEM.replace("(:goal (and (at lab)", "(:goal (and (at roof)"))
     completed = _solve(str(domain_path), str(problem_path), "--debug")
     assert completed.returncode == 2
     assert "Traceback" in completed.stderr
-    assert f"error: {problem_path}:4:" in completed.stderr and "undefined object 'attic'" in completed.stderr
+    assert f"error: {problem_path}:5:" in completed.stderr and "undefined object 'roof'" in completed.stderr
+
+
+# --- read with a warning: faults of published benchmark files that change nothing ---------------
+
+def _warnings(completed: subprocess.CompletedProcess) -> list[str]:
+    return [line for line in completed.stderr.splitlines() if line.startswith("warning: ")]
+
+
+def test_a_file_whose_only_fault_is_the_last_missing_paren_is_read_with_a_warning(tmp_path: Path) -> None:
+    problem = PROBLEM.replace("(not (running lathe)))))\n", "(not (running lathe))))\n")
+    domain_path, problem_path = _write(tmp_path, problem=problem)
+    for extra in ((), ("--json",)):
+        completed = _solve(str(domain_path), str(problem_path), "--quiet", *extra)
+        assert completed.returncode == 0, completed.stderr
+        assert "switch-off lathe lab" in completed.stdout
+        assert _warnings(completed) == [f"warning: {problem_path}:1:1: the top-level block opened here is not closed "
+                                        f"at the end of the file (a ')' is missing); read as if it were"]
+
+
+def test_an_initial_atom_over_an_undefined_object_is_dropped_with_a_warning(tmp_path: Path) -> None:
+    domain_path, problem_path = _write(tmp_path, problem=PROBLEM.replace("(in lathe lab) (running lathe))",
+                                                                         "(in lathe lab) (running lathe) (door lab attic))"))
+    completed = _solve(str(domain_path), str(problem_path), "--quiet")
+    assert completed.returncode == 0, completed.stderr
+    assert "switch-off lathe lab" in completed.stdout
+    [warning] = _warnings(completed)
+    assert warning.startswith(f"warning: {problem_path}") and "(door lab attic)" in warning
+    assert "undefined object 'attic'" in warning and "ignored" in warning

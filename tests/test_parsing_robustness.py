@@ -251,9 +251,9 @@ def test_an_exact_repetition_of_a_declaration_is_accepted(old: str, new: str, tm
 def test_translator_warnings_do_not_join_the_message(tmp_path: Path) -> None:
     """The translator warns about ``(- room)`` before the real mistake; only the mistake is shown."""
     domain = DOMAIN.replace("(:constants depot - room)", "(:constants depot - room - room)")
-    problem = PROBLEM.replace("(door hall lab)", "(door hall attic)")
+    problem = PROBLEM.replace("(:goal (and (at lab)", "(:goal (and (at roof)")
     paths = _write(tmp_path, domain, problem)
-    assert_one_clear_message(_solve(*map(str, paths)), f"{paths[1]}:", ["undefined object 'attic'"])
+    assert_one_clear_message(_solve(*map(str, paths)), f"{paths[1]}:", ["undefined object 'roof'"])
 
 
 # --- 7. size: reading and loading are lean ------------------------------------------------------
