@@ -14,9 +14,10 @@ frames and an FCL broad phase):
 * the same with an object held in the hand.
 
 Each line gives the median (p10, p90) of single checks timed one by one
-with time.perf_counter, and the verdicts are compared. A last line gives
-the cost per configuration when a whole segment is checked at once
-(`collisions_along`, as `SegmentChecker.segment_free` does).
+with time.perf_counter, and the verdicts are compared. The last two give
+the cost per configuration when the same segments are checked whole, as the
+planner checks them (`SegmentChecker.segment_free`: bisection order, bounds
+that rule out intervals, the first collision ends it).
 
     python scripts/bench_kernel.py
     python scripts/bench_kernel.py --samples 20000 --scene scenes/p1_box.toml
@@ -74,10 +75,10 @@ def holding_state(cell: Workcell, hand: str) -> tuple[GeometricState, str]:
 
 
 def near_table_segments(cell: Workcell, segments: SegmentChecker, count: int, rng: np.random.Generator,
-                        lift: float) -> list[Configuration]:
+                        lift: float) -> tuple[list[Configuration], list[tuple[Configuration, Configuration]]]:
     """At least `count` configurations along straight segments between IK
     solutions whose TCP is 2-15 cm (plus `lift`) above the table top,
-    gripper down, within the arm's reach."""
+    gripper down, within the arm's reach; and those segments."""
     world, hand = cell.world, segments.context.hand
     table = cell.scene.tables[0]
     base = world.arms[hand].base.position
@@ -106,7 +107,7 @@ def near_table_segments(cell: Workcell, segments: SegmentChecker, count: int, rn
             n = segments.steps(a, q)
             configurations += [tuple(x + k / n * (y - x) for x, y in zip(a, q)) for k in range(n)]
         waypoints.append(q)
-    return configurations[:count]
+    return configurations[:count], list(zip(waypoints, waypoints[1:]))
 
 
 def report(label: str, context: ArmCollisionContext, configurations: Sequence[Configuration]) -> None:
@@ -122,22 +123,25 @@ def report(label: str, context: ArmCollisionContext, configurations: Sequence[Co
     print(f"  same verdicts {same}/{len(configurations)}, {sum(reference) / len(reference):.0%} in collision")
 
 
-def report_batched(label: str, context: ArmCollisionContext, configurations: Sequence[Configuration],
-                   segment_length: int) -> None:
-    """Per-configuration cost of checking whole segments in one call (all
-    configurations, not stopping at a collision)."""
+def report_segments(label: str, segments: SegmentChecker, pairs: Sequence[tuple[Configuration, Configuration]]) -> None:
+    """Cost per configuration of whole segment checks (`segment_free`, as
+    the planner calls it: bisection order, stopping at the first collision),
+    each segment timed on its own and divided by the configurations it
+    counts; the context's answer cache is emptied before each."""
     clock = time.perf_counter
     per_configuration = []
-    for start in range(0, len(configurations) - segment_length + 1, segment_length):
-        chunk = np.array(configurations[start : start + segment_length])
+    blocked = 0
+    for a, b in pairs:
+        segments.context._segments.clear()
+        before = segments.states_checked
         began = clock()
-        for _ in context.collisions_along(chunk):
-            pass
-        per_configuration.append((clock() - began) / len(chunk))
+        blocked += not segments.segment_free(a, b)
+        elapsed = clock() - began
+        per_configuration.append(elapsed / max(1, segments.states_checked - before))
     median, p10, p90 = percentiles(per_configuration)
     print(f"{label}:")
-    print(f"  per configuration: median {median:.1f} us (p10 {p10:.1f}, p90 {p90:.1f}) over "
-          f"{len(per_configuration)} segments of {segment_length} configurations")
+    print(f"  segment check: median {median:.1f} us per configuration (p10 {p10:.1f}, p90 {p90:.1f}) over "
+          f"{len(pairs)} segments, {blocked} blocked")
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -164,16 +168,19 @@ def main(argv: Sequence[str] | None = None) -> int:
         free = cell.checker.context(cell.initial_state(), hand)
         report("random configurations", free, [cell.world.random_configuration(hand, rng) for _ in range(args.samples)])
 
-        near = near_table_segments(cell, SegmentChecker(cell.world, free, resolution), args.samples, rng, 0.0)
+        free_segments = SegmentChecker(cell.world, free, resolution)
+        near, pairs = near_table_segments(cell, free_segments, args.samples, rng, 0.0)
         report("along segments near the table", free, near)
 
         state, held = holding_state(cell, hand)
         carrying = cell.checker.context(state, hand)
         height = cell.scene.object(held).height
-        near_held = near_table_segments(cell, SegmentChecker(cell.world, carrying, resolution), args.samples, rng, height)
+        carrying_segments = SegmentChecker(cell.world, carrying, resolution)
+        near_held, held_pairs = near_table_segments(cell, carrying_segments, args.samples, rng, height)
         report(f"along segments near the table, holding {held}", carrying, near_held)
 
-        report_batched("whole segments near the table at once (collisions_along)", free, near, 20)
+        report_segments("the same segments near the table, whole (segment_free)", free_segments, pairs)
+        report_segments(f"the same segments near the table, whole, holding {held}", carrying_segments, held_pairs)
     finally:
         cell.close()
     return 0

@@ -18,13 +18,23 @@ Two computations decide the same question:
   bodies in FCL broad-phase trees, narrow phase on the pairs whose FCL boxes
   overlap. This is how every check was done before the fast path existed,
   and it defines the answer.
-* The fast path (`in_collision`, `collisions_along` for many at once): link
-  frames from numpy forward kinematics (`kinematics.py`), a numpy bounding
-  test of every pair (sphere covers of the moving bodies against the boxes
-  and sphere covers of the fixed ones and against each other), and FCL only
-  on the few pairs whose bounds meet, with FCL objects built once and moved
-  in place. Self-collision pairs that provably never meet are left out
-  (`CollisionChecker.apart_pairs`).
+* The fast path (`in_collision`, `segment_collision` for the configurations
+  of a joint-space segment): link frames from numpy forward kinematics
+  (`kinematics.py`), a numpy bounding test of every pair (sphere covers of
+  the moving bodies against the boxes and sphere covers of the fixed ones
+  and against each other), and FCL only on the few pairs whose bounds meet,
+  with FCL objects built once and moved in place. Self-collision pairs that
+  provably never meet are left out (`CollisionChecker.apart_pairs`).
+
+A segment's configurations are checked in bisection order (midpoint first),
+but not one by one: how far each bound can move between two configurations
+is bounded by lever arms times the joint differences, so the bounds at an
+interval's midpoint that are apart by more than that, and the candidate
+pairs that FCL measures farther apart than that, are apart all over the
+interval. Level by level only the pairs and intervals still in question are
+tested, the narrow phase runs in the order, and the first collision in that
+order, the configurations counted and the verdict are those of a one-by-one
+test.
 
 PyBullet hands out link frames rounded to float32 (about 1e-7 m, 1e-6 in a
 rotation entry; `b3GetLinkState` composes them in float), so the two see
@@ -46,7 +56,6 @@ import xml.etree.ElementTree as ElementTree
 from collections import OrderedDict
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Iterator
 
 import fcl
 import numpy as np
@@ -69,12 +78,15 @@ CONTEXT_CACHE_SIZE = 64
 SAFETY_BAND = 5e-5
 # Added to bounding radii so that round-off never drops a candidate pair.
 BOUND_PAD = 1e-6
-# Segment checks (`collisions_along`): the first configurations one by one
-# (bisection order puts the likeliest collisions first), then the rest in
-# batches of at most BATCH_SIZE; a batch pays off from about 8 rows on.
-FIRST_ONE_BY_ONE = 3
-BATCH_SIZE = 64
-SMALLEST_BATCH = 8
+# Segment checks (`ArmCollisionContext.segment_collision`): once no more
+# than this many (configuration, entry) pairs are left in question, they are
+# tested at once instead of level by level.
+FLAT_WORK = 4000
+# Metres: a candidate pair measured farther apart than this is apart for
+# certain (far beyond FCL's distance tolerance), see `_decide`.
+CLEARANCE = 1e-4
+# Segment answers a context keeps (then it starts afresh).
+SEGMENT_CACHE_SIZE = 4096
 # Bounding spheres per link shape at most (see `_tightest_cover`).
 MAX_COVER_SPHERES = 3
 # Metres: self-collision pairs provably farther apart than this for every
@@ -141,6 +153,27 @@ def _tightest_cover(hull: ConvexHullMesh) -> tuple[tuple[np.ndarray, float], ...
     return min(covers, key=lambda cover: sum(radius**3 for _, radius in cover))
 
 
+def _relative(levers: np.ndarray, moved: np.ndarray) -> np.ndarray:
+    """Levers (n, n, dof) of each pair of n moving things (levers (n,
+    dof) each, moved by the joints in `moved`) relative to each other: the
+    joints that move one but not the other, with that one's lever."""
+    only_first = moved[:, None, :] & ~moved[None, :, :]
+    return levers[:, None, :] * only_first + levers[None, :, :] * only_first.transpose(1, 0, 2)
+
+
+def _cylinder_cover(frame: np.ndarray, radius: float, half_height: float) -> tuple[tuple[np.ndarray, float], ...]:
+    """Spheres holding a cylinder (centre frame `frame`, axis z): one per
+    slab of equal height along the axis, as many as make the spheres about
+    as wide as the cylinder (a held can between its neighbours in a tray is
+    then a candidate pair only where it really comes close)."""
+    pieces = max(1, math.ceil(half_height / radius))
+    slab = half_height / pieces
+    return tuple(
+        (frame[:3, :3] @ np.array([0.0, 0.0, -half_height + (2 * k + 1) * slab]) + frame[:3, 3], math.hypot(radius, slab))
+        for k in range(pieces)
+    )
+
+
 def _first_contact_callback(o1: fcl.CollisionObject, o2: fcl.CollisionObject, data: fcl.CollisionData) -> bool:
     """Broad-phase callback: narrow-phase test, stop at the first contact."""
     if data.done:
@@ -149,6 +182,66 @@ def _first_contact_callback(o1: fcl.CollisionObject, o2: fcl.CollisionObject, da
     if data.result.is_collision:
         data.done = True
     return data.done
+
+
+@dataclass(frozen=True)
+class BisectionLevel:
+    """The midpoints that one level of a segment's bisection order visits.
+
+    Interval j of the level is (lo, hi) in steps; its midpoint (lo + hi) //
+    2 is row first_row + j of the order. `spread[j]` is how many steps the
+    other interior points of the interval are from its midpoint at most;
+    `parents[j]` is the interval of the level above that it halves;
+    `under[r]` is the interval of this level that row first_row + r of the
+    order (this level's or a deeper one's) lies in."""
+
+    first_row: int
+    midpoints: np.ndarray
+    spread: np.ndarray
+    parents: np.ndarray
+    under: np.ndarray
+
+
+@functools.lru_cache(maxsize=1024)
+def bisection_levels(steps: int) -> tuple[BisectionLevel, ...]:
+    """The levels of the bisection order of the interior points 1..steps-1
+    of a segment cut into `steps` steps: the midpoint first, then the
+    midpoints of both halves, and so on (coarse to fine, so that a blocked
+    segment is usually found after a few checks)."""
+    found: list[tuple[int, list[tuple[int, int, int]]]] = []
+    intervals = [(0, steps, 0)] if steps >= 2 else []
+    first_row = 0
+    while intervals:
+        found.append((first_row, intervals))
+        first_row += len(intervals)
+        intervals = [
+            (x, y, j)
+            for j, (lo, hi, _) in enumerate(intervals)
+            for x, y in ((lo, (lo + hi) // 2), ((lo + hi) // 2, hi))
+            if y - x >= 2
+        ]
+    order = [(lo + hi) // 2 for _, level in found for lo, hi, _ in level]
+    levels = []
+    for first_row, level in found:
+        which = np.zeros(steps + 1, dtype=int)
+        for j, (lo, hi, _) in enumerate(level):
+            which[lo + 1 : hi] = j
+        midpoints = np.array([(lo + hi) // 2 for lo, hi, _ in level])
+        spread = np.array([max(mid - lo, hi - mid) - 1 for (lo, hi, _), mid in zip(level, midpoints)])
+        under = which[np.array(order[first_row:])]
+        levels.append(BisectionLevel(first_row, midpoints, spread, np.array([p for _, _, p in level]), under))
+    return tuple(levels)
+
+
+def bisection_order(steps: int) -> list[int]:
+    """The interior indices 1..steps-1 in bisection order (`bisection_levels`)."""
+    return [int(k) for level in bisection_levels(steps) for k in level.midpoints]
+
+
+@functools.lru_cache(maxsize=1024)
+def bisection_fractions(steps: int) -> np.ndarray:
+    """k / steps for the indices k of `bisection_order`, as one array."""
+    return np.array(bisection_order(steps), dtype=float) / steps
 
 
 class CollisionChecker:
@@ -180,6 +273,7 @@ class CollisionChecker:
         )
         self._contexts: OrderedDict[tuple[GeometricState, str], ArmCollisionContext] = OrderedDict()
         self._apart_pairs: dict[float, frozenset[tuple[int, int]]] = {}
+        self._joint_chains: dict[tuple[str, int], np.ndarray] = {}
 
     def apart_pairs(self, finger_opening: float) -> frozenset[tuple[int, int]]:
         """The self-collision pairs that can never meet with the fingers at
@@ -210,6 +304,21 @@ class CollisionChecker:
             )
             self._apart_pairs[finger_opening] = apart
         return apart
+
+    def joint_chains(self, hand: str, link: int) -> np.ndarray:
+        """For each arm joint, the summed origin offsets from it out to
+        `link` (`ArmModel.chain_length`), NaN for joints that do not move
+        the link (kept per hand and link)."""
+        key = (hand, link)
+        chains = self._joint_chains.get(key)
+        if chains is None:
+            arm = self.world.arms[hand]
+            chains = np.array([
+                arm.chain_length(joint, link) if link != BASE_LINK and arm.descends_from(link, joint) else math.nan
+                for joint in arm.arm_joints
+            ])
+            self._joint_chains[key] = chains
+        return chains
 
     def _self_collision_pairs(self) -> tuple[tuple[int, int], ...]:
         """Pairs of link-shape indices to test against each other.
@@ -368,6 +477,8 @@ class ArmCollisionContext:
         self._reference_managers: tuple[fcl.DynamicAABBTreeCollisionManager, fcl.DynamicAABBTreeCollisionManager] | None = None
         self._request = fcl.CollisionRequest()
         self._result = fcl.CollisionResult()
+        self._segments: dict[tuple[bytes, bytes, int], tuple[int, np.ndarray] | None] = {}
+        self._distance_request = fcl.DistanceRequest()
 
     def _object_centre(self, name: str, base_pose: Pose) -> Pose:
         """FCL cylinders are centred on their origin; objects on their base."""
@@ -425,7 +536,7 @@ class ArmCollisionContext:
             held_in_tcp = pose_matrix(placement.tcp_in_object.inverse() * Pose((0.0, 0.0, checker.object_half_heights[name])))
             radius, half_height = checker.object_radii[name], checker.object_half_heights[name]
             links.append(checker.world.arms[self.hand].tcp_link)
-            covers.append(((held_in_tcp[:3, 3].copy(), math.hypot(radius + SAFETY_BAND, half_height + SAFETY_BAND)),))
+            covers.append(_cylinder_cover(held_in_tcp, radius + SAFETY_BAND, half_height + SAFETY_BAND))
             geometries.append(
                 (
                     fcl.Cylinder(radius + SAFETY_BAND, 2.0 * (half_height + SAFETY_BAND)),
@@ -455,7 +566,6 @@ class ArmCollisionContext:
         box_half = np.array([box[1] for _, box in boxes]).reshape(-1, 3).T
         self._box_centres = box_centre[:, :, None].copy()  # (3, boxes, 1)
         self._box_half = np.ascontiguousarray(np.broadcast_to(box_half[:, :, None], (3, len(boxes), rows)))
-        box_limits = np.broadcast_to((row_radius**2)[None, :], (len(boxes), rows))
         box_codes = box_target[:, None] + row_body[None, :] * self._width
         # Moving spheres x (fixed spheres, then the moving spheres
         # themselves): all squared distances from one product,
@@ -484,10 +594,11 @@ class ArmCollisionContext:
         if self.held is not None:
             checked[self.held_against_links, body_count - 1] = True
         moving_checked = checked[row_body[:, None], row_body[None, :]]
-        sphere_limits = np.concatenate(
+        # Distances below which two bounds may meet (-1: never tested).
+        sphere_reach = np.concatenate(
             [
-                (row_radius[:, None] + sphere_radius[None, :]) ** 2,
-                np.where(moving_checked, (row_radius[:, None] + row_radius[None, :]) ** 2, -1.0),
+                row_radius[:, None] + sphere_radius[None, :],
+                np.where(moving_checked, row_radius[:, None] + row_radius[None, :], -1.0),
             ],
             axis=1,
         )
@@ -497,7 +608,8 @@ class ArmCollisionContext:
         )
         # Both tables end to end: squared distances are written into one
         # buffer and compared with one call.
-        self._limits = np.concatenate([box_limits.ravel(), sphere_limits.ravel()])
+        self._reach = np.concatenate([np.broadcast_to(row_radius[None, :], box_codes.shape).ravel(), sphere_reach.ravel()])
+        self._limits = np.where(self._reach >= 0.0, self._reach**2, -1.0)
         self._codes = np.concatenate([box_codes.ravel(), sphere_codes.ravel()])
         self._distances = np.empty(len(self._limits))
         self._box_distance = self._distances[: box_codes.size].reshape(box_codes.shape)
@@ -505,12 +617,59 @@ class ArmCollisionContext:
         self._rows = np.ones((5, rows))  # (c, 1, |c|^2) per moving sphere
         self._pick = (4 * slots[None, :] + np.arange(3)[:, None]) * rows + np.arange(rows)[None, :]
         self._ones = np.ones(3)
+        # The same entries one by one, for testing a few of them on many
+        # configurations (`first_collision`): the moving sphere, the point it
+        # is measured from (an index into the moving sphere centres followed
+        # by `_targets`: box centres, then fixed sphere centres) and the
+        # half extents of the box around that point (zero for a sphere).
+        self._row_slots = slots
+        self._row_points = self._row_centres.T.copy()  # (rows, 4): centre, 1
+        self._targets = np.concatenate([box_centre.T, sphere_centre]).reshape(-1, 3)
+        self._entry_row = np.concatenate([np.tile(np.arange(rows), len(boxes)), np.repeat(np.arange(rows), fixed_spheres + rows)])
+        sphere_columns = np.concatenate([rows + len(boxes) + np.arange(fixed_spheres), np.arange(rows)])
+        self._entry_target = np.concatenate([np.repeat(rows + np.arange(len(boxes)), rows), np.tile(sphere_columns, rows)])
+        self._entry_half = np.concatenate([np.repeat(box_half.T, rows, axis=0), np.zeros((rows * (fixed_spheres + rows), 3))])
+        self._entry_levers, self._code_levers = self._levers(row_body, links, covers, row_radius, fixed_spheres, len(boxes))
 
-    def _candidates(self, frames: np.ndarray) -> list[int]:
-        """Codes of the body pairs whose bounds meet, for the link frames
-        (links + 1, 4, 4) of one configuration (with repeats). About fifteen
-        numpy calls on small arrays into preallocated buffers: the fixed
-        cost per call is what counts here."""
+    def _levers(self, row_body: np.ndarray, links: list[int], covers: list, row_radius: np.ndarray,
+                fixed_spheres: int, boxes: int) -> tuple[np.ndarray, np.ndarray]:
+        """Per table entry and arm joint, how far a turn of that joint by
+        one radian can shorten the entry's distance: (entries, dof); and
+        the same per pair of bodies, indexed by code: (codes, dof).
+
+        A point of a moving sphere lies within chain_length(joint, link) +
+        |centre| + radius of the joint's axis (the lever-arm bound of
+        `motion.lever_arms`, per sphere), so it moves at most that far per
+        radian of the joint, and not at all for joints it does not hang
+        from; a body's spheres hold it, so their largest lever bounds it.
+        Against a fixed body that bounds the change of distance; for two
+        moving ones only the joints that move one but not the other count
+        (the joints above both move them together). Entries that are never
+        tested get zero."""
+        centres = np.array([centre for cover in covers for centre, _ in cover]).reshape(len(row_body), 3)
+        chains = np.array([self.checker.joint_chains(self.hand, links[body]) for body in row_body])
+        moved = ~np.isnan(chains)
+        levers = np.where(moved, chains + (np.linalg.norm(centres, axis=1) + row_radius)[:, None], 0.0)
+        entry_levers = np.concatenate([
+            np.tile(levers, (boxes, 1)),
+            np.concatenate([np.repeat(levers[:, None, :], fixed_spheres, axis=1), _relative(levers, moved)], axis=1).reshape(-1, levers.shape[1]),
+        ])
+        entry_levers[self._reach < 0.0] = 0.0
+        bodies = len(covers)
+        body_levers = np.zeros((bodies, levers.shape[1]))
+        np.maximum.at(body_levers, row_body, levers)
+        body_moved = np.zeros((bodies, levers.shape[1]), dtype=bool)
+        body_moved[row_body] = moved
+        code_levers = np.concatenate(
+            [np.repeat(body_levers[:, None, :], self._fixed_count, axis=1), _relative(body_levers, body_moved)], axis=1
+        ).reshape(-1, levers.shape[1])
+        return entry_levers, code_levers
+
+    def _fill_distances(self, frames: np.ndarray) -> np.ndarray:
+        """Squared distances of every table entry for the link frames
+        (links + 1, 4, 4) of one configuration, into `_distances`: about
+        fifteen numpy calls on small arrays into preallocated buffers, whose
+        fixed cost per call is what counts here."""
         rows = self._rows
         centres = rows[:3]
         frames.reshape(-1, 4).dot(self._row_centres).take(self._pick, out=centres)
@@ -525,36 +684,12 @@ class ArmCollisionContext:
         self._box_distance += gap[2]
         np.dot(rows.T, self._as_column.T, out=self._moving_columns)
         np.dot(rows.T, self._columns.T, out=self._sphere_distance)
-        return self._codes[self._distances <= self._limits].tolist()
+        return self._distances
 
-    def _batch_candidates(self, frames: np.ndarray) -> list[list[int]]:
-        """`_candidates` for each configuration of a batch of link frames
-        (n, links + 1, 4, 4): the same tests with a batch axis."""
-        count = len(frames)
-        rows = np.ones((count, 5, self._rows.shape[1]))
-        centres = rows[:, :3]
-        stacked = np.matmul(frames.reshape(count, -1, 4), self._row_centres).reshape(count, -1)
-        stacked.take(self._pick, axis=1, out=centres)
-        np.matmul(self._ones, centres * centres, out=rows[:, 4])
-        gap = centres[:, :, None, :] - self._box_centres  # (n, 3, boxes, rows)
-        np.abs(gap, out=gap)
-        gap -= self._box_half
-        np.maximum(gap, 0.0, out=gap)
-        np.square(gap, out=gap)
-        distances = np.empty((count, len(self._limits)))
-        boxes = distances[:, : self._box_distance.size].reshape((count,) + self._box_distance.shape)
-        np.add(gap[:, 0], gap[:, 1], out=boxes)
-        boxes += gap[:, 2]
-        by_row = rows.transpose(0, 2, 1)  # (n, rows, 5)
-        columns = np.empty((count,) + self._columns.shape)
-        columns[:] = self._columns
-        np.matmul(by_row, self._as_column.T, out=columns[:, -self._moving_columns.shape[0] :])
-        spheres = distances[:, self._box_distance.size :].reshape((count,) + self._sphere_distance.shape)
-        np.matmul(by_row, columns.transpose(0, 2, 1), out=spheres)
-        near_rows, near_columns = np.nonzero(distances <= self._limits)
-        codes = self._codes[near_columns].tolist()
-        bounds = np.searchsorted(near_rows, np.arange(count + 1)).tolist()
-        return [codes[bounds[k] : bounds[k + 1]] for k in range(count)]
+    def _candidates(self, frames: np.ndarray) -> list[int]:
+        """Codes of the body pairs whose bounds meet, for the link frames
+        (links + 1, 4, 4) of one configuration (with repeats)."""
+        return self._codes[self._fill_distances(frames) <= self._limits].tolist()
 
     def _collide(self, a: fcl.CollisionObject, b: fcl.CollisionObject) -> bool:
         """One narrow-phase test, reusing one request and result."""
@@ -566,12 +701,17 @@ class ArmCollisionContext:
             return True
         return False
 
-    def _decide(self, frames: np.ndarray, codes: list[int]) -> bool | None:
+    def _decide(self, frames: np.ndarray, codes: list[int], clearances: dict[int, float] | None = None) -> bool | None:
         """True/False where certain (see the module docstring), None when a
         candidate pair lies within SAFETY_BAND of contact. Moving bodies
         meet grown against grown and shrunk against shrunk, fixed bodies
         as they are: either way the verdict holds for shifts of the shapes
-        up to the band."""
+        up to the band.
+
+        With `clearances`, each pair's distance is measured first (grown as
+        above): a pair farther apart than CLEARANCE is not in contact and
+        its distance is recorded there, for `segment_collision` to rule the
+        pair out nearby; the others are tested as without."""
         moving = self._moving
         moving.start()
         grown, shrunk = moving.GROWN, moving.SHRUNK
@@ -583,7 +723,13 @@ class ArmCollisionContext:
             else:
                 other = moving.get(target - self._fixed_count, grown, frames)
                 other_shrunk = None
-            if self._collide(moving.get(body, grown, frames), other):
+            own = moving.get(body, grown, frames)
+            if clearances is not None:
+                distance = fcl.distance(own, other, self._distance_request, fcl.DistanceResult())
+                if distance > CLEARANCE:
+                    clearances[code] = distance
+                    continue
+            if self._collide(own, other):
                 if other_shrunk is None:
                     other_shrunk = moving.get(target - self._fixed_count, shrunk, frames)
                 if self._collide(moving.get(body, shrunk, frames), other_shrunk):
@@ -600,28 +746,117 @@ class ArmCollisionContext:
             return self.in_collision_reference(q)
         return verdict
 
-    def collisions_along(self, configurations: np.ndarray) -> Iterator[bool]:
-        """`in_collision` of each row of an (n, dof) array, in order, lazily:
-        the first FIRST_ONE_BY_ONE rows one by one, the others with forward
-        kinematics and bounds on batches of rows and the narrow phase row by
-        row, so that a caller that stops at the first collision pays little
-        for the rows after it."""
-        total = len(configurations)
-        start = 0
-        while start < total:
-            size = min(BATCH_SIZE, total - start)
-            if start < FIRST_ONE_BY_ONE or size < SMALLEST_BATCH:
-                yield self.in_collision(configurations[start])
-                start += 1
-                continue
-            batch = configurations[start : start + size]
-            frames = self.kinematics.link_frames(batch, self.finger_opening)
-            for row, codes in enumerate(self._batch_candidates(frames)):
-                verdict = self._decide(frames[row], codes)
-                if verdict is None:
-                    verdict = self.in_collision_reference(tuple(batch[row].tolist()))
-                yield verdict
-            start += size
+    def segment_collision(self, a: np.ndarray, b: np.ndarray, steps: int) -> tuple[int, np.ndarray] | None:
+        """The first interior configuration a + k / steps * (b - a), in
+        bisection order (`bisection_order`), at which the arm collides (as
+        `in_collision` says): its position in that order and itself; None
+        if there is none.
+
+        The order visits the midpoints of ever smaller intervals, level by
+        level. Every configuration inside an interval is within (half its
+        width) / steps * |b - a| of the interval's midpoint joint by joint,
+        so no point of the arm is farther from where it is there than the
+        entry levers (`_levers`) allow: an entry whose bounds are apart by
+        more than that at the midpoint is apart everywhere inside, and an
+        interval with no entry left holds no collision. So the midpoint is
+        tested against every entry, and then level by level only the entries
+        that an interval above left, only at the midpoints of the intervals
+        still in question, until what is left is small enough
+        (FLAT_WORK) to test at every configuration still in question at
+        once. The narrow phase runs on the configurations whose bounds meet,
+        in order, until the first collision. The answers are kept
+        (SEGMENT_CACHE_SIZE): planners ask about the same segment again.
+        """
+        key = (a.tobytes(), b.tobytes(), steps)
+        if key not in self._segments:
+            if len(self._segments) >= SEGMENT_CACHE_SIZE:
+                self._segments.clear()
+            self._segments[key] = self._segment_collision(a, b, steps)
+        return self._segments[key]
+
+    def _segment_collision(self, a: np.ndarray, b: np.ndarray, steps: int) -> tuple[int, np.ndarray] | None:
+        """`segment_collision`, computed."""
+        levels = bisection_levels(steps)
+        if not levels:
+            return None
+        configurations = a + bisection_fractions(steps)[:, None] * (b - a)
+        first = configurations[0]
+        frames = self.kinematics.link_frames(first, self.finger_opening)
+        distances = self._fill_distances(frames)
+        if self._verdict(frames, self._codes[distances <= self._limits].tolist(), first):
+            return 0, first
+        # Per entry, how much closer its bounds can come per step of the segment.
+        per_step = self._entry_levers.dot(np.abs(b - a)) / steps
+        code_per_step = self._code_levers.dot(np.abs(b - a)) / steps
+        entries = np.flatnonzero(distances <= self._squared_reach(np.arange(len(distances)), levels[0].spread, per_step))
+        alive = np.ones(1, dtype=bool)  # which intervals of the level above are still in question
+        for depth in range(1, len(levels)):
+            if entries.size == 0:
+                return None
+            level, above = levels[depth], levels[depth - 1]
+            rows = level.first_row + np.flatnonzero(alive[above.under[level.first_row - above.first_row :]])
+            if rows.size * entries.size <= FLAT_WORK or depth == len(levels) - 1:
+                hit, _ = self._first_hit(configurations, rows, entries)
+                return None if hit is None else (hit, configurations[hit])
+            intervals = np.flatnonzero(alive[level.parents])
+            clearances: dict[int, dict[int, float]] = {}
+            hit, squares = self._first_hit(configurations, level.first_row + intervals, entries, clearances)
+            if hit is not None:
+                return hit, configurations[hit]
+            open_ = squares <= self._squared_reach(entries, level.spread[intervals][:, None], per_step)
+            # A candidate pair farther apart at the midpoint than it can
+            # come closer within the interval is apart all over it.
+            for i, clear in clearances.items():
+                spread = level.spread[intervals[i]]
+                apart = [code for code, distance in clear.items() if distance - spread * code_per_step[code] > CLEARANCE]
+                if apart:
+                    open_[i] &= ~np.isin(self._codes[entries], apart)
+            alive = np.zeros(len(level.midpoints), dtype=bool)
+            alive[intervals[open_.any(axis=1)]] = True
+            entries = entries[open_.any(axis=0)]
+        return None
+
+    def _squared_reach(self, entries: np.ndarray, spread: np.ndarray, per_step: np.ndarray) -> np.ndarray:
+        """Squared distance within which the bounds of `entries` may meet
+        somewhere `spread` steps away (negative for entries never tested)."""
+        reach = self._reach[entries] + spread * per_step[entries] + BOUND_PAD
+        return reach * np.abs(reach)
+
+    def _first_hit(
+        self, configurations: np.ndarray, rows: np.ndarray, entries: np.ndarray, clearances: dict[int, dict[int, float]] | None = None
+    ) -> tuple[int | None, np.ndarray]:
+        """The first of `rows` (ascending) of `configurations` in collision,
+        testing only `entries` of the bounding tables, and the squared
+        distances of those entries (rows, entries). With `clearances`, the
+        narrow phase measures the candidate pairs' distances (`_decide`),
+        kept there per position in `rows`."""
+        frames = self.kinematics.link_frames(configurations[rows], self.finger_opening)
+        spheres = len(self._row_points)
+        points = np.empty((len(rows), spheres + len(self._targets), 3))
+        np.einsum("nrij,rj->nri", frames[:, self._row_slots, :3, :], self._row_points, out=points[:, :spheres])
+        points[:, spheres:] = self._targets
+        at = np.arange(len(rows))[:, None]
+        gap = points[at, self._entry_row[entries]]
+        gap -= points[at, self._entry_target[entries]]
+        np.abs(gap, out=gap)
+        gap -= self._entry_half[entries]
+        np.maximum(gap, 0.0, out=gap)
+        np.square(gap, out=gap)
+        squares = gap.sum(axis=2)
+        near = squares <= self._limits[entries]
+        codes = self._codes[entries]
+        for i in np.flatnonzero(near.any(axis=1)).tolist():
+            clear = None if clearances is None else clearances.setdefault(i, {})
+            if self._verdict(frames[i], codes[near[i]].tolist(), configurations[rows[i]], clear):
+                return int(rows[i]), squares
+        return None, squares
+
+    def _verdict(self, frames: np.ndarray, codes: list[int], q: np.ndarray, clearances: dict[int, float] | None = None) -> bool:
+        """`_decide`, and the reference where it is unsure."""
+        verdict = self._decide(frames, codes, clearances)
+        if verdict is None:
+            return self.in_collision_reference(tuple(q.tolist()))
+        return verdict
 
     def is_valid(self, q: Configuration) -> bool:
         return not self.in_collision(q)

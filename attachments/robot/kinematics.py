@@ -183,7 +183,13 @@ class KinematicChain:
         if not batch:
             self.scratch_local[:] = local.reshape(-1)
             return self.frames_from_local()
-        local = local.reshape(batch + (self.link_count, 4, 4))
+        return self.frames_from_locals(local.reshape(batch + (self.link_count, 4, 4)))
+
+    def frames_from_locals(self, local: np.ndarray) -> np.ndarray:
+        """World frames (..., links + 1, 4, 4) from the local transforms
+        (..., links, 4, 4) of a batch of configurations: one product per
+        link over the whole batch."""
+        batch = local.shape[:-3]
         # Link-major layout: each link's frames are one contiguous block.
         frames = np.empty((self.link_count + 1,) + batch + (4, 4))
         frames[-1] = self.base
@@ -230,9 +236,10 @@ class ArmKinematics:
         # 1 at the finger joints, 0 elsewhere.
         self._finger_pattern = np.zeros(self.chain.link_count)
         self._finger_pattern[self.finger_joints] = 1.0
-        # One configuration: (sin q, cos q, 1) @ a matrix per finger opening
-        # gives every local transform (see `_single_basis`).
-        self._single = bool(np.all(self.chain.revolute[self.arm_joints]))
+        # With revolute arm joints, (sin q, cos q, 1) @ a matrix per finger
+        # opening gives every local transform of a configuration, and one
+        # matrix product those of a whole batch (see `_single_basis`).
+        self._revolute_arm = bool(np.all(self.chain.revolute[self.arm_joints]))
         self._vector = np.ones(2 * len(self.arm_joints) + 1)
         self._single_bases: dict[float, np.ndarray] = {}
 
@@ -252,14 +259,23 @@ class ArmKinematics:
         """Frames (..., links + 1, 4, 4) of every link (base last, at -1)
         for one configuration (dof,) or a batch (n, dof)."""
         q = np.asarray(q, dtype=float)
-        if q.ndim == 1 and self._single:
-            dof = len(q)
+        if not self._revolute_arm:
+            return self.chain.link_frames(self.joint_values(q, finger_opening))
+        dof = q.shape[-1]
+        if q.ndim == 1:
             vector = self._vector
             np.sin(q, out=vector[:dof])
             np.cos(q, out=vector[dof : 2 * dof])
             np.dot(vector, self._single_basis(finger_opening), out=self.chain.scratch_local)
             return self.chain.frames_from_local()
-        return self.chain.link_frames(self.joint_values(q, finger_opening))
+        # A batch: the same product for every row at once (one matrix
+        # product gives all local transforms), then one product per link.
+        batch = q.shape[:-1]
+        vectors = np.ones(batch + (2 * dof + 1,))
+        np.sin(q, out=vectors[..., :dof])
+        np.cos(q, out=vectors[..., dof : 2 * dof])
+        local = np.dot(vectors, self._single_basis(finger_opening)).reshape(batch + (self.chain.link_count, 4, 4))
+        return self.chain.frames_from_locals(local)
 
     def _single_basis(self, finger_opening: float) -> np.ndarray:
         """The (2 dof + 1, 16 links) matrix taking (sin q, cos q, 1) to all

@@ -112,48 +112,26 @@ class SegmentChecker:
         """Whether the straight segment a-b is collision-free (the end points
         only if `check_ends`: planners have already tested them).
 
-        The interior configurations are tested in bisection order and the
-        first collision ends the test. They are handed to the context as one
-        array (its forward kinematics and bounds run in batches); each is
-        a + t * (b - a) with t = k / n, the same floating-point operations
-        as for a tuple, so the configurations are exactly those of a
-        one-by-one test, and so are the counts.
+        The interior configurations a + k / n * (b - a) are tested in
+        bisection order and the first collision ends the test
+        (`ArmCollisionContext.segment_collision`, which tests the whole
+        segment at once and rules out intervals of it by bounds). The
+        configurations, the verdict, the first colliding configuration and
+        the count (the configurations up to the first collision, or all of
+        them) are those of a one-by-one test in that order.
         """
         n = self.steps(a, b)
         if check_ends and not (self.state_free(a) and self.state_free(b)):
             return False
-        order = bisection_order(n)
-        if order:
-            start, end = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
-            fractions = np.array(order, dtype=float) / n
-            configurations = start + fractions[:, None] * (end - start)
-            for row, collides in enumerate(self.context.collisions_along(configurations)):
-                self.states_checked += 1
-                if collides:
-                    self.last_collision = tuple(configurations[row].tolist())
-                    return False
+        found = self.context.segment_collision(np.asarray(a, dtype=float), np.asarray(b, dtype=float), n)
+        if found is not None:
+            row, configuration = found
+            self.states_checked += row + 1
+            self.last_collision = tuple(configuration.tolist())
+            return False
+        self.states_checked += n - 1
         self.valid_segments += 1
         return True
-
-
-def bisection_order(n: int) -> list[int]:
-    """Interior indices 1..n-1, coarse to fine (midpoint first), so that a
-    blocked segment is usually found after a few checks."""
-    order: list[int] = []
-    seen = {0, n}
-    intervals = [(0, n)]
-    while intervals:
-        next_intervals = []
-        for lo, hi in intervals:
-            if hi - lo < 2:
-                continue
-            mid = (lo + hi) // 2
-            if mid not in seen:
-                seen.add(mid)
-                order.append(mid)
-            next_intervals.extend(((lo, mid), (mid, hi)))
-        intervals = next_intervals
-    return order
 
 
 def held_extent(context: ArmCollisionContext) -> float:

@@ -291,11 +291,73 @@ def test_fast_check_gives_the_reference_verdict_many(scene: str, demo_cell: Work
         agree_with_reference(tray_cell, "can1", "can", 5000, 250, seed=21)
 
 
-def test_batched_checks_match_single_checks(tray_cell: Workcell) -> None:
+def test_bisection_levels_describe_the_order() -> None:
+    """Each level's midpoints follow the order; every row below a level lies
+    strictly inside the interval `under` names, no farther from its midpoint
+    than `spread` steps; `parents` names the interval each one halves."""
+    from attachments.robot.collision import bisection_levels, bisection_order
+
+    for steps in range(1, 70):
+        order = bisection_order(steps)
+        levels = bisection_levels(steps)
+        assert [int(k) for level in levels for k in level.midpoints] == order
+        for depth, level in enumerate(levels):
+            rows = order[level.first_row :]
+            assert len(level.under) == len(rows)
+            for k, j in zip(rows, level.under):
+                mid = int(level.midpoints[j])
+                assert abs(k - mid) <= max(level.spread[j], 0)
+            if depth + 1 < len(levels):
+                below = levels[depth + 1]
+                for j, parent in enumerate(below.parents):
+                    assert level.under[below.first_row + j - level.first_row] == parent
+
+
+def test_segment_collision_matches_single_checks(tray_cell: Workcell) -> None:
+    """`segment_collision` finds the configuration that one-by-one checks in
+    bisection order find first, on segments of every length up to 200 steps
+    from random configurations (long and short, blocked and free)."""
+    from attachments.robot.collision import bisection_order
+
     rng = np.random.default_rng(12)
+    outcomes = set()
     for context in _contexts(tray_cell, "can1", "can"):
-        qs = np.array([tray_cell.world.random_configuration(context.hand, rng) for _ in range(90)])
-        assert list(context.collisions_along(qs)) == [context.in_collision(tuple(q)) for q in qs]
+        for _ in range(12):
+            a = np.array(tray_cell.world.random_configuration(context.hand, rng))
+            b = a + rng.normal(0.0, 10.0 ** rng.uniform(-2, 0), len(a))
+            steps = int(rng.integers(1, 200))
+            expected = None
+            for row, k in enumerate(bisection_order(steps)):
+                q = a + k / steps * (b - a)
+                if context.in_collision(tuple(q)):
+                    expected = row
+                    break
+            found = context.segment_collision(a, b, steps)
+            assert (found[0] if found else None) == expected
+            if found:
+                assert np.array_equal(found[1], a + bisection_order(steps)[found[0]] / steps * (b - a))
+            outcomes.add(expected is None)
+    assert outcomes == {True, False}
+
+
+def test_entry_levers_bound_how_far_bounds_move(tray_cell: Workcell) -> None:
+    """The premise of `first_collision`: between two configurations, the
+    distance of each tested pair of bounds changes by at most the entry's
+    levers times the joint differences."""
+    rng = np.random.default_rng(14)
+    tested = 0
+    for context in _contexts(tray_cell, "can1", "can"):
+        tested_entries = context._reach >= 0.0
+        for _ in range(60):
+            q0 = np.array(tray_cell.world.random_configuration(context.hand, rng))
+            q1 = q0 + rng.normal(0.0, 10.0 ** rng.uniform(-3, 0), len(q0))
+            distance = [np.sqrt(np.maximum(context._fill_distances(context.kinematics.link_frames(q, context.finger_opening)), 0.0))
+                        for q in (q0, q1)]
+            change = np.abs(distance[1] - distance[0])[tested_entries]
+            bound = context._entry_levers.dot(np.abs(q1 - q0))[tested_entries]
+            assert np.all(change <= bound + 1e-9)
+            tested += int(np.count_nonzero(change > 0.5 * bound))
+    assert tested > 100  # the bound is not vacuous: often within a factor 2
 
 
 def test_bounds_never_drop_a_pair_that_may_touch(tray_cell: Workcell) -> None:
@@ -491,7 +553,8 @@ def test_segment_checks_match_one_by_one_reference_checks(tray_cell: Workcell) -
     """Same verdicts, same first colliding configuration and same counts as
     testing the interpolated configurations one at a time with the
     reference (how segments were checked before batching)."""
-    from attachments.robot.motion import SegmentChecker, bisection_order
+    from attachments.robot.collision import bisection_order
+    from attachments.robot.motion import SegmentChecker
 
     rng = np.random.default_rng(16)
     world = tray_cell.world

@@ -14,11 +14,11 @@ import pytest
 from attachments.robot.motion import (
     MotionSettings,
     SegmentChecker,
-    bisection_order,
     interpolate_cartesian,
     path_is_collision_free,
     run_rrt_connect,
 )
+from attachments.robot.collision import bisection_order
 from attachments.robot.pose import Pose, quaternion_angle, quaternion_from_rpy
 from attachments.robot.world import IK_ORIENTATION_TOLERANCE, IK_POSITION_TOLERANCE, Configuration
 from attachments.robot.workcell import Workcell
