@@ -79,8 +79,10 @@ class ReachModel:
     The shoulder point (origin of the second joint) is fixed for an arm
     whose second joint sits on the first joint's axis, as on the Panda; the
     wrist (origin of the last joint) is rigidly attached to the TCP; and the
-    wrist can be no farther from the shoulder than the summed lengths of the
-    links between them. Poses failing this are rejected without IK.
+    wrist can be no farther from the shoulder than ``wrist_reach`` (see
+    `RobotWorld._elbow_reach`). IK accepts an answer within its tolerances, so
+    the wrist of an accepted answer may be that much off the target's: the
+    test allows for it. Poses failing this are rejected without IK.
     """
 
     shoulder: tuple[float, float, float]
@@ -89,7 +91,8 @@ class ReachModel:
 
     def may_reach(self, tcp: Pose) -> bool:
         wrist = (tcp * self.wrist_in_tcp).position
-        return math.dist(self.shoulder, wrist) <= self.wrist_reach + 1e-3
+        slack = IK_POSITION_TOLERANCE + IK_ORIENTATION_TOLERANCE * math.dist((0.0, 0.0, 0.0), self.wrist_in_tcp.position)
+        return math.dist(self.shoulder, wrist) <= self.wrist_reach + slack + 1e-3
 
 
 @dataclass
@@ -224,13 +227,59 @@ class RobotWorld:
             shoulders.append(tuple(state[4]))
         if math.dist(shoulders[0], shoulders[1]) > 1e-6:
             return None  # not a Panda-like shoulder: skip the shortcut
-        wrist_reach = arm.chain_length(shoulder_link, wrist_link)
+        wrist_reach = min(arm.chain_length(shoulder_link, wrist_link), self._elbow_reach(arm))
         self.set_arm(arm.hand, arm.home)
         wrist_state = pybullet.getLinkState(arm.body, wrist_link, computeForwardKinematics=True, physicsClientId=c)
         tcp_state = pybullet.getLinkState(arm.body, arm.tcp_link, computeForwardKinematics=True, physicsClientId=c)
         wrist = Pose(tuple(wrist_state[4]), tuple(wrist_state[5]))
         tcp = Pose(tuple(tcp_state[4]), tuple(tcp_state[5]))
         return ReachModel(shoulders[0], tcp.inverse() * wrist, wrist_reach)
+
+    def _elbow_reach(self, arm: ArmModel) -> float:
+        """The farthest the wrist can be from the shoulder, given the elbow's joint limits.
+
+        On a Panda-like arm the distance from the shoulder (second joint) to the origin of
+        the last joint but one depends on the elbow (fourth joint) alone -- the joints
+        before it turn about axes through the shoulder, those after it about axes through
+        that origin -- and the wrist is a fixed distance farther.  So a sweep of the elbow
+        over its limits bounds the reach; between two sweep points the distance cannot
+        grow by more than half a step times the forearm's length.  The elbow never quite
+        straightens, so this is ~7 cm tighter than the summed link lengths, which reject
+        far fewer poses that IK then fails on.  Where the structure is not so (checked on
+        random configurations), the summed lengths stand (infinity here).
+        """
+        c = self.client
+        shoulder_link, elbow, before_wrist, wrist_link = (arm.arm_joints[1], arm.arm_joints[3], arm.arm_joints[-2],
+                                                         arm.arm_joints[-1])
+
+        def origins(q: Configuration) -> tuple[tuple[float, ...], ...]:
+            self.set_arm(arm.hand, q)
+            states = pybullet.getLinkStates(arm.body, [shoulder_link, elbow, before_wrist, wrist_link],
+                                            computeForwardKinematics=True, physicsClientId=c)
+            return tuple(tuple(state[4]) for state in states)
+
+        rng = np.random.default_rng(0)
+        lower, upper = np.array(arm.lower), np.array(arm.upper)
+        reference = origins(arm.home)
+        span, link = math.dist(reference[0], reference[2]), math.dist(reference[2], reference[3])
+        forearm = math.dist(reference[1], reference[2])
+        for _ in range(8):  # other joints anywhere, elbow as at home: the same two distances
+            q = rng.uniform(lower, upper)
+            q[3] = arm.home[3]
+            moved = origins(tuple(float(v) for v in q))
+            if abs(math.dist(moved[0], moved[2]) - span) > 1e-6 or abs(math.dist(moved[2], moved[3]) - link) > 1e-6:
+                self.set_arm(arm.hand, arm.home)
+                return math.inf
+        steps = 400
+        q = list(arm.home)
+        farthest = 0.0
+        for value in np.linspace(arm.lower[3], arm.upper[3], steps + 1):
+            q[3] = float(value)
+            found = origins(tuple(q))
+            farthest = max(farthest, math.dist(found[0], found[2]))
+        self.set_arm(arm.hand, arm.home)
+        step = (arm.upper[3] - arm.lower[3]) / steps
+        return farthest + forearm * step / 2.0 + link
 
     def may_reach(self, hand: str, tcp: Pose) -> bool:
         """False only if no configuration can put the TCP at `tcp`."""
