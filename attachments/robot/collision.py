@@ -56,6 +56,7 @@ import xml.etree.ElementTree as ElementTree
 from collections import OrderedDict
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Callable, Hashable
 
 import fcl
 import numpy as np
@@ -85,6 +86,8 @@ FLAT_WORK = 4000
 # Metres: a candidate pair measured farther apart than this is apart for
 # certain (far beyond FCL's distance tolerance), see `_decide`.
 CLEARANCE = 1e-4
+# Bounding-table layouts a checker keeps (then it starts afresh).
+LAYOUT_CACHE_SIZE = 256
 # Segment answers a context keeps (then it starts afresh).
 SEGMENT_CACHE_SIZE = 4096
 # Bounding spheres per link shape at most (see `_tightest_cover`).
@@ -151,6 +154,52 @@ def _tightest_cover(hull: ConvexHullMesh) -> tuple[tuple[np.ndarray, float], ...
     long link gets several small spheres, a round one a single sphere."""
     covers = [hull.sphere_cover(pieces) for pieces in range(1, MAX_COVER_SPHERES + 1)]
     return min(covers, key=lambda cover: sum(radius**3 for _, radius in cover))
+
+
+def _levers(
+    checker: CollisionChecker,
+    hand: str,
+    row_body: np.ndarray,
+    links: list[int],
+    covers: list[tuple[tuple[np.ndarray, float], ...]],
+    row_radius: np.ndarray,
+    fixed_spheres: int,
+    boxes: int,
+    reach: np.ndarray,
+    width: int,
+    fixed_count: int,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Per table entry and arm joint, how far a turn of that joint by one
+    radian can shorten the entry's distance: (entries, dof); and the same
+    per pair of bodies, indexed by code: (codes, dof).
+
+    A point of a moving sphere lies within chain_length(joint, link) +
+    |centre| + radius of the joint's axis (the lever-arm bound of
+    `motion.lever_arms`, per sphere), so it moves at most that far per
+    radian of the joint, and not at all for joints it does not hang from; a
+    body's spheres hold it, so their largest lever bounds it. Against a
+    fixed body that bounds the change of distance; for two moving ones only
+    the joints that move one but not the other count (the joints above both
+    move them together). Entries that are never tested get zero."""
+    centres = np.array([centre for cover in covers for centre, _ in cover]).reshape(len(row_body), 3)
+    chains = np.array([checker.joint_chains(hand, links[body]) for body in row_body])
+    moved = ~np.isnan(chains)
+    levers = np.where(moved, chains + (np.linalg.norm(centres, axis=1) + row_radius)[:, None], 0.0)
+    rows, dof = levers.shape
+    # Laid out as the tables: boxes x rows, then rows x (fixed spheres + rows).
+    entry_levers = np.empty((len(reach), dof))
+    entry_levers[: boxes * rows].reshape(boxes, rows, dof)[:] = levers
+    sphere_part = entry_levers[boxes * rows :].reshape(rows, fixed_spheres + rows, dof)
+    sphere_part[:, :fixed_spheres] = levers[:, None, :]
+    sphere_part[:, fixed_spheres:] = _relative(levers, moved)
+    entry_levers *= (reach >= 0.0)[:, None]
+    # Per body (its rows are consecutive), then per code: fixed bodies, then moving ones.
+    starts = np.flatnonzero(np.diff(row_body, prepend=-1))
+    body_levers = np.maximum.reduceat(levers, starts, axis=0)
+    code_levers = np.empty((len(covers), width, dof))
+    code_levers[:, :fixed_count] = body_levers[:, None, :]
+    code_levers[:, fixed_count:] = _relative(body_levers, moved[starts])
+    return entry_levers, code_levers.reshape(-1, dof)
 
 
 def _relative(levers: np.ndarray, moved: np.ndarray) -> np.ndarray:
@@ -274,6 +323,15 @@ class CollisionChecker:
         self._contexts: OrderedDict[tuple[GeometricState, str], ArmCollisionContext] = OrderedDict()
         self._apart_pairs: dict[float, frozenset[tuple[int, int]]] = {}
         self._joint_chains: dict[tuple[str, int], np.ndarray] = {}
+        self._rigid_pair_bounds: dict[tuple[int, int], float] = {}
+        self._layouts: dict[Hashable, _Layout] = {}
+        self._arm_bodies: dict[tuple[str, Configuration, float], tuple[FixedBody, ...]] = {}
+        # The tables and obstacles, fixed in every context.
+        self.static_bodies = tuple(
+            FixedBody(box.name, fcl.CollisionObject(geometry, _fcl_transform(pose)), (), box=(np.array(pose.position), np.array(box.size) / 2.0))
+            for box in scene.static_boxes
+            for geometry, pose in [self.box_geometries[box.name]]
+        )
 
     def apart_pairs(self, finger_opening: float) -> frozenset[tuple[int, int]]:
         """The self-collision pairs that can never meet with the fingers at
@@ -299,11 +357,50 @@ class CollisionChecker:
             apart = frozenset(
                 (i, j)
                 for i, j in self.self_collision_pairs
-                if _lower_distance_bound(arm, kinematics, self.link_shapes[i], self.link_shapes[j], finger_opening)
-                > APART_CLEARANCE
+                if self._pair_bound(arm, kinematics, i, j, finger_opening) > APART_CLEARANCE
             )
             self._apart_pairs[finger_opening] = apart
         return apart
+
+    def _pair_bound(self, arm: ArmModel, kinematics: ArmKinematics, i: int, j: int, finger_opening: float) -> float:
+        """`_lower_distance_bound` of link shapes i and j, kept once for
+        pairs that no finger joint moves (the same at every opening)."""
+        if any(arm.descends_from(self.link_shapes[k].link_index, finger) for k in (i, j) for finger in arm.finger_joints):
+            return _lower_distance_bound(arm, kinematics, self.link_shapes[i], self.link_shapes[j], finger_opening)
+        if (i, j) not in self._rigid_pair_bounds:
+            self._rigid_pair_bounds[(i, j)] = _lower_distance_bound(arm, kinematics, self.link_shapes[i], self.link_shapes[j], finger_opening)
+        return self._rigid_pair_bounds[(i, j)]
+
+    def arm_bodies(self, hand: str, q: Configuration, finger_opening: float) -> tuple[FixedBody, ...]:
+        """The link shapes of arm `hand` at q as fixed bodies, bounded by
+        their sphere covers (kept: the contexts of the other arm share
+        them; FCL objects that stay put can be shared)."""
+        key = (hand, tuple(q), finger_opening)
+        bodies = self._arm_bodies.get(key)
+        if bodies is None:
+            frames = self.link_frames(hand, q, finger_opening)
+            found = []
+            for shape in self.link_shapes:
+                frame = frames[shape.link_index]
+                centres, radii = shape.cover_arrays
+                spheres = (centres @ frame.rotation_matrix().T + np.array(frame.position), radii)
+                obj = fcl.CollisionObject(shape.geometry, _fcl_transform(frame))
+                found.append(FixedBody(f"{hand}/{shape.link_name}", obj, (hand,), spheres=spheres))
+            if len(self._arm_bodies) >= CONTEXT_CACHE_SIZE:
+                self._arm_bodies.clear()
+            bodies = self._arm_bodies[key] = tuple(found)
+        return bodies
+
+    def layout(self, key: Hashable, build: Callable[[], _Layout]) -> _Layout:
+        """The bounding-table layout for `key` (kept: contexts of the same
+        hand, finger opening, held object and kinds of fixed bodies share
+        one), built by `build` the first time."""
+        layout = self._layouts.get(key)
+        if layout is None:
+            if len(self._layouts) >= LAYOUT_CACHE_SIZE:
+                self._layouts.clear()
+            layout = self._layouts[key] = build()
+        return layout
 
     def joint_chains(self, hand: str, link: int) -> np.ndarray:
         """For each arm joint, the summed origin offsets from it out to
@@ -408,7 +505,8 @@ class _MovingBodies:
     GROWN, SHRUNK = 0, 1
 
     def __init__(self, geometries: list[tuple[fcl.CollisionGeometry, fcl.CollisionGeometry]], links: list[int], held: np.ndarray | None) -> None:
-        self.objects = [tuple(fcl.CollisionObject(g, fcl.Transform()) for g in pair) for pair in geometries]
+        self.geometries = geometries
+        self.objects: list[list[fcl.CollisionObject | None]] = [[None, None] for _ in geometries]  # made on first use
         self.links = links
         self.held = held  # the held object's centre frame in the TCP frame (last body)
         self.placed: set[tuple[int, int]] = set()
@@ -421,6 +519,8 @@ class _MovingBodies:
         """The body's FCL object of that kind, placed for `frames` (all link
         frames of the configuration being checked)."""
         obj = self.objects[body][kind]
+        if obj is None:
+            obj = self.objects[body][kind] = fcl.CollisionObject(self.geometries[body][kind], fcl.Transform())
         if (body, kind) not in self.placed:
             frame = frames[self.links[body]]
             if self.held is not None and body == len(self.objects) - 1:
@@ -429,6 +529,101 @@ class _MovingBodies:
             obj.setTranslation(frame[:3, 3])
             self.placed.add((body, kind))
         return obj
+
+
+@dataclass(frozen=True)
+class _Layout:
+    """The bounding tables of `ArmCollisionContext` without the positions of
+    the fixed bodies (see `ArmCollisionContext._build_fast_path`): what the
+    rows (moving spheres) and entries are, the distances below which an
+    entry's bounds may meet, the codes, and the levers."""
+
+    row_body: np.ndarray  # (rows,) the moving body of each sphere
+    row_centres: np.ndarray  # (4, rows) sphere centres in their link frames, and 1
+    row_points: np.ndarray  # (rows, 4) the same, row by row
+    slots: np.ndarray  # (rows,) each sphere's link frame in the frames array
+    pick: np.ndarray  # (3, rows) flat indices of the centres in frames (4 (links + 1), 4) @ row_centres
+    width: int  # codes: body * width + target
+    fixed_count: int
+    reach: np.ndarray  # (entries,) distance below which the bounds may meet; -1: never tested
+    limits: np.ndarray  # (entries,) its square; -1: never tested
+    codes: np.ndarray  # (entries,)
+    entry_row: np.ndarray  # (entries,) the moving sphere
+    entry_target: np.ndarray  # (entries,) the point measured to: a moving sphere, or rows + a fixed point
+    entry_levers: np.ndarray  # (entries, dof), see `_levers`
+    code_levers: np.ndarray  # (codes, dof)
+    as_column: np.ndarray  # (5, 5): (c, 1, |c|^2) -> (-2c, |c|^2, 1)
+
+    @staticmethod
+    def build(context: ArmCollisionContext, links: list[int], covers: list[tuple[tuple[np.ndarray, float], ...]]) -> _Layout:
+        checker = context.checker
+        body_count, fixed_count = len(covers), len(context.fixed)
+        width = fixed_count + body_count
+        row_body = np.array([body for body, cover in enumerate(covers) for _ in cover], dtype=int)
+        row_radius = np.array([radius for cover in covers for _, radius in cover]) + BOUND_PAD
+        rows = len(row_body)
+        # The sphere centres (3, rows) are entries of one product: all link
+        # frames stacked (4 * (links + 1), 4) times the centres in their
+        # link frames (4, rows); `pick` (flat indices) selects them.
+        row_centres = np.ones((4, rows))
+        row_centres[:3] = np.array([centre for cover in covers for centre, _ in cover]).T
+        slots = np.array([links[body] for body in row_body], dtype=int) % (context.kinematics.chain.link_count + 1)
+        box_target = np.array([f for f, body in enumerate(context.fixed) if body.box is not None], dtype=int)
+        spheres = [(f, body.spheres[1]) for f, body in enumerate(context.fixed) if body.spheres is not None]
+        sphere_target = np.array([f for f, radii in spheres for _ in radii], dtype=int)
+        sphere_radius = np.concatenate([radii for _, radii in spheres] + [np.zeros(0)])
+        boxes, fixed_spheres = len(box_target), len(sphere_target)
+        checked = np.zeros((body_count, body_count), dtype=bool)
+        apart = checker.apart_pairs(context.finger_opening)
+        for i, j in checker.self_collision_pairs:
+            checked[i, j] = (i, j) not in apart
+        if context.held is not None:
+            checked[context.held_against_links, body_count - 1] = True
+        moving_checked = checked[row_body[:, None], row_body[None, :]]
+        # Moving spheres x fixed boxes (boxes, rows), then moving spheres x
+        # (fixed spheres, then the moving spheres themselves) (rows,
+        # spheres + rows); moving pairs that are not checked get -1.
+        sphere_reach = np.concatenate(
+            [
+                row_radius[:, None] + sphere_radius[None, :],
+                np.where(moving_checked, row_radius[:, None] + row_radius[None, :], -1.0),
+            ],
+            axis=1,
+        )
+        box_codes = box_target[:, None] + row_body[None, :] * width
+        sphere_codes = np.concatenate(
+            [row_body[:, None] * width + sphere_target[None, :], row_body[:, None] * width + fixed_count + row_body[None, :]],
+            axis=1,
+        )
+        reach = np.concatenate([np.broadcast_to(row_radius[None, :], box_codes.shape).ravel(), sphere_reach.ravel()])
+        # The same entries one by one: the moving sphere and the point it is
+        # measured to, an index into the moving sphere centres followed by
+        # the box centres and the fixed sphere centres.
+        sphere_columns = np.concatenate([rows + boxes + np.arange(fixed_spheres), np.arange(rows)])
+        as_column = np.zeros((5, 5))
+        as_column[[0, 1, 2], [0, 1, 2]] = -2.0
+        as_column[4, 3] = 1.0
+        as_column[3, 4] = 1.0
+        entry_levers, code_levers = _levers(
+            checker, context.hand, row_body, links, covers, row_radius, fixed_spheres, boxes, reach, width, fixed_count
+        )
+        return _Layout(
+            row_body=row_body,
+            row_centres=row_centres,
+            row_points=row_centres.T.copy(),
+            slots=slots,
+            pick=(4 * slots[None, :] + np.arange(3)[:, None]) * rows + np.arange(rows)[None, :],
+            width=width,
+            fixed_count=fixed_count,
+            reach=reach,
+            limits=np.where(reach >= 0.0, reach**2, -1.0),
+            codes=np.concatenate([box_codes.ravel(), sphere_codes.ravel()]),
+            entry_row=np.concatenate([np.tile(np.arange(rows), boxes), np.repeat(np.arange(rows), fixed_spheres + rows)]),
+            entry_target=np.concatenate([np.repeat(rows + np.arange(boxes), rows), np.tile(sphere_columns, rows)]),
+            entry_levers=entry_levers,
+            code_levers=code_levers,
+            as_column=as_column,
+        )
 
 
 class ArmCollisionContext:
@@ -443,7 +638,6 @@ class ArmCollisionContext:
         self.kinematics = checker.kinematics[hand]
         # The moving bodies of the reference computation: this arm's link
         # shapes, then the held object.
-        self.link_objects = [fcl.CollisionObject(shape.geometry, fcl.Transform()) for shape in checker.link_shapes]
         self.link_names = [f"{hand}/{shape.link_name}" for shape in checker.link_shapes]
         held_name = state.held_object(hand)
         self.held: tuple[str, HeldPlacement, fcl.CollisionObject] | None = None
@@ -461,11 +655,7 @@ class ArmCollisionContext:
             if shape.link_index == BASE_LINK or not arm.descends_from(shape.link_index, gripper)
         ]
         # The fixed bodies.
-        self.fixed: list[FixedBody] = []
-        for box in world.scene.static_boxes:
-            geometry, pose = checker.box_geometries[box.name]
-            bounds = (np.array(pose.position), np.array(box.size) / 2.0)
-            self.fixed.append(FixedBody(box.name, fcl.CollisionObject(geometry, _fcl_transform(pose)), (), box=bounds))
+        self.fixed: list[FixedBody] = list(checker.static_bodies)
         for name, placement in state.resting_objects():
             self._add_object(name, self._object_centre(name, placement.to_pose()), (name,))
         for other in world.hands:
@@ -495,13 +685,7 @@ class ArmCollisionContext:
 
     def _add_other_arm(self, state: GeometricState, other: str) -> None:
         checker = self.checker
-        frames = checker.link_frames(other, state.arm(other), checker.finger_opening(state, other))
-        for shape in checker.link_shapes:
-            frame = frames[shape.link_index]
-            centres, radii = shape.cover_arrays
-            spheres = (centres @ frame.rotation_matrix().T + np.array(frame.position), radii)
-            obj = fcl.CollisionObject(shape.geometry, _fcl_transform(frame))
-            self.fixed.append(FixedBody(f"{other}/{shape.link_name}", obj, (other,), spheres=spheres))
+        self.fixed.extend(checker.arm_bodies(other, state.arm(other), checker.finger_opening(state, other)))
         held_name = state.held_object(other)
         if held_name is not None:
             placement = state.placement(held_name)
@@ -522,7 +706,9 @@ class ArmCollisionContext:
         are not checked never pass). Each entry has the squared distance
         below which the two may meet (`_limits`) and a code naming the pair
         of bodies (`_codes`): body * width + target, target being the fixed
-        body's index or len(fixed) + the other moving body's.
+        body's index or len(fixed) + the other moving body's. All of that
+        but where the fixed bodies are is a `_Layout`, which contexts with
+        the same moving bodies and the same kinds of fixed bodies share.
         """
         checker = self.checker
         shapes = checker.link_shapes
@@ -530,6 +716,7 @@ class ArmCollisionContext:
         covers = [shape.grown_cover for shape in shapes]
         geometries = [(shape.grown, shape.shrunk) for shape in shapes]
         held_in_tcp = None
+        held_key = None
         if self.held is not None:
             name, placement, _ = self.held
             # The held cylinder's centre frame in the TCP frame.
@@ -543,127 +730,44 @@ class ArmCollisionContext:
                     fcl.Cylinder(radius - SAFETY_BAND, 2.0 * (half_height - SAFETY_BAND)),
                 )
             )
+            held_key = (name, placement.tcp_in_object)
         self._moving = _MovingBodies(geometries, links, held_in_tcp)
-        body_count, fixed_count = len(covers), len(self.fixed)
-        self._width = fixed_count + body_count
-        self._fixed_count = fixed_count
-        # The moving spheres.
-        row_body = np.array([body for body, cover in enumerate(covers) for _ in cover], dtype=int)
-        row_radius = np.array([radius for cover in covers for _, radius in cover]) + BOUND_PAD
-        rows = len(row_body)
-        # The sphere centres (3, rows) are entries of one product: all link
-        # frames stacked (4 * (links + 1), 4) times the centres in their
-        # link frames (4, rows); `_pick` (flat indices) selects them.
-        self._row_centres = np.ones((4, rows))
-        self._row_centres[:3] = np.array([centre for cover in covers for centre, _ in cover]).T
-        slots = np.array([links[body] for body in row_body], dtype=int) % (self.kinematics.chain.link_count + 1)
-        # Moving spheres x fixed boxes, laid out (3, boxes, rows) so that
-        # each numpy call runs over one contiguous block: squared distance
-        # from each sphere centre to each box.
-        boxes = [(f, body.box) for f, body in enumerate(self.fixed) if body.box is not None]
-        box_target = np.array([f for f, _ in boxes], dtype=int)
-        box_centre = np.array([box[0] for _, box in boxes]).reshape(-1, 3).T
-        box_half = np.array([box[1] for _, box in boxes]).reshape(-1, 3).T
-        self._box_centres = box_centre[:, :, None].copy()  # (3, boxes, 1)
-        self._box_half = np.ascontiguousarray(np.broadcast_to(box_half[:, :, None], (3, len(boxes), rows)))
-        box_codes = box_target[:, None] + row_body[None, :] * self._width
-        # Moving spheres x (fixed spheres, then the moving spheres
-        # themselves): all squared distances from one product,
-        # |c - p|^2 = (c, 1, |c|^2) . (-2p, |p|^2, 1). Moving pairs that are
-        # not checked get limit -1.
-        with_spheres = [(f, body.spheres) for f, body in enumerate(self.fixed) if body.spheres is not None]
-        sphere_target = np.array([f for f, spheres in with_spheres for _ in spheres[1]], dtype=int)
-        sphere_centre = np.concatenate([spheres[0] for _, spheres in with_spheres] + [np.zeros((0, 3))])
-        sphere_radius = np.concatenate([spheres[1] for _, spheres in with_spheres] + [np.zeros(0)])
-        # Column vectors, one per row of `_columns`: the fixed spheres', then
-        # the moving spheres' (written for each configuration).
-        fixed_spheres = len(sphere_target)
-        self._columns = np.zeros((fixed_spheres + rows, 5))
-        self._columns[:fixed_spheres, :3] = -2.0 * sphere_centre
-        self._columns[:fixed_spheres, 3] = np.sum(sphere_centre**2, axis=1)
-        self._columns[:fixed_spheres, 4] = 1.0
-        self._moving_columns = self._columns[fixed_spheres:]
-        self._as_column = np.zeros((5, 5))  # (c, 1, |c|^2) -> (-2c, |c|^2, 1)
-        self._as_column[[0, 1, 2], [0, 1, 2]] = -2.0
-        self._as_column[4, 3] = 1.0
-        self._as_column[3, 4] = 1.0
-        checked = np.zeros((body_count, body_count), dtype=bool)
-        apart = checker.apart_pairs(self.finger_opening)
-        for i, j in checker.self_collision_pairs:
-            checked[i, j] = (i, j) not in apart
-        if self.held is not None:
-            checked[self.held_against_links, body_count - 1] = True
-        moving_checked = checked[row_body[:, None], row_body[None, :]]
-        # Distances below which two bounds may meet (-1: never tested).
-        sphere_reach = np.concatenate(
-            [
-                row_radius[:, None] + sphere_radius[None, :],
-                np.where(moving_checked, row_radius[:, None] + row_radius[None, :], -1.0),
-            ],
-            axis=1,
-        )
-        sphere_codes = np.concatenate(
-            [row_body[:, None] * self._width + sphere_target[None, :], row_body[:, None] * self._width + fixed_count + row_body[None, :]],
-            axis=1,
-        )
-        # Both tables end to end: squared distances are written into one
-        # buffer and compared with one call.
-        self._reach = np.concatenate([np.broadcast_to(row_radius[None, :], box_codes.shape).ravel(), sphere_reach.ravel()])
-        self._limits = np.where(self._reach >= 0.0, self._reach**2, -1.0)
-        self._codes = np.concatenate([box_codes.ravel(), sphere_codes.ravel()])
+        kinds = tuple(None if body.spheres is None else tuple(body.spheres[1].tolist()) for body in self.fixed)
+        layout = checker.layout((self.hand, self.finger_opening, held_key, kinds), lambda: _Layout.build(self, links, covers))
+        self._width, self._fixed_count = layout.width, layout.fixed_count
+        self._row_centres, self._pick, self._row_slots = layout.row_centres, layout.pick, layout.slots
+        self._row_points = layout.row_points
+        self._reach, self._limits, self._codes = layout.reach, layout.limits, layout.codes
+        self._entry_row, self._entry_target = layout.entry_row, layout.entry_target
+        self._entry_levers, self._code_levers = layout.entry_levers, layout.code_levers
+        self._as_column = layout.as_column
+        rows = len(layout.row_body)
+        # Where the fixed bodies are: box centres and half extents laid out
+        # (3, boxes, rows) so that each numpy call runs over one contiguous
+        # block, and the fixed spheres' column vectors (-2p, |p|^2, 1), then
+        # the moving spheres' (written for each configuration), so that one
+        # product gives |c - p|^2 = (c, 1, |c|^2) . (-2p, |p|^2, 1).
+        box_centre = np.array([body.box[0] for body in self.fixed if body.box is not None]).reshape(-1, 3)
+        box_half = np.array([body.box[1] for body in self.fixed if body.box is not None]).reshape(-1, 3)
+        sphere_centre = np.concatenate([body.spheres[0] for body in self.fixed if body.spheres is not None] + [np.zeros((0, 3))])
+        self._box_centres = box_centre.T[:, :, None].copy()  # (3, boxes, 1)
+        self._box_half = np.ascontiguousarray(np.broadcast_to(box_half.T[:, :, None], (3, len(box_half), rows)))
+        self._columns = np.zeros((len(sphere_centre) + rows, 5))
+        self._columns[: len(sphere_centre), :3] = -2.0 * sphere_centre
+        self._columns[: len(sphere_centre), 3] = np.sum(sphere_centre**2, axis=1)
+        self._columns[: len(sphere_centre), 4] = 1.0
+        self._moving_columns = self._columns[len(sphere_centre) :]
+        # The points entries are measured to, after the moving spheres
+        # (`_entry_target`), and the half extents of the box around each.
+        self._targets = np.concatenate([box_centre, sphere_centre])
+        self._target_half = np.zeros((rows + len(self._targets), 3))
+        self._target_half[rows : rows + len(box_half)] = box_half
+        # Scratch buffers of `_fill_distances`.
         self._distances = np.empty(len(self._limits))
-        self._box_distance = self._distances[: box_codes.size].reshape(box_codes.shape)
-        self._sphere_distance = self._distances[box_codes.size :].reshape(sphere_codes.shape)
+        self._box_distance = self._distances[: len(box_half) * rows].reshape(len(box_half), rows)
+        self._sphere_distance = self._distances[len(box_half) * rows :].reshape(rows, -1)
         self._rows = np.ones((5, rows))  # (c, 1, |c|^2) per moving sphere
-        self._pick = (4 * slots[None, :] + np.arange(3)[:, None]) * rows + np.arange(rows)[None, :]
         self._ones = np.ones(3)
-        # The same entries one by one, for testing a few of them on many
-        # configurations (`first_collision`): the moving sphere, the point it
-        # is measured from (an index into the moving sphere centres followed
-        # by `_targets`: box centres, then fixed sphere centres) and the
-        # half extents of the box around that point (zero for a sphere).
-        self._row_slots = slots
-        self._row_points = self._row_centres.T.copy()  # (rows, 4): centre, 1
-        self._targets = np.concatenate([box_centre.T, sphere_centre]).reshape(-1, 3)
-        self._entry_row = np.concatenate([np.tile(np.arange(rows), len(boxes)), np.repeat(np.arange(rows), fixed_spheres + rows)])
-        sphere_columns = np.concatenate([rows + len(boxes) + np.arange(fixed_spheres), np.arange(rows)])
-        self._entry_target = np.concatenate([np.repeat(rows + np.arange(len(boxes)), rows), np.tile(sphere_columns, rows)])
-        self._entry_half = np.concatenate([np.repeat(box_half.T, rows, axis=0), np.zeros((rows * (fixed_spheres + rows), 3))])
-        self._entry_levers, self._code_levers = self._levers(row_body, links, covers, row_radius, fixed_spheres, len(boxes))
-
-    def _levers(self, row_body: np.ndarray, links: list[int], covers: list, row_radius: np.ndarray,
-                fixed_spheres: int, boxes: int) -> tuple[np.ndarray, np.ndarray]:
-        """Per table entry and arm joint, how far a turn of that joint by
-        one radian can shorten the entry's distance: (entries, dof); and
-        the same per pair of bodies, indexed by code: (codes, dof).
-
-        A point of a moving sphere lies within chain_length(joint, link) +
-        |centre| + radius of the joint's axis (the lever-arm bound of
-        `motion.lever_arms`, per sphere), so it moves at most that far per
-        radian of the joint, and not at all for joints it does not hang
-        from; a body's spheres hold it, so their largest lever bounds it.
-        Against a fixed body that bounds the change of distance; for two
-        moving ones only the joints that move one but not the other count
-        (the joints above both move them together). Entries that are never
-        tested get zero."""
-        centres = np.array([centre for cover in covers for centre, _ in cover]).reshape(len(row_body), 3)
-        chains = np.array([self.checker.joint_chains(self.hand, links[body]) for body in row_body])
-        moved = ~np.isnan(chains)
-        levers = np.where(moved, chains + (np.linalg.norm(centres, axis=1) + row_radius)[:, None], 0.0)
-        entry_levers = np.concatenate([
-            np.tile(levers, (boxes, 1)),
-            np.concatenate([np.repeat(levers[:, None, :], fixed_spheres, axis=1), _relative(levers, moved)], axis=1).reshape(-1, levers.shape[1]),
-        ])
-        entry_levers[self._reach < 0.0] = 0.0
-        bodies = len(covers)
-        body_levers = np.zeros((bodies, levers.shape[1]))
-        np.maximum.at(body_levers, row_body, levers)
-        body_moved = np.zeros((bodies, levers.shape[1]), dtype=bool)
-        body_moved[row_body] = moved
-        code_levers = np.concatenate(
-            [np.repeat(body_levers[:, None, :], self._fixed_count, axis=1), _relative(body_levers, body_moved)], axis=1
-        ).reshape(-1, levers.shape[1])
-        return entry_levers, code_levers
 
     def _fill_distances(self, frames: np.ndarray) -> np.ndarray:
         """Squared distances of every table entry for the link frames
@@ -786,9 +890,10 @@ class ArmCollisionContext:
         if self._verdict(frames, self._codes[distances <= self._limits].tolist(), first):
             return 0, first
         # Per entry, how much closer its bounds can come per step of the segment.
-        per_step = self._entry_levers.dot(np.abs(b - a)) / steps
-        code_per_step = self._code_levers.dot(np.abs(b - a)) / steps
-        entries = np.flatnonzero(distances <= self._squared_reach(np.arange(len(distances)), levels[0].spread, per_step))
+        step = np.abs(b - a) / steps  # joint by joint
+        per_step = self._entry_levers.dot(step)
+        reach = self._reach + levels[0].spread[0] * per_step + BOUND_PAD  # negative: never tested
+        entries = np.flatnonzero(distances <= reach * np.abs(reach))
         alive = np.ones(1, dtype=bool)  # which intervals of the level above are still in question
         for depth in range(1, len(levels)):
             if entries.size == 0:
@@ -803,24 +908,19 @@ class ArmCollisionContext:
             hit, squares = self._first_hit(configurations, level.first_row + intervals, entries, clearances)
             if hit is not None:
                 return hit, configurations[hit]
-            open_ = squares <= self._squared_reach(entries, level.spread[intervals][:, None], per_step)
+            reach = self._reach[entries] + level.spread[intervals][:, None] * per_step[entries] + BOUND_PAD
+            open_ = squares <= reach * reach
             # A candidate pair farther apart at the midpoint than it can
             # come closer within the interval is apart all over it.
             for i, clear in clearances.items():
                 spread = level.spread[intervals[i]]
-                apart = [code for code, distance in clear.items() if distance - spread * code_per_step[code] > CLEARANCE]
+                apart = [code for code, distance in clear.items() if distance - spread * self._code_levers[code].dot(step) > CLEARANCE]
                 if apart:
                     open_[i] &= ~np.isin(self._codes[entries], apart)
             alive = np.zeros(len(level.midpoints), dtype=bool)
             alive[intervals[open_.any(axis=1)]] = True
             entries = entries[open_.any(axis=0)]
         return None
-
-    def _squared_reach(self, entries: np.ndarray, spread: np.ndarray, per_step: np.ndarray) -> np.ndarray:
-        """Squared distance within which the bounds of `entries` may meet
-        somewhere `spread` steps away (negative for entries never tested)."""
-        reach = self._reach[entries] + spread * per_step[entries] + BOUND_PAD
-        return reach * np.abs(reach)
 
     def _first_hit(
         self, configurations: np.ndarray, rows: np.ndarray, entries: np.ndarray, clearances: dict[int, dict[int, float]] | None = None
@@ -832,14 +932,23 @@ class ArmCollisionContext:
         kept there per position in `rows`."""
         frames = self.kinematics.link_frames(configurations[rows], self.finger_opening)
         spheres = len(self._row_points)
+        from_rows, to_points = self._entry_row[entries], self._entry_target[entries]
+        # The centres of the moving spheres these entries measure from or to
+        # (usually a few), then the fixed points.
+        used = np.zeros(spheres + len(self._targets), dtype=bool)
+        used[from_rows] = True
+        used[to_points] = True
+        used = np.flatnonzero(used[:spheres])
         points = np.empty((len(rows), spheres + len(self._targets), 3))
-        np.einsum("nrij,rj->nri", frames[:, self._row_slots, :3, :], self._row_points, out=points[:, :spheres])
+        local = frames[:, self._row_slots[used], :3, :]  # (rows, used, 3, 4)
+        centres = self._row_points[used]
+        points[:, used] = local[..., 3] + local[..., 0] * centres[:, 0, None] + local[..., 1] * centres[:, 1, None] + local[..., 2] * centres[:, 2, None]
         points[:, spheres:] = self._targets
         at = np.arange(len(rows))[:, None]
-        gap = points[at, self._entry_row[entries]]
-        gap -= points[at, self._entry_target[entries]]
+        gap = points[at, from_rows]
+        gap -= points[at, to_points]
         np.abs(gap, out=gap)
-        gap -= self._entry_half[entries]
+        gap -= self._target_half[to_points]
         np.maximum(gap, 0.0, out=gap)
         np.square(gap, out=gap)
         squares = gap.sum(axis=2)
@@ -862,6 +971,12 @@ class ArmCollisionContext:
         return not self.in_collision(q)
 
     # -- the reference: PyBullet link frames, FCL broad phase ------------------
+
+    @functools.cached_property
+    def link_objects(self) -> list[fcl.CollisionObject]:
+        """The reference's FCL objects of this arm's link shapes (built on
+        first use: most contexts never need the reference)."""
+        return [fcl.CollisionObject(shape.geometry, fcl.Transform()) for shape in self.checker.link_shapes]
 
     def place_moving(self, q: Configuration) -> dict[int, Pose]:
         """Move the reference's FCL bodies (and the held object) to

@@ -208,6 +208,20 @@ class KinematicChain:
         return self._scratch_frames.copy()
 
 
+@dataclass(frozen=True)
+class _BatchPlan:
+    """`ArmKinematics.link_frames` of a batch at one finger opening: the
+    arm-joint links by products along the chain, the others as constant
+    offsets from their nearest arm-joint ancestor."""
+
+    basis: np.ndarray  # (2 dof + 1, 16 * dof): (sin q, cos q, 1) -> the arm-joint links' local transforms
+    arm_links: tuple[tuple[int, int], ...]  # (link, parent) in chain order
+    tails: np.ndarray  # the other links
+    anchors: np.ndarray  # each one's nearest arm-joint ancestor (-1: the base)
+    transforms: np.ndarray  # (tails, 1, 4, 4): its frame in the anchor's frame
+    tail_block: tuple[int, int, int] | None  # (anchor, first, last + 1) if all share one anchor and are consecutive
+
+
 class ArmLike(Protocol):
     """What `ArmKinematics.for_arm` reads of a `world.ArmModel`."""
 
@@ -242,6 +256,7 @@ class ArmKinematics:
         self._revolute_arm = bool(np.all(self.chain.revolute[self.arm_joints]))
         self._vector = np.ones(2 * len(self.arm_joints) + 1)
         self._single_bases: dict[float, np.ndarray] = {}
+        self._batch_plans: dict[float, _BatchPlan | None] = {}
 
     @staticmethod
     def for_arm(urdf_path: Path, arm: ArmLike) -> ArmKinematics:
@@ -271,11 +286,64 @@ class ArmKinematics:
         # A batch: the same product for every row at once (one matrix
         # product gives all local transforms), then one product per link.
         batch = q.shape[:-1]
-        vectors = np.ones(batch + (2 * dof + 1,))
+        vectors = np.empty(batch + (2 * dof + 1,))
         np.sin(q, out=vectors[..., :dof])
         np.cos(q, out=vectors[..., dof : 2 * dof])
-        local = np.dot(vectors, self._single_basis(finger_opening)).reshape(batch + (self.chain.link_count, 4, 4))
-        return self.chain.frames_from_locals(local)
+        vectors[..., -1] = 1.0
+        plan = self._batch_plan(finger_opening)
+        if plan is None:
+            local = np.dot(vectors, self._single_basis(finger_opening)).reshape(batch + (self.chain.link_count, 4, 4))
+            return self.chain.frames_from_locals(local)
+        # Only the arm-joint links need a product each; every other link is
+        # its nearest arm-joint ancestor's frame times a constant.
+        local = np.dot(vectors, plan.basis).reshape(batch + (len(self.arm_joints), 4, 4))
+        frames = np.empty((self.chain.link_count + 1,) + batch + (4, 4))
+        frames[-1] = self.chain.base
+        for k, (link, parent) in enumerate(plan.arm_links):
+            np.matmul(frames[parent], local[..., k, :, :], out=frames[link])
+        if plan.tail_block is not None:  # one anchor, consecutive links (the Panda's hand)
+            anchor, first, last = plan.tail_block
+            np.matmul(frames[anchor], plan.transforms, out=frames[first:last])
+        else:
+            frames[plan.tails] = np.matmul(frames[plan.anchors], plan.transforms)
+        return np.moveaxis(frames, 0, -3)
+
+    def _batch_plan(self, finger_opening: float) -> _BatchPlan | None:
+        """How `link_frames` computes a batch with the fingers at
+        `finger_opening` (kept per opening); None if an arm-joint link hangs
+        from a link that no arm joint moves (then every link gets its own
+        product)."""
+        if finger_opening not in self._batch_plans:
+            if len(self._batch_plans) >= 16:
+                self._batch_plans.clear()
+            self._batch_plans[finger_opening] = self._make_batch_plan(finger_opening)
+        return self._batch_plans[finger_opening]
+
+    def _make_batch_plan(self, finger_opening: float) -> _BatchPlan | None:
+        chain, arm = self.chain, [int(link) for link in self.arm_joints]
+        basis = self._single_basis(finger_opening).reshape(-1, chain.link_count, 16)
+        constant = basis[-1].reshape(chain.link_count, 4, 4)  # the local transforms of the other links
+        anchors: dict[int, int] = {}
+        transforms: dict[int, np.ndarray] = {}
+        for link, parent in enumerate(chain.parents):
+            if link in arm:
+                if parent != -1 and parent not in arm:
+                    return None
+            elif parent == -1 or parent in arm:
+                anchors[link], transforms[link] = parent, constant[link]
+            else:
+                anchors[link], transforms[link] = anchors[parent], transforms[parent] @ constant[link]
+        tails = sorted(anchors)
+        same_anchor = len({anchors[link] for link in tails}) == 1
+        consecutive = tails == list(range(tails[0], tails[0] + len(tails))) if tails else False
+        return _BatchPlan(
+            basis=basis[:, arm].reshape(basis.shape[0], -1),
+            arm_links=tuple((link, chain.parents[link]) for link in arm),
+            tails=np.array(tails, dtype=int),
+            anchors=np.array([anchors[link] for link in tails], dtype=int),
+            transforms=np.array([transforms[link] for link in tails]).reshape(-1, 1, 4, 4),
+            tail_block=(anchors[tails[0]], tails[0], tails[-1] + 1) if same_anchor and consecutive else None,
+        )
 
     def _single_basis(self, finger_opening: float) -> np.ndarray:
         """The (2 dof + 1, 16 links) matrix taking (sin q, cos q, 1) to all
