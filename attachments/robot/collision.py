@@ -56,7 +56,7 @@ import xml.etree.ElementTree as ElementTree
 from collections import OrderedDict
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable, Hashable
+from typing import Callable, Hashable, Iterable
 
 import fcl
 import numpy as np
@@ -82,10 +82,16 @@ BOUND_PAD = 1e-6
 # Segment checks (`ArmCollisionContext.segment_collision`): once no more
 # than this many (configuration, entry) pairs are left in question, they are
 # tested at once instead of level by level.
-FLAT_WORK = 4000
+FLAT_WORK = 2000
+# Beyond this many entries a segment check measures the whole bounding table
+# of a configuration (a few matrix products) rather than entry by entry.
+FULL_TABLE_ENTRIES = 200
 # Metres: a candidate pair measured farther apart than this is apart for
 # certain (far beyond FCL's distance tolerance), see `_decide`.
 CLEARANCE = 1e-4
+# Bisection levels one pass of a segment check tests before it rules out
+# intervals and entries for the next.
+PASS_LEVELS = 2
 # Bounding-table layouts a checker keeps (then it starts afresh).
 LAYOUT_CACHE_SIZE = 256
 # Segment answers a context keeps (then it starts afresh).
@@ -95,9 +101,9 @@ MAX_COVER_SPHERES = 3
 # Metres: self-collision pairs provably farther apart than this for every
 # configuration are left out of the fast path (`CollisionChecker.apart_pairs`).
 APART_CLEARANCE = 1e-3 + 2 * SAFETY_BAND
-# Samples per full turn of a joint when bounding a pair's distance: a
-# coarse pass, then a fine one if needed.
-APART_SAMPLES = (36, 360)
+# Samples per full turn of a joint when bounding a pair's distance: coarse
+# passes, then finer ones if needed (each a subset of the next).
+APART_SAMPLES = (9, 36, 360)
 
 
 def _fcl_transform(pose: Pose) -> fcl.Transform:
@@ -106,9 +112,8 @@ def _fcl_transform(pose: Pose) -> fcl.Transform:
 
 
 def _convex_geometry(hull: ConvexHullMesh) -> fcl.Convex:
-    faces: list[int] = []
-    for triangle in hull.triangles:
-        faces.extend((3, int(triangle[0]), int(triangle[1]), int(triangle[2])))
+    """FCL's convex polytope: faces as (3, i, j, k) per triangle, flat."""
+    faces = np.column_stack([np.full(len(hull.triangles), 3), hull.triangles]).ravel()
     return fcl.Convex(hull.vertices, len(hull.triangles), faces)
 
 
@@ -122,8 +127,7 @@ class LinkShape:
     geometry: fcl.Convex
     grown: fcl.Convex  # the hull grown by SAFETY_BAND (fast path)
     shrunk: fcl.Convex  # the hull shrunk by SAFETY_BAND (fast path)
-    grown_cover: tuple[tuple[np.ndarray, float], ...]  # spheres holding `grown`, link frame
-    cover: tuple[tuple[np.ndarray, float], ...]  # spheres holding the hull, link frame
+    grown_cover: tuple[tuple[np.ndarray, float], ...]  # spheres holding `grown` (so the hull too), link frame
 
     @property
     def bounding_radius(self) -> float:
@@ -131,8 +135,9 @@ class LinkShape:
 
     @functools.cached_property
     def cover_arrays(self) -> tuple[np.ndarray, np.ndarray]:
-        """`cover` as centres (k, 3) and radii (k,)."""
-        return np.array([centre for centre, _ in self.cover]), np.array([radius for _, radius in self.cover])
+        """`grown_cover` as centres (k, 3) and radii (k,): the bounds of the
+        shape where it stays put (the other arm's links)."""
+        return np.array([centre for centre, _ in self.grown_cover]), np.array([radius for _, radius in self.grown_cover])
 
     @staticmethod
     def build(link_index: int, link_name: str, hull: ConvexHullMesh) -> LinkShape:
@@ -145,7 +150,6 @@ class LinkShape:
             _convex_geometry(grown),
             _convex_geometry(hull.offset(-SAFETY_BAND)),
             _tightest_cover(grown),
-            _tightest_cover(hull),
         )
 
 
@@ -288,9 +292,46 @@ def bisection_order(steps: int) -> list[int]:
 
 
 @functools.lru_cache(maxsize=1024)
-def bisection_fractions(steps: int) -> np.ndarray:
-    """k / steps for the indices k of `bisection_order`, as one array."""
-    return np.array(bisection_order(steps), dtype=float) / steps
+def bisection_indices(steps: int) -> np.ndarray:
+    """The indices k of `bisection_order`, as one array."""
+    return np.array(bisection_order(steps), dtype=int)
+
+
+class _SegmentWork:
+    """One segment check in progress: the configurations in bisection order,
+    each one's step index, the joint differences per step, and the
+    candidate pairs FCL has measured apart so far (`certified`: code ->
+    (step index, how many steps either side the pair stays apart))."""
+
+    def __init__(self, a: np.ndarray, b: np.ndarray, steps: int, code_levers: np.ndarray) -> None:
+        self.indices = bisection_indices(steps)
+        self.configurations = a + (self.indices / steps)[:, None] * (b - a)
+        self.step = np.abs(b - a) / steps
+        self.code_levers = code_levers
+        self.certified: dict[int, list[tuple[int, float]]] = {}
+        self._code_steps: dict[int, float] = {}
+
+    def code_step(self, code: int) -> float:
+        """How much closer the pair `code` can come per step (`_levers`)."""
+        found = self._code_steps.get(code)
+        if found is None:
+            found = self._code_steps[code] = float(self.code_levers[code].dot(self.step))
+        return found
+
+    def open_codes(self, codes: Iterable[int], row: int) -> list[int]:
+        """The pairs among `codes` not yet known to be apart at `row`."""
+        k = int(self.indices[row])
+        return [code for code in set(codes) if not any(abs(k - at) <= steps for at, steps in self.certified.get(code, ()))]
+
+    def certify(self, clear: dict[int, float], row: int) -> None:
+        """Pairs measured `clear[code]` apart at `row` stay apart as many
+        steps either side as they cannot close the gap to CLEARANCE in."""
+        k = int(self.indices[row])
+        for code, distance in clear.items():
+            per_step = self.code_step(code)
+            steps = (distance - CLEARANCE) / per_step if per_step > 0.0 else math.inf
+            if steps >= 1.0:
+                self.certified.setdefault(code, []).append((k, steps))
 
 
 class CollisionChecker:
@@ -341,7 +382,7 @@ class CollisionChecker:
         (the same for every arm: one URDF). With no arm joint between them
         (a finger and the hand's parent) their distance is one number; with
         one revolute joint between them (the wrist link and the hand) it is
-        a function of that joint's angle on a full turn, sampled every 10 or
+        a function of that joint's angle on a full turn, sampled every 40, 10 or
         every degree (APART_SAMPLES): between samples neither link can move
         closer by more than half a step times the moving side's reach from
         the joint. A pair whose lower bound exceeds APART_CLEARANCE is never
@@ -550,6 +591,8 @@ class _Layout:
     codes: np.ndarray  # (entries,)
     entry_row: np.ndarray  # (entries,) the moving sphere
     entry_target: np.ndarray  # (entries,) the point measured to: a moving sphere, or rows + a fixed point
+    entry_slot: np.ndarray  # (entries,) the moving sphere's link frame in the frames array
+    entry_point: np.ndarray  # (entries, 4) its centre in that frame, and 1
     entry_levers: np.ndarray  # (entries, dof), see `_levers`
     code_levers: np.ndarray  # (codes, dof)
     as_column: np.ndarray  # (5, 5): (c, 1, |c|^2) -> (-2c, |c|^2, 1)
@@ -607,6 +650,7 @@ class _Layout:
         entry_levers, code_levers = _levers(
             checker, context.hand, row_body, links, covers, row_radius, fixed_spheres, boxes, reach, width, fixed_count
         )
+        entry_row = np.concatenate([np.tile(np.arange(rows), boxes), np.repeat(np.arange(rows), fixed_spheres + rows)])
         return _Layout(
             row_body=row_body,
             row_centres=row_centres,
@@ -618,8 +662,10 @@ class _Layout:
             reach=reach,
             limits=np.where(reach >= 0.0, reach**2, -1.0),
             codes=np.concatenate([box_codes.ravel(), sphere_codes.ravel()]),
-            entry_row=np.concatenate([np.tile(np.arange(rows), boxes), np.repeat(np.arange(rows), fixed_spheres + rows)]),
+            entry_row=entry_row,
             entry_target=np.concatenate([np.repeat(rows + np.arange(boxes), rows), np.tile(sphere_columns, rows)]),
+            entry_slot=slots[entry_row],
+            entry_point=row_centres.T[entry_row],
             entry_levers=entry_levers,
             code_levers=code_levers,
             as_column=as_column,
@@ -739,6 +785,7 @@ class ArmCollisionContext:
         self._row_points = layout.row_points
         self._reach, self._limits, self._codes = layout.reach, layout.limits, layout.codes
         self._entry_row, self._entry_target = layout.entry_row, layout.entry_target
+        self._entry_slot, self._entry_point = layout.entry_slot, layout.entry_point
         self._entry_levers, self._code_levers = layout.entry_levers, layout.code_levers
         self._as_column = layout.as_column
         rows = len(layout.row_body)
@@ -760,6 +807,7 @@ class ArmCollisionContext:
         # The points entries are measured to, after the moving spheres
         # (`_entry_target`), and the half extents of the box around each.
         self._targets = np.concatenate([box_centre, sphere_centre])
+        self._target_points = np.concatenate([np.zeros((rows, 3)), self._targets])
         self._target_half = np.zeros((rows + len(self._targets), 3))
         self._target_half[rows : rows + len(box_half)] = box_half
         # Scratch buffers of `_fill_distances`.
@@ -883,82 +931,105 @@ class ArmCollisionContext:
         levels = bisection_levels(steps)
         if not levels:
             return None
-        configurations = a + bisection_fractions(steps)[:, None] * (b - a)
-        first = configurations[0]
+        work = _SegmentWork(a, b, steps, self._code_levers)
+        first = work.configurations[0]
         frames = self.kinematics.link_frames(first, self.finger_opening)
         distances = self._fill_distances(frames)
-        if self._verdict(frames, self._codes[distances <= self._limits].tolist(), first):
+        clear: dict[int, float] = {}
+        if self._verdict(frames, self._codes[distances <= self._limits].tolist(), first, clear):
             return 0, first
+        work.certify(clear, 0)
         # Per entry, how much closer its bounds can come per step of the segment.
-        step = np.abs(b - a) / steps  # joint by joint
-        per_step = self._entry_levers.dot(step)
+        per_step = self._entry_levers.dot(work.step)
         reach = self._reach + levels[0].spread[0] * per_step + BOUND_PAD  # negative: never tested
         entries = np.flatnonzero(distances <= reach * np.abs(reach))
         alive = np.ones(1, dtype=bool)  # which intervals of the level above are still in question
-        for depth in range(1, len(levels)):
+        depth = 1
+        while depth < len(levels):
             if entries.size == 0:
                 return None
-            level, above = levels[depth], levels[depth - 1]
-            rows = level.first_row + np.flatnonzero(alive[above.under[level.first_row - above.first_row :]])
-            if rows.size * entries.size <= FLAT_WORK or depth == len(levels) - 1:
-                hit, _ = self._first_hit(configurations, rows, entries)
-                return None if hit is None else (hit, configurations[hit])
-            intervals = np.flatnonzero(alive[level.parents])
+            above = levels[depth - 1]
+            first_row = levels[depth].first_row
+            rows = first_row + np.flatnonzero(alive[above.under[first_row - above.first_row :]])
+            deepest = min(depth + PASS_LEVELS, len(levels)) - 1
+            if rows.size * entries.size <= FLAT_WORK or deepest == len(levels) - 1:
+                hit, _ = self._first_hit(work, rows, entries)
+                return None if hit is None else (hit, work.configurations[hit])
+            # This pass: the levels down to `deepest`; the intervals of that
+            # level still in question are the last of its rows.
+            level = levels[deepest]
+            rows = rows[rows < level.first_row + len(level.midpoints)]
+            intervals = np.flatnonzero(alive[above.under[level.first_row - above.first_row : level.first_row - above.first_row + len(level.midpoints)]])
             clearances: dict[int, dict[int, float]] = {}
-            hit, squares = self._first_hit(configurations, level.first_row + intervals, entries, clearances)
+            hit, squares = self._first_hit(work, rows, entries, clearances)
             if hit is not None:
-                return hit, configurations[hit]
+                return hit, work.configurations[hit]
+            offset = len(rows) - len(intervals)
             reach = self._reach[entries] + level.spread[intervals][:, None] * per_step[entries] + BOUND_PAD
-            open_ = squares <= reach * reach
+            open_ = squares[offset:] <= reach * reach
             # A candidate pair farther apart at the midpoint than it can
             # come closer within the interval is apart all over it.
             for i, clear in clearances.items():
-                spread = level.spread[intervals[i]]
-                apart = [code for code, distance in clear.items() if distance - spread * self._code_levers[code].dot(step) > CLEARANCE]
+                if i < offset:
+                    continue
+                spread = level.spread[intervals[i - offset]]
+                apart = [code for code, distance in clear.items() if distance - spread * work.code_step(code) > CLEARANCE]
                 if apart:
-                    open_[i] &= ~np.isin(self._codes[entries], apart)
+                    open_[i - offset] &= ~np.isin(self._codes[entries], apart)
             alive = np.zeros(len(level.midpoints), dtype=bool)
             alive[intervals[open_.any(axis=1)]] = True
             entries = entries[open_.any(axis=0)]
+            depth = deepest + 1
         return None
 
     def _first_hit(
-        self, configurations: np.ndarray, rows: np.ndarray, entries: np.ndarray, clearances: dict[int, dict[int, float]] | None = None
+        self, work: _SegmentWork, rows: np.ndarray, entries: np.ndarray, clearances: dict[int, dict[int, float]] | None = None
     ) -> tuple[int | None, np.ndarray]:
-        """The first of `rows` (ascending) of `configurations` in collision,
-        testing only `entries` of the bounding tables, and the squared
-        distances of those entries (rows, entries). With `clearances`, the
-        narrow phase measures the candidate pairs' distances (`_decide`),
-        kept there per position in `rows`."""
-        frames = self.kinematics.link_frames(configurations[rows], self.finger_opening)
-        spheres = len(self._row_points)
-        from_rows, to_points = self._entry_row[entries], self._entry_target[entries]
-        # The centres of the moving spheres these entries measure from or to
-        # (usually a few), then the fixed points.
-        used = np.zeros(spheres + len(self._targets), dtype=bool)
-        used[from_rows] = True
-        used[to_points] = True
-        used = np.flatnonzero(used[:spheres])
-        points = np.empty((len(rows), spheres + len(self._targets), 3))
-        local = frames[:, self._row_slots[used], :3, :]  # (rows, used, 3, 4)
-        centres = self._row_points[used]
-        points[:, used] = local[..., 3] + local[..., 0] * centres[:, 0, None] + local[..., 1] * centres[:, 1, None] + local[..., 2] * centres[:, 2, None]
-        points[:, spheres:] = self._targets
-        at = np.arange(len(rows))[:, None]
-        gap = points[at, from_rows]
-        gap -= points[at, to_points]
+        """The first of `rows` (ascending) of the segment's configurations in
+        collision, testing only `entries` of the bounding tables, and the
+        squared distances of those entries (rows, entries). The narrow
+        phase skips the candidate pairs already measured apart nearby and
+        measures the others' distances (`_decide`), which rule them out
+        nearby in turn (`_SegmentWork.certify`); with `clearances` they are
+        kept there too, per position in `rows`."""
+        frames = self.kinematics.link_frames(work.configurations[rows], self.finger_opening)
+        if len(entries) > FULL_TABLE_ENTRIES:
+            # Many entries: the whole table row by row costs less.
+            squares = np.empty((len(rows), len(entries)))
+            for i in range(len(rows)):
+                squares[i] = self._fill_distances(frames[i])[entries]
+        else:
+            squares = self._entry_squares(frames, entries)
+        near = squares <= self._limits[entries]
+        codes = self._codes[entries]
+        for i in np.flatnonzero(near.any(axis=1)).tolist():
+            row = int(rows[i])
+            open_codes = work.open_codes(codes[near[i]].tolist(), row)
+            if not open_codes:
+                continue
+            clear = clearances.setdefault(i, {}) if clearances is not None else {}
+            if self._verdict(frames[i], open_codes, work.configurations[row], clear):
+                return row, squares
+            work.certify(clear, row)
+        return None, squares
+
+    def _entry_squares(self, frames: np.ndarray, entries: np.ndarray) -> np.ndarray:
+        """The squared distances (rows, entries) of `entries` for link frames
+        (rows, links + 1, 4, 4), entry by entry: the centre of each entry's
+        moving sphere, less the point it is measured to (a fixed point, or
+        another moving sphere's centre), then the box around that point."""
+        gap = (frames[:, self._entry_slot[entries], :3, :] * self._entry_point[entries][None, :, None, :]).sum(axis=3)
+        to_points = self._entry_target[entries]
+        gap -= self._target_points[to_points]
+        others = np.flatnonzero(to_points < len(self._row_points))
+        if others.size:
+            rows = to_points[others]
+            gap[:, others] -= (frames[:, self._row_slots[rows], :3, :] * self._row_points[rows][None, :, None, :]).sum(axis=3)
         np.abs(gap, out=gap)
         gap -= self._target_half[to_points]
         np.maximum(gap, 0.0, out=gap)
         np.square(gap, out=gap)
-        squares = gap.sum(axis=2)
-        near = squares <= self._limits[entries]
-        codes = self._codes[entries]
-        for i in np.flatnonzero(near.any(axis=1)).tolist():
-            clear = None if clearances is None else clearances.setdefault(i, {})
-            if self._verdict(frames[i], codes[near[i]].tolist(), configurations[rows[i]], clear):
-                return int(rows[i]), squares
-        return None, squares
+        return gap.sum(axis=2)
 
     def _verdict(self, frames: np.ndarray, codes: list[int], q: np.ndarray, clearances: dict[int, float] | None = None) -> bool:
         """`_decide`, and the reference where it is unsure."""
