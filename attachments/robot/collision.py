@@ -103,7 +103,7 @@ MAX_COVER_SPHERES = 3
 APART_CLEARANCE = 1e-3 + 2 * SAFETY_BAND
 # Samples per full turn of a joint when bounding a pair's distance: coarse
 # passes, then finer ones if needed (each a subset of the next).
-APART_SAMPLES = (9, 36, 360)
+APART_SAMPLES = (9, 36, 72, 360)
 
 
 def _fcl_transform(pose: Pose) -> fcl.Transform:
@@ -382,7 +382,7 @@ class CollisionChecker:
         (the same for every arm: one URDF). With no arm joint between them
         (a finger and the hand's parent) their distance is one number; with
         one revolute joint between them (the wrist link and the hand) it is
-        a function of that joint's angle on a full turn, sampled every 40, 10 or
+        a function of that joint's angle on a full turn, sampled every 40, 10, 5 or
         every degree (APART_SAMPLES): between samples neither link can move
         closer by more than half a step times the moving side's reach from
         the joint. A pair whose lower bound exceeds APART_CLEARANCE is never
@@ -1128,6 +1128,33 @@ class ArmCollisionContext:
                     found.append((moving_name, body.name))
         return found + self._self_collision(frames, stop_at_first=False)
 
+    def colliding_candidates(self, q: Configuration) -> list[tuple[str, str]]:
+        """The same pairs as `colliding_pairs` (in another order), testing
+        only the fast path's candidates at q with the reference's placement:
+        a pair in contact there is a candidate (its grown bounds meet), so
+        no other pair can be in contact."""
+        self.place_moving(q)
+        moving = len(self.checker.link_shapes)
+        named = [(name, obj) for name, obj in zip(self.link_names, self.link_objects)]
+        if self.held is not None:
+            named.append((self.held[0], self.held[2]))
+        request = fcl.CollisionRequest()
+        found = []
+        for code in sorted(set(self._candidates(self.kinematics.link_frames(q, self.finger_opening)))):
+            body, target = divmod(code, self._width)
+            if target < self._fixed_count:
+                other_name, other = self.fixed[target].name, self.fixed[target].obj
+            else:
+                other_name, other = named[target - self._fixed_count]
+            result = fcl.CollisionResult()
+            fcl.collide(named[body][1], other, request, result)
+            if result.is_collision:
+                if target - self._fixed_count == moving:  # as `_self_collision` names it: the held object first
+                    found.append((other_name, named[body][0]))
+                else:
+                    found.append((named[body][0], other_name))
+        return found
+
     def colliding_entities(self, q: Configuration) -> frozenset[str]:
         """The movable entities involved in a collision at q (slow; for
         explaining a failed check): this arm's hand for any collision, its
@@ -1140,7 +1167,7 @@ class ArmCollisionContext:
         entities = {self.hand}
         held_name = self.held[0] if self.held is not None else None
         fixed_entities = {body.name: body.entities for body in self.fixed}
-        for moving_name, other_name in self.colliding_pairs(q):
+        for moving_name, other_name in self.colliding_candidates(q):
             for name in (moving_name, other_name):
                 if name == held_name:
                     entities.add(name)

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import fcl
 
 from attachments.robot.collision import CollisionChecker
-from attachments.robot.pose import Pose
+from attachments.robot.pose import Pose, UprightPose
 from attachments.robot.state import GeometricState
 from attachments.robot.world import IK_ORIENTATION_TOLERANCE, IK_POSITION_TOLERANCE
 
@@ -28,6 +28,8 @@ from attachments.robot.world import IK_ORIENTATION_TOLERANCE, IK_POSITION_TOLERA
 # pose by IK_POSITION_TOLERANCE and turn the hand by IK_ORIENTATION_TOLERANCE (the gripper
 # reaches about 0.15 m from the tool point), so its links may be this much off.
 SCREEN_MARGIN = IK_POSITION_TOLERANCE + IK_ORIENTATION_TOLERANCE * 0.15 + 0.001
+# Resting objects at their poses whose FCL objects a screen keeps (then it starts afresh).
+TARGET_CACHE_SIZE = 1024
 
 
 @dataclass(frozen=True)
@@ -43,6 +45,9 @@ class FingerScreen:
     def __init__(self, checker: CollisionChecker) -> None:
         self.checker = checker
         self._parts: dict[tuple[str, float], tuple[_GripperPart, ...]] = {}
+        self._part_objects: dict[tuple[str, float], list[fcl.CollisionObject]] = {}
+        self._targets: dict[tuple[str, UprightPose], tuple[Pose, fcl.CollisionObject]] = {}
+        self._request = fcl.CollisionRequest()
         scene = checker.world.scene
         self._shrunk = {obj.name: (fcl.Cylinder(obj.radius - SCREEN_MARGIN, obj.height - 2 * SCREEN_MARGIN),
                                    obj.radius, obj.height) for obj in scene.objects
@@ -67,33 +72,52 @@ class FingerScreen:
                 parts.append(_GripperPart(shape.geometry, in_tcp, reach))
             found = tuple(parts)
             self._parts[key] = found
+            self._part_objects[key] = [fcl.CollisionObject(part.geometry, fcl.Transform()) for part in found]
         return found
 
     def blocking_object(self, state: GeometricState, hand: str, tcp: Pose, opening: float,
                         ignore: str) -> str | None:
-        """A resting object (not ``ignore``) that the gripper at ``tcp`` surely cuts into, if any."""
+        """A resting object (not ``ignore``) that the gripper at ``tcp`` surely cuts into, if any.
+
+        The FCL objects of the gripper parts (per hand and opening) and of each resting object
+        at its pose are made once and kept: the screen runs for every place sample."""
         parts = self.parts(hand, opening)
         reach = max((part.reach for part in parts), default=0.0)
-        placed: list[tuple[fcl.CollisionObject, str]] | None = None
+        placed = False
         for name, pose in state.resting_objects():
             shrunk = self._shrunk.get(name)
             if name == ignore or shrunk is None:
                 continue
-            geometry, radius, height = shrunk
-            centre = pose.to_pose() * Pose((0.0, 0.0, height / 2.0))
+            _, radius, height = shrunk
+            centre, target = self._target(name, pose)
             if math.dist(centre.position, tcp.position) > reach + math.hypot(radius, height / 2.0):
                 continue
-            if placed is None:
-                placed = [(_fcl_object(part.geometry, tcp * part.in_tcp), "") for part in parts]
-            target = _fcl_object(geometry, centre)
-            for link, _ in placed:
+            links = self._part_objects[(hand, opening)]
+            if not placed:
+                for link, part in zip(links, parts):
+                    link.setTransform(_fcl_transform(tcp * part.in_tcp))
+                placed = True
+            for link in links:
                 result = fcl.CollisionResult()
-                fcl.collide(link, target, fcl.CollisionRequest(), result)
+                fcl.collide(link, target, self._request, result)
                 if result.is_collision:
                     return name
         return None
 
+    def _target(self, name: str, pose: UprightPose) -> tuple[Pose, fcl.CollisionObject]:
+        """The shrunk cylinder of object ``name`` resting at ``pose``: its centre frame and
+        FCL object (kept)."""
+        key = (name, pose)
+        found = self._targets.get(key)
+        if found is None:
+            geometry, _, height = self._shrunk[name]
+            centre = pose.to_pose() * Pose((0.0, 0.0, height / 2.0))
+            if len(self._targets) >= TARGET_CACHE_SIZE:
+                self._targets.clear()
+            found = self._targets[key] = (centre, fcl.CollisionObject(geometry, _fcl_transform(centre)))
+        return found
 
-def _fcl_object(geometry: fcl.CollisionGeometry, pose: Pose) -> fcl.CollisionObject:
+
+def _fcl_transform(pose: Pose) -> fcl.Transform:
     x, y, z, w = pose.orientation
-    return fcl.CollisionObject(geometry, fcl.Transform((w, x, y, z), pose.position))
+    return fcl.Transform((w, x, y, z), pose.position)

@@ -19,6 +19,7 @@ from __future__ import annotations
 import math
 import sys
 import time
+import weakref
 from dataclasses import dataclass
 
 import numpy as np
@@ -92,7 +93,10 @@ class SegmentChecker:
     def __init__(self, world: RobotWorld, context: ArmCollisionContext, resolution: float) -> None:
         self.context = context
         self.resolution = resolution
-        self.lever_arms = lever_arms(world, context)
+        arms = _lever_arms_of.get(context)
+        if arms is None:
+            arms = _lever_arms_of[context] = lever_arms(world, context)
+        self.lever_arms = arms
         self.valid_segments = 0
         self.states_checked = 0
         self.last_collision: Configuration | None = None
@@ -132,6 +136,10 @@ class SegmentChecker:
         self.states_checked += n - 1
         self.valid_segments += 1
         return True
+
+
+# `lever_arms` of each live context (a context serves many queries).
+_lever_arms_of: weakref.WeakKeyDictionary[ArmCollisionContext, tuple[float, ...]] = weakref.WeakKeyDictionary()
 
 
 def held_extent(context: ArmCollisionContext) -> float:

@@ -485,6 +485,22 @@ def test_colliding_entities_agree_with_pybullet_contacts(demo_cell: Workcell) ->
     assert any(len(entities) >= 2 for entities in seen)  # objects and the other hand get named
 
 
+def test_colliding_candidates_are_the_colliding_pairs(tray_cell: Workcell) -> None:
+    """`colliding_candidates` (the fast path's candidates, tested with the
+    reference's placement) finds every pair `colliding_pairs` (every pair
+    tested) finds, near contact and at random."""
+    rng = np.random.default_rng(19)
+    found = 0
+    for context in _contexts(tray_cell, "can1", "can"):
+        for q in near_contact_configurations(context, rng, 10) + [
+            tray_cell.world.random_configuration(context.hand, rng) for _ in range(60)
+        ]:
+            pairs = context.colliding_pairs(q)
+            assert sorted(context.colliding_candidates(q)) == sorted(pairs)
+            found += len(pairs)
+    assert found > 50
+
+
 def test_colliding_entities_in_made_situations(demo_cell: Workcell) -> None:
     cell, world = demo_cell, demo_cell.world
     rng = np.random.default_rng(0)
