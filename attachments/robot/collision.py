@@ -63,7 +63,7 @@ import numpy as np
 
 from attachments.robot.kinematics import ArmKinematics, pose_matrix
 from attachments.robot.link_geometry import ConvexHullMesh, link_collision_geometry
-from attachments.robot.pose import Pose
+from attachments.robot.pose import Pose, UprightPose
 from attachments.robot.state import Configuration, GeometricState, HeldPlacement
 from attachments.robot.world import ArmModel, RobotWorld
 
@@ -92,10 +92,15 @@ CLEARANCE = 1e-4
 # Bisection levels one pass of a segment check tests before it rules out
 # intervals and entries for the next.
 PASS_LEVELS = 2
+# Resting objects at their poses a checker keeps as fixed bodies (then it
+# starts afresh).
+RESTING_CACHE_SIZE = 4096
 # Bounding-table layouts a checker keeps (then it starts afresh).
 LAYOUT_CACHE_SIZE = 256
-# Segment answers a context keeps (then it starts afresh).
+# Segment answers and configuration verdicts a context keeps (then it
+# starts afresh).
 SEGMENT_CACHE_SIZE = 4096
+VERDICT_CACHE_SIZE = 4096
 # Bounding spheres per link shape at most (see `_tightest_cover`).
 MAX_COVER_SPHERES = 3
 # Metres: self-collision pairs provably farther apart than this for every
@@ -367,6 +372,7 @@ class CollisionChecker:
         self._rigid_pair_bounds: dict[tuple[int, int], float] = {}
         self._layouts: dict[Hashable, _Layout] = {}
         self._arm_bodies: dict[tuple[str, Configuration, float], tuple[FixedBody, ...]] = {}
+        self._resting_bodies: dict[tuple[str, UprightPose], FixedBody] = {}
         # The tables and obstacles, fixed in every context.
         self.static_bodies = tuple(
             FixedBody(box.name, fcl.CollisionObject(geometry, _fcl_transform(pose)), (), box=(np.array(pose.position), np.array(box.size) / 2.0))
@@ -411,6 +417,30 @@ class CollisionChecker:
         if (i, j) not in self._rigid_pair_bounds:
             self._rigid_pair_bounds[(i, j)] = _lower_distance_bound(arm, kinematics, self.link_shapes[i], self.link_shapes[j], finger_opening)
         return self._rigid_pair_bounds[(i, j)]
+
+    def object_centre(self, name: str, base_pose: Pose) -> Pose:
+        """FCL cylinders are centred on their origin; objects on their base."""
+        return base_pose * Pose((0.0, 0.0, self.object_half_heights[name]))
+
+    def object_body(self, name: str, centre: Pose, entities: tuple[str, ...]) -> FixedBody:
+        """Object `name`'s cylinder (centre frame `centre`) as a fixed body,
+        bounded by the exact AABB of a cylinder of any orientation."""
+        axis = centre.rotation_matrix()[:, 2]
+        radius, half_height = self.object_radii[name], self.object_half_heights[name]
+        half = np.abs(axis) * half_height + radius * np.sqrt(np.maximum(0.0, 1.0 - axis * axis))
+        obj = fcl.CollisionObject(self.object_geometries[name], _fcl_transform(centre))
+        return FixedBody(name, obj, entities, box=(np.array(centre.position), half))
+
+    def resting_body(self, name: str, pose: UprightPose) -> FixedBody:
+        """`object_body` of object `name` resting at `pose` (kept: states
+        share their resting objects)."""
+        key = (name, pose)
+        body = self._resting_bodies.get(key)
+        if body is None:
+            if len(self._resting_bodies) >= RESTING_CACHE_SIZE:
+                self._resting_bodies.clear()
+            body = self._resting_bodies[key] = self.object_body(name, self.object_centre(name, pose.to_pose()), (name,))
+        return body
 
     def arm_bodies(self, hand: str, q: Configuration, finger_opening: float) -> tuple[FixedBody, ...]:
         """The link shapes of arm `hand` at q as fixed bodies, bounded by
@@ -595,6 +625,7 @@ class _Layout:
     entry_point: np.ndarray  # (entries, 4) its centre in that frame, and 1
     entry_levers: np.ndarray  # (entries, dof), see `_levers`
     code_levers: np.ndarray  # (codes, dof)
+    largest_levers: np.ndarray  # (dof,) the largest entry lever of each joint
     as_column: np.ndarray  # (5, 5): (c, 1, |c|^2) -> (-2c, |c|^2, 1)
 
     @staticmethod
@@ -668,6 +699,7 @@ class _Layout:
             entry_point=row_centres.T[entry_row],
             entry_levers=entry_levers,
             code_levers=code_levers,
+            largest_levers=entry_levers.max(axis=0),
             as_column=as_column,
         )
 
@@ -703,7 +735,7 @@ class ArmCollisionContext:
         # The fixed bodies.
         self.fixed: list[FixedBody] = list(checker.static_bodies)
         for name, placement in state.resting_objects():
-            self._add_object(name, self._object_centre(name, placement.to_pose()), (name,))
+            self.fixed.append(checker.resting_body(name, placement))
         for other in world.hands:
             if other != hand:
                 self._add_other_arm(state, other)
@@ -714,20 +746,11 @@ class ArmCollisionContext:
         self._request = fcl.CollisionRequest()
         self._result = fcl.CollisionResult()
         self._segments: dict[tuple[bytes, bytes, int], tuple[int, np.ndarray] | None] = {}
+        self._verdicts: dict[tuple[float, ...], bool] = {}
         self._distance_request = fcl.DistanceRequest()
 
     def _object_centre(self, name: str, base_pose: Pose) -> Pose:
-        """FCL cylinders are centred on their origin; objects on their base."""
-        return base_pose * Pose((0.0, 0.0, self.checker.object_half_heights[name]))
-
-    def _add_object(self, name: str, centre: Pose, entities: tuple[str, ...]) -> None:
-        """A cylinder (centre frame `centre`) as a fixed body, bounded by the
-        exact AABB of a cylinder of any orientation."""
-        axis = centre.rotation_matrix()[:, 2]
-        radius, half_height = self.checker.object_radii[name], self.checker.object_half_heights[name]
-        half = np.abs(axis) * half_height + radius * np.sqrt(np.maximum(0.0, 1.0 - axis * axis))
-        obj = fcl.CollisionObject(self.checker.object_geometries[name], _fcl_transform(centre))
-        self.fixed.append(FixedBody(name, obj, entities, box=(np.array(centre.position), half)))
+        return self.checker.object_centre(name, base_pose)
 
     def _add_other_arm(self, state: GeometricState, other: str) -> None:
         checker = self.checker
@@ -737,7 +760,7 @@ class ArmCollisionContext:
             placement = state.placement(held_name)
             assert isinstance(placement, HeldPlacement)
             tcp = checker.world.tcp_pose(other, state.arm(other))
-            self._add_object(held_name, self._object_centre(held_name, placement.object_pose(tcp)), (other, held_name))
+            self.fixed.append(checker.object_body(held_name, self._object_centre(held_name, placement.object_pose(tcp)), (other, held_name)))
 
     # -- the fast path: numpy bounds first, FCL on the pairs that may meet ----
 
@@ -787,6 +810,7 @@ class ArmCollisionContext:
         self._entry_row, self._entry_target = layout.entry_row, layout.entry_target
         self._entry_slot, self._entry_point = layout.entry_slot, layout.entry_point
         self._entry_levers, self._code_levers = layout.entry_levers, layout.code_levers
+        self._largest_levers = layout.largest_levers
         self._as_column = layout.as_column
         rows = len(layout.row_body)
         # Where the fixed bodies are: box centres and half extents laid out
@@ -891,11 +915,19 @@ class ArmCollisionContext:
 
     def in_collision(self, q: Configuration) -> bool:
         """Whether the arm at q collides: the reference's answer, computed
-        without PyBullet unless a pair is within SAFETY_BAND of contact."""
-        frames = self.kinematics.link_frames(q, self.finger_opening)
-        verdict = self._decide(frames, self._candidates(frames))
+        without PyBullet unless a pair is within SAFETY_BAND of contact.
+        Answers are kept (VERDICT_CACHE_SIZE): planners ask about the same
+        configurations again (path ends, tree roots, IK answers)."""
+        key = tuple(q)
+        verdict = self._verdicts.get(key)
         if verdict is None:
-            return self.in_collision_reference(q)
+            frames = self.kinematics.link_frames(q, self.finger_opening)
+            verdict = self._decide(frames, self._candidates(frames))
+            if verdict is None:
+                verdict = self.in_collision_reference(q)
+            if len(self._verdicts) >= VERDICT_CACHE_SIZE:
+                self._verdicts.clear()
+            self._verdicts[key] = verdict
         return verdict
 
     def segment_collision(self, a: np.ndarray, b: np.ndarray, steps: int) -> tuple[int, np.ndarray] | None:
@@ -939,10 +971,18 @@ class ArmCollisionContext:
         if self._verdict(frames, self._codes[distances <= self._limits].tolist(), first, clear):
             return 0, first
         work.certify(clear, 0)
-        # Per entry, how much closer its bounds can come per step of the segment.
-        per_step = self._entry_levers.dot(work.step)
-        reach = self._reach + levels[0].spread[0] * per_step + BOUND_PAD  # negative: never tested
+        # The entries whose bounds may meet somewhere on the segment, and how
+        # much closer each one's can come per step (`per_step`). No entry's
+        # come closer faster than the largest levers allow: that rules most
+        # out before their own levers are looked at. Entries never tested
+        # have a negative reach, and zero levers.
+        root_spread = levels[0].spread[0]
+        reach = self._reach + root_spread * self._largest_levers.dot(work.step) + BOUND_PAD
         entries = np.flatnonzero(distances <= reach * np.abs(reach))
+        per_step = self._entry_levers[entries].dot(work.step)
+        reach = self._reach[entries] + root_spread * per_step + BOUND_PAD
+        keep = distances[entries] <= reach * np.abs(reach)
+        entries, per_step = entries[keep], per_step[keep]
         alive = np.ones(1, dtype=bool)  # which intervals of the level above are still in question
         depth = 1
         while depth < len(levels):
@@ -965,7 +1005,7 @@ class ArmCollisionContext:
             if hit is not None:
                 return hit, work.configurations[hit]
             offset = len(rows) - len(intervals)
-            reach = self._reach[entries] + level.spread[intervals][:, None] * per_step[entries] + BOUND_PAD
+            reach = self._reach[entries] + level.spread[intervals][:, None] * per_step + BOUND_PAD
             open_ = squares[offset:] <= reach * reach
             # A candidate pair farther apart at the midpoint than it can
             # come closer within the interval is apart all over it.
@@ -978,7 +1018,8 @@ class ArmCollisionContext:
                     open_[i - offset] &= ~np.isin(self._codes[entries], apart)
             alive = np.zeros(len(level.midpoints), dtype=bool)
             alive[intervals[open_.any(axis=1)]] = True
-            entries = entries[open_.any(axis=0)]
+            keep = open_.any(axis=0)
+            entries, per_step = entries[keep], per_step[keep]
             depth = deepest + 1
         return None
 
