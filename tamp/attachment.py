@@ -35,6 +35,8 @@ the more an attachment says about its geometry; all of it is optional:
   is computed from (beside the action's own sample), or to ``None`` when the new value may
   depend on anything in the state.  Without a declaration the planner compares
   ``entities()`` before and after; without either, an effect may change everything;
+* a checker may have a *preference* (``@package.preference(predicate)``): the order in which
+  informed backtracking tries its samples, e.g. spots that leave the most room first;
 * a checker may return ``Deferred(witness, finish)`` after its cheap tests: the costly part
   (IK, motion plans) is run by ``finish(state)`` only once the cheap tests along the whole
   action sequence have passed, and a finish may leave a costlier stage in turn (see
@@ -44,7 +46,7 @@ the more an attachment says about its geometry; all of it is optional:
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -67,6 +69,8 @@ class Attachment:
     package: "AttachmentPackage | None" = field(default=None, compare=False, repr=False)
     # Effects: argument position changed -> argument positions read (None: anything); None: undeclared.
     changes: "tuple[tuple[int, tuple[int, ...] | None], ...] | None" = None
+    # Checkers: preference(state, args, cursors) -> one rating per cursor, lower tried first (informed).
+    preference: "Callable[[Any, tuple[str, ...], Any], Any] | None" = field(default=None, compare=False)
 
     @property
     def summary(self) -> str:
@@ -207,6 +211,30 @@ class AttachmentPackage:
         def register(function: EffectApplier) -> EffectApplier:
             self._add(Attachment(f"{self.name}.{predicate}", EFFECT, function, arity, package=self,
                                  changes=declared))
+            return function
+        return register
+
+    def preference(self, predicate: str) -> Callable[[Callable[..., Any]], Callable[..., Any]]:
+        """Register the order in which informed backtracking tries a checker's samples.
+
+        ``preference(state, args, cursors) -> [float, ...]`` rates the samples at the given
+        cursors (every index of the resolution, in order) in ``state`` without deciding them
+        (cheaply: it is not counted as a call, and asked once per state): lower is tried
+        first, ties in cursor order.  It is CSP value ordering -- a place might prefer spots
+        that leave the most room -- so it changes which witness is found first, never whether
+        one is: every sample is still tried.  The chronological and "off" modes keep the
+        cursor order (the paper's odometer).  Declare it after its checker.
+        """
+        def register(function: Callable[..., Any]) -> Callable[..., Any]:
+            name = f"{self.name}.{predicate}"
+            checker = self.attachments.get(name)
+            if checker is None or checker.kind != CHECKER:
+                raise ValueError(f"preference {name}: declare the condition checker {name} first")
+            self.attachments[name] = updated = replace(checker, preference=function)
+            try:
+                checker.function.tamp_attachment = updated  # type: ignore[attr-defined]
+            except AttributeError:
+                pass
             return function
         return register
 

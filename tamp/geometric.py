@@ -23,6 +23,7 @@ from tamp.sexpr import InputError
 from tamp.task import Operator
 
 CACHE_ENTRIES = 200_000  # memoised checker results kept (least recently used go first)
+RATING_ENTRIES = 4096  # states whose preference ratings are kept, per checker call
 
 
 class AttachmentFailure(InputError):
@@ -281,6 +282,7 @@ class GeometricCalls:
         self.deferring: set[str] = set()  # checkers seen returning Deferred: their first part is cheap
         self.trace: list[TraceEvent] | None = [] if trace else None
         self.memo = Memo() if memoise else None
+        self._ratings: "OrderedDict[tuple, tuple[float, ...]]" = OrderedDict()  # (check, state) -> preference
         self.deadline: Any = None  # a tamp.search.base.Deadline, set by whoever runs the search
 
     # --- checkers -----------------------------------------------------------------------------
@@ -448,6 +450,40 @@ class GeometricCalls:
             self.statistics.deferred_failed += 1
             self.statistics.costly_failures += 1
         return answer
+
+    # --- value ordering -----------------------------------------------------------------------
+    def preferred(self, spec: StepGeometry, geometry: Any, indices: list[int]) -> list[int]:
+        """``indices`` in the order the step's checker prefers in ``geometry`` (see
+        ``AttachmentPackage.preference``); as given for steps with none, or several checkers."""
+        if len(spec.checkers) != 1 or spec.checkers[0].attachment.preference is None or len(indices) < 2:
+            return indices
+        call = spec.checkers[0]
+        key = (call.key, call.resolution, geometry)
+        ratings = self._ratings.get(key)
+        if ratings is None:
+            ratings = self._ratings[key] = self._rate(call, geometry)
+            if len(self._ratings) > RATING_ENTRIES:
+                self._ratings.popitem(last=False)
+        return sorted(indices, key=lambda index: (ratings[index], index))
+
+    def _rate(self, call: CheckerCall, geometry: Any) -> tuple[float, ...]:
+        attachment = call.attachment
+        cursors = [Cursor(call.resolution, attachment.dimensions, index) for index in range(call.resolution)]
+        start = time.perf_counter()
+        try:
+            ratings = tuple(float(value) for value in attachment.preference(geometry, call.arguments, cursors))
+        except PASSED_THROUGH:
+            raise
+        except BaseException as error:
+            raise AttachmentFailure(f"the preference of {attachment.name}{_call_text(call.arguments)} "
+                                    f"{raised_text(error)}") from error
+        finally:
+            self.statistics.attachment_time += time.perf_counter() - start
+        if len(ratings) != len(cursors) or any(math.isnan(value) for value in ratings):
+            raise AttachmentFailure(f"the preference of {attachment.name}{_call_text(call.arguments)} returned "
+                                    f"{len(ratings)} ratings for {len(cursors)} samples (or a NaN): it must rate "
+                                    f"every sample with a number")
+        return ratings
 
     # --- effects ------------------------------------------------------------------------------
     def apply(self, spec: StepGeometry, geometry: Any, witness: Any) -> Any:

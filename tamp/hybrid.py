@@ -32,6 +32,7 @@ class Backtracker(Protocol):
 
     name: str
     memoise: bool  # whether checker answers are memoised for it
+    orders_values: bool  # whether a checker's samples are tried in its preferred order
 
     def backtrack(self, space: "HybridSpace", parent: HybridState, operator: Operator,
                   symbolic: int) -> HybridState | None: ...
@@ -133,7 +134,10 @@ class HybridSpace:
         spec = self.geometry_of[operator.index]
         step = depth(parent) + 1
         child = None
-        for index in range(spec.resolution):
+        indices = list(range(spec.resolution))
+        if self.backtracker is not None and self.backtracker.orders_values:
+            indices = self.calls.preferred(spec, parent.geometry, indices)
+        for index in indices:
             outcome = self.calls.attempt(spec, parent.geometry, index, step, backtracking=False)
             if isinstance(outcome, Success):
                 child = HybridState(symbolic, self.calls.apply(spec, parent.geometry, outcome.witness),

@@ -269,6 +269,24 @@ def test_costlier_stages_wait_until_every_action_passed_the_cheaper_ones(backtra
     assert result.status == "solved"
 
 
+@pytest.mark.parametrize("backtracking", ["informed", "chronological", "off"])
+def test_informed_backtracking_tries_samples_in_the_checkers_preferred_order(backtracking: str) -> None:
+    result = solve(TOYS / "ranked-domain.pddl", TOYS / "ranked-1.pddl", attachments=TOY_PACKAGES,
+                   backtracking=backtracking)
+    assert result.status == "solved"
+    # The preference rates index i as -i: the informed mode takes index 3 (0.125) first; the
+    # odometer keeps the cursor order.
+    assert result.details[0]["cursor_index"] == (3 if backtracking == "informed" else 0)
+
+
+def test_a_preference_that_does_not_rate_every_sample_is_the_packages_error() -> None:
+    done = subprocess.run([sys.executable, "-m", "cli.main", "solve", str(TOYS / "ranked-bad-domain.pddl"),
+                           str(TOYS / "ranked-bad-1.pddl"), "--attachments", str(TOYS / "toys.py")],
+                          capture_output=True, text=True, cwd=ROOT, timeout=60)
+    assert done.returncode == 2, done.stdout + done.stderr
+    assert "preference of ranked.can-put-badly" in done.stderr and "1 ratings for 4 samples" in done.stderr
+
+
 def test_an_effect_that_returns_an_unhashable_state_is_the_packages_error() -> None:
     done = subprocess.run([sys.executable, "-m", "cli.main", "solve", str(TOYS / "broken-domain.pddl"),
                            str(TOYS / "broken-1.pddl"), "--attachments", str(TOYS / "toys.py")],

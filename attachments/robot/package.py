@@ -239,16 +239,36 @@ def can_move_place(state: RobotState, args: tuple[str, ...], cursor: Cursor) -> 
     """
     from attachments.robot.primitives import check_place
 
-    from attachments.robot.placement import BORDER_SAMPLES
+    hand, region, obj = args
+    cell = state.cell
+    u, border = _place_spot(cell, cursor)  # "border": round the border first, then the uniform samples
+    return _in_robot_states(check_place(cell, state.geometry, hand, region, obj, u, tally(state), border=border))
+
+
+@robot.preference("can-move-place")
+def place_preference(state: RobotState, args: tuple[str, ...], cursors: "list[Cursor]") -> list[float]:
+    """Spots that leave the most room first: the share of the region's free centres each
+    sample's footprint would rule out for another object (a corner or a spot against a
+    neighbour takes least), the overlapping ones last.  Packing against the rim and the
+    neighbours is what a tray that just fits needs; the samples stay the same, only their
+    order changes (informed mode)."""
+    from attachments.robot.placement import room_taken
 
     hand, region, obj = args
     cell = state.cell
+    return room_taken(cell.scene, state.geometry, region, obj, [_place_spot(cell, cursor) for cursor in cursors])
+
+
+def _place_spot(cell: "Workcell", cursor: Cursor) -> "tuple[tuple[float, ...], float | None]":
+    """What a place's cursor stands for: (u, None) for a uniform sample of the region, or
+    (u, t) for the border sample at fraction t of the way round."""
+    from attachments.robot.placement import BORDER_SAMPLES
+
     if cell.settings.placement == "border":
-        if cursor.index < BORDER_SAMPLES:  # round the border first, at van der Corput fractions
-            return _in_robot_states(check_place(cell, state.geometry, hand, region, obj, cursor.sample(),
-                                                tally(state), border=cursor.value))
-        cursor = cursor.at(cursor.index - BORDER_SAMPLES)  # then the uniform samples from the first
-    return _in_robot_states(check_place(cell, state.geometry, hand, region, obj, cursor.sample(), tally(state)))
+        if cursor.index < BORDER_SAMPLES:
+            return cursor.sample(), cursor.value
+        cursor = cursor.at(cursor.index - BORDER_SAMPLES)
+    return cursor.sample(), None
 
 
 # The object's new pose is the sample's spot in the region (its heading is the scene's): it depends on

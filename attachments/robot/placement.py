@@ -12,6 +12,8 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from attachments.robot.pose import UprightPose
 from attachments.robot.scene import RESTING_CLEARANCE, ObjectSpec, RegionSpec, Scene
 from attachments.robot.state import GeometricState
@@ -86,3 +88,43 @@ def overlapping_object(scene: Scene, state: GeometricState, obj: ObjectSpec, pos
         if gap < MIN_FOOTPRINT_GAP:
             return name
     return None
+
+
+# A sample whose footprint overlaps a resting object is rated this (worse than any other).
+OVERLAPPING = 1e6
+# The room left in a region is measured on this many points per side of its rectangle of centres.
+ROOM_GRID = 24
+
+
+def room_taken(scene: Scene, state: GeometricState, region: str, obj: str,
+               spots: "list[tuple[tuple[float, ...], float | None]]") -> list[float]:
+    """For each place sample, how much of the region's free room it takes: the share of the
+    centres still free for another object like this one that its footprint rules out (least
+    constraining first: a corner takes least, the middle of a tray most), OVERLAPPING when it
+    overlaps a resting object.  The value ordering of a place (``spots`` as the package's
+    ``_place_spot`` gives them).  Uses the object's scene heading, as the place does."""
+    region_spec, obj_spec = scene.region(region), scene.object(obj)
+    rectangle = _centres(region_spec, obj_spec)
+    if rectangle is None:
+        return [0.0] * len(spots)
+    x_lo, x_hi, y_lo, y_hi = rectangle
+    xs, ys = np.meshgrid(np.linspace(x_lo, x_hi, ROOM_GRID), np.linspace(y_lo, y_hi, ROOM_GRID))
+    grid = np.column_stack([xs.ravel(), ys.ravel()])
+    free = np.ones(len(grid), dtype=bool)
+    z = region_spec.z + RESTING_CLEARANCE
+    for name, other_pose in state.resting_objects():
+        other = scene.object(name)
+        if name != obj and other_pose.z < z + obj_spec.height and z < other_pose.z + other.height:
+            reach = obj_spec.radius + other.radius + MIN_FOOTPRINT_GAP
+            free &= np.hypot(grid[:, 0] - other_pose.x, grid[:, 1] - other_pose.y) >= reach
+    yaw = obj_spec.initial_pose.yaw
+    taken: list[float] = []
+    for u, border in spots:
+        pose = (pose_in_region(region_spec, obj_spec, u[0], u[1], yaw) if border is None
+                else pose_on_border(region_spec, obj_spec, border, yaw))
+        if pose is None or overlapping_object(scene, state, obj_spec, pose) is not None:
+            taken.append(OVERLAPPING)
+            continue
+        near = np.hypot(grid[:, 0] - pose.x, grid[:, 1] - pose.y) < 2.0 * obj_spec.radius + MIN_FOOTPRINT_GAP
+        taken.append(float(np.count_nonzero(free & near)) / len(grid))
+    return taken

@@ -21,6 +21,7 @@ from tamp.task import Operator
 class ChronologicalBacktracker:
     name = "chronological"
     memoise = False
+    orders_values = False  # the paper's cursor order
 
     def backtrack(self, space, parent: HybridState, operator: Operator, symbolic: int) -> HybridState | None:
         return run(space.calls, Chain.for_action(parent, space.spec_of, operator, symbolic))
@@ -87,6 +88,7 @@ class NoBacktracker:
 
     name = "off"
     memoise = False
+    orders_values = False
 
     def backtrack(self, space, parent: HybridState, operator: Operator, symbolic: int) -> HybridState | None:
         return None

@@ -55,6 +55,7 @@ class InformedBacktracker:
 
     name = "informed"
     memoise = True
+    orders_values = True  # tries a checker's samples in its preferred order (see AttachmentPackage.preference)
 
     def __init__(self, budget: int | None = FIRST_BUDGET) -> None:
         self.budget = budget
@@ -159,12 +160,16 @@ class Episode:
         return False
 
     def _order(self, k: int):
-        """The sample that worked last first, then the others in sequence order."""
+        """The sample that worked last first, then the others in the checker's preferred order
+        (sequence order without a preference)."""
         tried = self.tried[k]
         kept = self.kept.get(k)
         if kept is not None and kept not in tried:
             yield kept
-        for index in range(self.chain.resolution(k)):
+        untried = [index for index in range(self.chain.resolution(k)) if index not in tried]
+        if not (self.chain.ends_in_goal and k == self.chain.last):
+            untried = self.calls.preferred(self.chain.specs[k], self.chain.before[k], untried)
+        for index in untried:
             if index not in tried:
                 yield index
 

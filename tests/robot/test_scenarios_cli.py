@@ -97,10 +97,15 @@ def test_p1_the_cup_crosses_over_the_box_top() -> None:
 
 
 def test_p2_needs_geometric_backtracking() -> None:
-    code, answer = solve("p2_tray2")
+    """In the paper's cursor order; the informed mode's value ordering (spots that leave the
+    most room first) packs the two cans without revisiting a choice."""
+    code, answer = solve("p2_tray2", "--backtracking", "chronological")
     assert code == 0
     assert plan_of(answer) == tray_plan(2)
     assert geometry(answer)["conf_bt"] > 0 and geometry(answer)["geometric_backtracks"] > 0
+    code, answer = solve("p2_tray2")
+    assert code == 0 and plan_of(answer) == tray_plan(2)
+    assert geometry(answer)["fail_conf"] == 0 and geometry(answer)["geometric_backtracks"] == 0
 
 
 @pytest.mark.parametrize("problem", ["p2_tray2", "p3_tray3", "p4_tray4"])
@@ -147,20 +152,21 @@ def test_p3_needs_geometric_backtracking() -> None:
 
 
 # (#acts, #conf, #fail conf, #conf bt, #fail c bt, #sym bt) at default settings (6 x 60, seed 1).
-# The chronological figures are the seed paper's odometer as it was before informed backtracking.
+# The chronological figures are the seed paper's odometer as it was before informed backtracking;
+# the informed ones try each place's spots that leave the most room first (its value ordering).
 PINNED = {
     ("demo1", "informed"): (4, 4, 7, 0, 0, 0),
     ("demo1", "chronological"): (4, 9, 37, 5, 30, 0),
     ("demo2", "informed"): (7, 7, 18, 0, 0, 0),
     ("demo2", "chronological"): (7, 12, 48, 5, 30, 0),
-    ("p1_box", "informed"): (5, 15, 366, 10, 300, 0),
+    ("p1_box", "informed"): (5, 15, 368, 10, 300, 0),
     ("p1_box", "chronological"): (5, 10, 366, 5, 300, 0),
-    ("p2_tray2", "informed"): (4, 18, 450, 15, 390, 0),
+    ("p2_tray2", "informed"): (4, 4, 0, 0, 0, 0),
     ("p2_tray2", "chronological"): (4, 53, 2550, 50, 2490, 0),
-    ("p3_tray3", "informed"): (6, 86, 746, 81, 670, 0),
-    ("p5_tray4", "informed"): (4, 4, 3, 0, 0, 0),
+    ("p3_tray3", "informed"): (6, 7, 62, 2, 0, 0),
+    ("p5_tray4", "informed"): (4, 4, 0, 0, 0, 0),
     ("p5_tray4", "chronological"): (4, 4, 3, 0, 0, 0),
-    ("p6_tray4", "informed"): (6, 6, 9, 0, 0, 0),
+    ("p6_tray4", "informed"): (6, 6, 0, 0, 0, 0),
     ("p6_tray4", "chronological"): (6, 6, 9, 0, 0, 0),
 }
 SLOW_PINNED = {
@@ -205,9 +211,11 @@ def test_p4_needs_geometric_backtracking() -> None:
 
 
 def test_border_placement_packs_the_tight_tray_with_fewer_calls() -> None:
+    """In the paper's cursor order (chronological), where the informed mode's value ordering
+    does not hide what the border samples change."""
     calls = {}
     for placement in ("uniform", "border"):
-        code, answer = solve("p3_tray3", "--option", f"placement={placement}")
+        code, answer = solve("p3_tray3", "--option", f"placement={placement}", "--backtracking", "chronological")
         assert code == 0 and plan_of(answer) == tray_plan(3)
         calls[placement] = geometry(answer)["conf"] + geometry(answer)["fail_conf"]
     assert calls["border"] * 3 <= calls["uniform"]
@@ -234,14 +242,14 @@ def test_package_options_are_checked_and_listed() -> None:
 
 
 def test_the_seed_option_is_the_environment_variable() -> None:
-    by_option = tamp("solve", DOMAIN, PDDL / "p5_tray4.pddl", "--option", "seed=3")[1]
+    by_option = tamp("solve", DOMAIN, PDDL / "p6_tray4.pddl", "--option", "seed=3")[1]
     env = {**os.environ, "TAMP_ROBOT_SEED": "3"}
-    done = subprocess.run([sys.executable, "-m", "cli.main", "solve", str(DOMAIN), str(PDDL / "p5_tray4.pddl"),
+    done = subprocess.run([sys.executable, "-m", "cli.main", "solve", str(DOMAIN), str(PDDL / "p6_tray4.pddl"),
                            "--json"], cwd=ROOT, env=env, capture_output=True, text=True, timeout=120)
     def paths(answer: dict[str, Any]) -> list:  # the witnesses without their timing counters
         return [(step["cursor_index"], {k: v for k, v in step["witness"].items() if k != "counters"})
                 for step in answer["steps"]]
     by_variable = json.loads(done.stdout)
     assert paths(by_variable) == paths(by_option)
-    default = tamp("solve", DOMAIN, PDDL / "p5_tray4.pddl")[1]  # seed 1: other IK restarts and paths
+    default = tamp("solve", DOMAIN, PDDL / "p6_tray4.pddl")[1]  # seed 1: other IK restarts and paths
     assert paths(default) != paths(by_option)

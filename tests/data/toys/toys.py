@@ -6,6 +6,8 @@
 * ``lamps``: a lamp put at a sampled position along [0, 1); the goal's own checker ``lit``
   wants it below 0.3, which its first sample (0.5) is not: geometric backtracking must
   revisit the place action when the goal checker fails.
+* ``ranked``: a lamp whose checker takes any sample, with a preference for the last ones
+  (and, for the test of a broken preference, one that rates too few samples).
 * ``stages``: lamps whose checker defers two stages, a cheap-ish "ik" and a costly "path"
   (like the robot's IK then RRT-Connect), each appending a line to the file of the option
   ``log``; lamp b's "ik" fails unless lamp a stands at 0.25, blaming a.  The log shows in
@@ -146,3 +148,36 @@ def can_stand(state: StagedLamps, args: tuple[str, ...], cursor) -> Deferred:
 @stages.effect("stands", arity=1, changes={0: ()})
 def stands(state: StagedLamps, args: tuple[str, ...], witness: float) -> StagedLamps:
     return replace(state, positions=tuple(sorted(state.positions + ((args[0], witness),))))
+
+
+ranked = AttachmentPackage("ranked", description="a checker whose preference reverses the cursor order")
+
+
+@ranked.initial_state
+def ranked_lamps(context: ProblemContext) -> Lamps:
+    return Lamps()
+
+
+@ranked.checker("can-put", arity=1, resolution=4)
+def can_put_anywhere(state: Lamps, args: tuple[str, ...], cursor) -> float:
+    return cursor.value
+
+
+@ranked.preference("can-put")
+def last_first(state: Lamps, args: tuple[str, ...], cursors) -> list[float]:
+    return [-cursor.index for cursor in cursors]
+
+
+@ranked.effect("is-put", arity=1, changes={0: ()})
+def is_put_ranked(state: Lamps, args: tuple[str, ...], witness: float) -> Lamps:
+    return replace(state, positions=tuple(sorted(state.positions + ((args[0], witness),))))
+
+
+@ranked.checker("can-put-badly", arity=1, resolution=4)
+def can_put_badly(state: Lamps, args: tuple[str, ...], cursor) -> float:
+    return cursor.value
+
+
+@ranked.preference("can-put-badly")
+def too_few(state: Lamps, args: tuple[str, ...], cursors) -> list[float]:
+    return [0.0]
