@@ -38,7 +38,7 @@ from tamp.geometric import Failure, GeometricCalls, HybridState, Success, entity
 from tamp.task import Operator
 
 
-FIRST_BUDGET = 8  # costly failures per geometric action of the sequence, in the first search
+FIRST_BUDGET = 2  # costly failures per geometric action of the sequence, in the first search
 
 
 class InformedBacktracker:
@@ -48,9 +48,12 @@ class InformedBacktracker:
     arm that cannot reach) may have to try every combination of samples before it gives up,
     while another action would have worked at once.  So an episode stops after ``budget``
     costly failures (failed calls of checkers that do not defer, and failed deferred parts)
-    per geometric action of its sequence, and the search goes on with other actions.  If the search then ends without a plan and
-    some episode was cut, it runs again with twice the budget, reusing every memoised
-    answer; a search in which no episode was cut has the exact verdict.
+    per geometric action of its sequence, and the search goes on with other actions.  If the
+    search then ends without a plan and some episode was cut, it runs again with twice the
+    budget, reusing every memoised answer; a search in which no episode was cut has the exact
+    verdict.  The first budget is small (2): with the checkers' value ordering an episode that
+    can work seldom needs more, and one that cannot (the other hand in the way, which only
+    another action moves) costs IK failures at ~10 ms each until it is cut.
     """
 
     name = "informed"
