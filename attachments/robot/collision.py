@@ -86,6 +86,9 @@ FLAT_WORK = 2000
 # Beyond this many entries a segment check measures the whole bounding table
 # of a configuration (a few matrix products) rather than entry by entry.
 FULL_TABLE_ENTRIES = 200
+# Segment checks measure candidate pairs' distances (to rule them out at
+# nearby configurations) only where more configurations than this are left.
+MEASURE_ROWS = 8
 # Metres: a candidate pair measured farther apart than this is apart for
 # certain (far beyond FCL's distance tolerance), see `_decide`.
 CLEARANCE = 1e-4
@@ -123,6 +126,43 @@ def _convex_geometry(hull: ConvexHullMesh) -> fcl.Convex:
 
 
 @dataclass(frozen=True)
+class Solid:
+    """A convex solid placed by a 4x4 frame, for support values: a hull
+    (vertices in the frame), a box (half extents) or a cylinder about the
+    frame's z axis (radius, half height)."""
+
+    kind: str  # "hull", "box" or "cylinder"
+    size: np.ndarray  # hull vertices (n, 3), box half extents (3,), or (radius, half height)
+
+    def support(self, frame: np.ndarray, direction: np.ndarray) -> float:
+        """The largest `direction . x` over the solid placed at `frame`
+        (`direction` of unit length)."""
+        local = frame[:3, :3].T @ direction
+        offset = float(direction @ frame[:3, 3])
+        if self.kind == "hull":
+            return offset + float(np.max(self.size @ local))
+        if self.kind == "box":
+            return offset + float(np.abs(local) @ self.size)
+        radius, half_height = self.size
+        return offset + radius * math.sqrt(max(0.0, 1.0 - local[2] * local[2])) + half_height * abs(local[2])
+
+
+def _separation(result: fcl.DistanceResult, first: tuple[Solid, np.ndarray], second: tuple[Solid, np.ndarray]) -> float:
+    """A certain lower bound on the distance of two solids (each with its
+    frame) that FCL measured apart (`result`, with nearest points): the gap
+    between them across the plane normal to the segment joining those
+    points. FCL's distance itself may overshoot (its GJK stops early: by
+    centimetres for bodies far apart); the gap cannot, and for bodies a
+    few centimetres apart it is within a tenth of a millimetre of it."""
+    direction = np.asarray(result.nearest_points[1], dtype=float) - np.asarray(result.nearest_points[0], dtype=float)
+    length = float(np.linalg.norm(direction))
+    if length == 0.0:
+        return -math.inf
+    direction /= length
+    return -first[0].support(first[1], direction) - second[0].support(second[1], -direction)
+
+
+@dataclass(frozen=True)
 class LinkShape:
     """One convex piece of one arm link, shared by every context."""
 
@@ -133,6 +173,8 @@ class LinkShape:
     grown: fcl.Convex  # the hull grown by SAFETY_BAND (fast path)
     shrunk: fcl.Convex  # the hull shrunk by SAFETY_BAND (fast path)
     grown_cover: tuple[tuple[np.ndarray, float], ...]  # spheres holding `grown` (so the hull too), link frame
+    solid: Solid  # the hull, for support values
+    grown_solid: Solid  # the grown hull, for support values
 
     @property
     def bounding_radius(self) -> float:
@@ -155,6 +197,8 @@ class LinkShape:
             _convex_geometry(grown),
             _convex_geometry(hull.offset(-SAFETY_BAND)),
             _tightest_cover(grown),
+            Solid("hull", hull.vertices),
+            Solid("hull", grown.vertices),
         )
 
 
@@ -177,10 +221,11 @@ def _levers(
     reach: np.ndarray,
     width: int,
     fixed_count: int,
-) -> tuple[np.ndarray, np.ndarray]:
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Per table entry and arm joint, how far a turn of that joint by one
-    radian can shorten the entry's distance: (entries, dof); and the same
-    per pair of bodies, indexed by code: (codes, dof).
+    radian can shorten the entry's distance: (entries, dof); the same per
+    pair of bodies, indexed by code: (codes, dof); and the largest of any
+    entry per joint (dof,).
 
     A point of a moving sphere lies within chain_length(joint, link) +
     |centre| + radius of the joint's axis (the lever-arm bound of
@@ -208,7 +253,8 @@ def _levers(
     code_levers = np.empty((len(covers), width, dof))
     code_levers[:, :fixed_count] = body_levers[:, None, :]
     code_levers[:, fixed_count:] = _relative(body_levers, moved[starts])
-    return entry_levers, code_levers.reshape(-1, dof)
+    # An entry's lever is one of its spheres' for each joint: none exceeds the largest sphere's.
+    return entry_levers, code_levers.reshape(-1, dof), levers.max(axis=0)
 
 
 def _relative(levers: np.ndarray, moved: np.ndarray) -> np.ndarray:
@@ -375,7 +421,8 @@ class CollisionChecker:
         self._resting_bodies: dict[tuple[str, UprightPose], FixedBody] = {}
         # The tables and obstacles, fixed in every context.
         self.static_bodies = tuple(
-            FixedBody(box.name, fcl.CollisionObject(geometry, _fcl_transform(pose)), (), box=(np.array(pose.position), np.array(box.size) / 2.0))
+            FixedBody(box.name, fcl.CollisionObject(geometry, _fcl_transform(pose)), (), box=(np.array(pose.position), np.array(box.size) / 2.0),
+                      solid=Solid("box", np.array(box.size) / 2.0), frame=pose_matrix(pose))
             for box in scene.static_boxes
             for geometry, pose in [self.box_geometries[box.name]]
         )
@@ -429,7 +476,8 @@ class CollisionChecker:
         radius, half_height = self.object_radii[name], self.object_half_heights[name]
         half = np.abs(axis) * half_height + radius * np.sqrt(np.maximum(0.0, 1.0 - axis * axis))
         obj = fcl.CollisionObject(self.object_geometries[name], _fcl_transform(centre))
-        return FixedBody(name, obj, entities, box=(np.array(centre.position), half))
+        solid = Solid("cylinder", np.array([radius, half_height]))
+        return FixedBody(name, obj, entities, box=(np.array(centre.position), half), solid=solid, frame=pose_matrix(centre))
 
     def resting_body(self, name: str, pose: UprightPose) -> FixedBody:
         """`object_body` of object `name` resting at `pose` (kept: states
@@ -456,7 +504,7 @@ class CollisionChecker:
                 centres, radii = shape.cover_arrays
                 spheres = (centres @ frame.rotation_matrix().T + np.array(frame.position), radii)
                 obj = fcl.CollisionObject(shape.geometry, _fcl_transform(frame))
-                found.append(FixedBody(f"{hand}/{shape.link_name}", obj, (hand,), spheres=spheres))
+                found.append(FixedBody(f"{hand}/{shape.link_name}", obj, (hand,), spheres=spheres, solid=shape.solid, frame=pose_matrix(frame)))
             if len(self._arm_bodies) >= CONTEXT_CACHE_SIZE:
                 self._arm_bodies.clear()
             bodies = self._arm_bodies[key] = tuple(found)
@@ -566,6 +614,9 @@ class FixedBody:
     # (centre, half extents) or spheres (centres (k, 3), radii (k,)).
     box: tuple[np.ndarray, np.ndarray] | None = None
     spheres: tuple[np.ndarray, np.ndarray] | None = None
+    # The shape and where it is, for certain distance bounds (`_separation`).
+    solid: Solid | None = None
+    frame: np.ndarray | None = None
 
 
 class _MovingBodies:
@@ -575,8 +626,10 @@ class _MovingBodies:
 
     GROWN, SHRUNK = 0, 1
 
-    def __init__(self, geometries: list[tuple[fcl.CollisionGeometry, fcl.CollisionGeometry]], links: list[int], held: np.ndarray | None) -> None:
+    def __init__(self, geometries: list[tuple[fcl.CollisionGeometry, fcl.CollisionGeometry]], links: list[int], held: np.ndarray | None,
+                 solids: list[Solid]) -> None:
         self.geometries = geometries
+        self.solids = solids  # the grown shapes, for support values
         self.objects: list[list[fcl.CollisionObject | None]] = [[None, None] for _ in geometries]  # made on first use
         self.links = links
         self.held = held  # the held object's centre frame in the TCP frame (last body)
@@ -593,13 +646,19 @@ class _MovingBodies:
         if obj is None:
             obj = self.objects[body][kind] = fcl.CollisionObject(self.geometries[body][kind], fcl.Transform())
         if (body, kind) not in self.placed:
-            frame = frames[self.links[body]]
-            if self.held is not None and body == len(self.objects) - 1:
-                frame = frame.dot(self.held)
+            frame = self.frame(body, frames)
             obj.setRotation(frame[:3, :3])
             obj.setTranslation(frame[:3, 3])
             self.placed.add((body, kind))
         return obj
+
+    def frame(self, body: int, frames: np.ndarray) -> np.ndarray:
+        """Where the body is for `frames`: its link frame, or the held
+        object's centre frame."""
+        frame = frames[self.links[body]]
+        if self.held is not None and body == len(self.objects) - 1:
+            frame = frame.dot(self.held)
+        return frame
 
 
 @dataclass(frozen=True)
@@ -678,7 +737,7 @@ class _Layout:
         as_column[[0, 1, 2], [0, 1, 2]] = -2.0
         as_column[4, 3] = 1.0
         as_column[3, 4] = 1.0
-        entry_levers, code_levers = _levers(
+        entry_levers, code_levers, largest_levers = _levers(
             checker, context.hand, row_body, links, covers, row_radius, fixed_spheres, boxes, reach, width, fixed_count
         )
         entry_row = np.concatenate([np.tile(np.arange(rows), boxes), np.repeat(np.arange(rows), fixed_spheres + rows)])
@@ -699,7 +758,7 @@ class _Layout:
             entry_point=row_centres.T[entry_row],
             entry_levers=entry_levers,
             code_levers=code_levers,
-            largest_levers=entry_levers.max(axis=0),
+            largest_levers=largest_levers,
             as_column=as_column,
         )
 
@@ -747,7 +806,7 @@ class ArmCollisionContext:
         self._result = fcl.CollisionResult()
         self._segments: dict[tuple[bytes, bytes, int], tuple[int, np.ndarray] | None] = {}
         self._verdicts: dict[tuple[float, ...], bool] = {}
-        self._distance_request = fcl.DistanceRequest()
+        self._distance_request = fcl.DistanceRequest(enable_nearest_points=True)
 
     def _object_centre(self, name: str, base_pose: Pose) -> Pose:
         return self.checker.object_centre(name, base_pose)
@@ -800,7 +859,10 @@ class ArmCollisionContext:
                 )
             )
             held_key = (name, placement.tcp_in_object)
-        self._moving = _MovingBodies(geometries, links, held_in_tcp)
+        solids = [shape.grown_solid for shape in shapes]
+        if self.held is not None:
+            solids.append(Solid("cylinder", np.array([radius + SAFETY_BAND, half_height + SAFETY_BAND])))
+        self._moving = _MovingBodies(geometries, links, held_in_tcp, solids)
         kinds = tuple(None if body.spheres is None else tuple(body.spheres[1].tolist()) for body in self.fixed)
         layout = checker.layout((self.hand, self.finger_opening, held_key, kinds), lambda: _Layout.build(self, links, covers))
         self._width, self._fixed_count = layout.width, layout.fixed_count
@@ -885,9 +947,10 @@ class ArmCollisionContext:
         up to the band.
 
         With `clearances`, each pair's distance is measured first (grown as
-        above): a pair farther apart than CLEARANCE is not in contact and
-        its distance is recorded there, for `segment_collision` to rule the
-        pair out nearby; the others are tested as without."""
+        above, a certain lower bound: `_separation`): a pair farther apart
+        than CLEARANCE is not in contact and its distance is recorded there,
+        for `segment_collision` to rule the pair out nearby; the others are
+        tested as without."""
         moving = self._moving
         moving.start()
         grown, shrunk = moving.GROWN, moving.SHRUNK
@@ -901,10 +964,12 @@ class ArmCollisionContext:
                 other_shrunk = None
             own = moving.get(body, grown, frames)
             if clearances is not None:
-                distance = fcl.distance(own, other, self._distance_request, fcl.DistanceResult())
-                if distance > CLEARANCE:
-                    clearances[code] = distance
-                    continue
+                result = fcl.DistanceResult()
+                if fcl.distance(own, other, self._distance_request, result) > CLEARANCE:
+                    gap = _separation(result, (moving.solids[body], moving.frame(body, frames)), self._solid(target, frames))
+                    if gap > CLEARANCE:
+                        clearances[code] = gap
+                        continue
             if self._collide(own, other):
                 if other_shrunk is None:
                     other_shrunk = moving.get(target - self._fixed_count, shrunk, frames)
@@ -912,6 +977,16 @@ class ArmCollisionContext:
                     return True
                 unsure = True
         return None if unsure else False
+
+    def _solid(self, target: int, frames: np.ndarray) -> tuple[Solid, np.ndarray]:
+        """The solid of a pair's second body (a fixed body, or a grown
+        moving one placed for `frames`) and its frame."""
+        if target < self._fixed_count:
+            body = self.fixed[target]
+            assert body.solid is not None and body.frame is not None
+            return body.solid, body.frame
+        moving = target - self._fixed_count
+        return self._moving.solids[moving], self._moving.frame(moving, frames)
 
     def in_collision(self, q: Configuration) -> bool:
         """Whether the arm at q collides: the reference's answer, computed
@@ -967,10 +1042,13 @@ class ArmCollisionContext:
         first = work.configurations[0]
         frames = self.kinematics.link_frames(first, self.finger_opening)
         distances = self._fill_distances(frames)
-        clear: dict[int, float] = {}
+        # Measuring distances pays where they can rule pairs out over many
+        # configurations, not on a short segment.
+        clear: dict[int, float] | None = {} if steps > MEASURE_ROWS else None
         if self._verdict(frames, self._codes[distances <= self._limits].tolist(), first, clear):
             return 0, first
-        work.certify(clear, 0)
+        if clear:
+            work.certify(clear, 0)
         # The entries whose bounds may meet somewhere on the segment, and how
         # much closer each one's can come per step (`per_step`). No entry's
         # come closer faster than the largest levers allow: that rules most
@@ -1043,15 +1121,17 @@ class ArmCollisionContext:
             squares = self._entry_squares(frames, entries)
         near = squares <= self._limits[entries]
         codes = self._codes[entries]
+        measure = clearances is not None or len(rows) > MEASURE_ROWS
         for i in np.flatnonzero(near.any(axis=1)).tolist():
             row = int(rows[i])
             open_codes = work.open_codes(codes[near[i]].tolist(), row)
             if not open_codes:
                 continue
-            clear = clearances.setdefault(i, {}) if clearances is not None else {}
+            clear = (clearances.setdefault(i, {}) if clearances is not None else {}) if measure else None
             if self._verdict(frames[i], open_codes, work.configurations[row], clear):
                 return row, squares
-            work.certify(clear, row)
+            if clear:
+                work.certify(clear, row)
         return None, squares
 
     def _entry_squares(self, frames: np.ndarray, entries: np.ndarray) -> np.ndarray:
@@ -1270,17 +1350,19 @@ def _lower_distance_bound(arm: ArmModel, kinematics: ArmKinematics, a: LinkShape
 
 
 def _smallest_distance(objects: list[fcl.CollisionObject], shapes: tuple[LinkShape, LinkShape], frames: np.ndarray) -> float:
-    """The smallest FCL distance between two link shapes over a batch of
-    link frames (n, links + 1, 4, 4); -inf if they touch."""
+    """The smallest certain distance (`_separation`) between two link shapes
+    over a batch of link frames (n, links + 1, 4, 4); -inf if they touch."""
     smallest = math.inf
+    request = fcl.DistanceRequest(enable_nearest_points=True)
     for configuration in frames:
         for obj, shape in zip(objects, shapes):
             obj.setRotation(configuration[shape.link_index][:3, :3])
             obj.setTranslation(configuration[shape.link_index][:3, 3])
-        distance = fcl.distance(objects[0], objects[1], fcl.DistanceRequest(), fcl.DistanceResult())
-        if distance <= 0.0:
+        result = fcl.DistanceResult()
+        if fcl.distance(objects[0], objects[1], request, result) <= 0.0:
             return -math.inf
-        smallest = min(smallest, distance)
+        placed = [(shape.solid, configuration[shape.link_index]) for shape in shapes]
+        smallest = min(smallest, _separation(result, placed[0], placed[1]))
     return smallest
 
 

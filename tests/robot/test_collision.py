@@ -340,6 +340,75 @@ def test_segment_collision_matches_single_checks(tray_cell: Workcell) -> None:
     assert outcomes == {True, False}
 
 
+def test_segment_collision_near_contact_matches_single_checks(tray_cell: Workcell) -> None:
+    """The same on short and long segments that start or end just off
+    contact, where bounds meet at many configurations and the narrow phase
+    and its distance certificates (`_SegmentWork`) do the work."""
+    from attachments.robot.collision import bisection_order
+
+    rng = np.random.default_rng(15)
+    outcomes = set()
+    for context in _contexts(tray_cell, "can1", "can"):
+        for q in near_contact_configurations(context, rng, 4)[::2]:
+            a = np.array(q)
+            b = a + rng.normal(0.0, 10.0 ** rng.uniform(-2.5, -0.5), len(a))
+            if rng.random() < 0.5:
+                a, b = b, a
+            steps = int(rng.integers(2, 120))
+            expected = next((row for row, k in enumerate(bisection_order(steps)) if context.in_collision(tuple(a + k / steps * (b - a)))), None)
+            context._segments.clear()
+            found = context.segment_collision(a, b, steps)
+            assert (found[0] if found else None) == expected
+            outcomes.add(expected is None)
+    assert outcomes == {True, False}
+
+
+def test_code_levers_bound_how_far_bodies_move(tray_cell: Workcell) -> None:
+    """The premises of the distance certificates: `_separation` is a lower
+    bound on a pair's distance (FCL's nearest points give an upper one),
+    close to it for bodies near each other; and between two configurations
+    the distance changes by at most the pair's code levers times the joint
+    differences (grown moving shapes, fixed ones as they are)."""
+    from attachments.robot.collision import _separation
+
+    rng = np.random.default_rng(18)
+    request = fcl.DistanceRequest(enable_nearest_points=True)
+    tested = close = 0
+    for context in _contexts(tray_cell, "can1", "can"):
+        moving = context._moving
+        for _ in range(25):
+            q0 = np.array(tray_cell.world.random_configuration(context.hand, rng))
+            q1 = q0 + rng.normal(0.0, 10.0 ** rng.uniform(-3, -1), len(q0))
+            measured = []
+            for q in (q0, q1):
+                frames = context.kinematics.link_frames(q, context.finger_opening)
+                moving.start()
+                row = {}
+                for code in range(len(context._code_levers)):
+                    body, target = divmod(code, context._width)
+                    if target >= context._fixed_count and context._code_levers[code].sum() == 0.0:
+                        continue  # moving pairs that never move relative to each other, or none
+                    own = moving.get(body, moving.GROWN, frames)
+                    other = context.fixed[target].obj if target < context._fixed_count else moving.get(target - context._fixed_count, moving.GROWN, frames)
+                    result = fcl.DistanceResult()
+                    upper = fcl.distance(own, other, request, result)
+                    if upper > 0.0:
+                        lower = _separation(result, (moving.solids[body], moving.frame(body, frames)), context._solid(target, frames))
+                        assert lower <= upper + 1e-6  # FCL places its nearest points to its tolerance
+                        if upper < 0.05:
+                            assert upper - lower < 2e-3
+                            close += 1
+                        row[code] = (lower, upper)
+                measured.append(row)
+            for code, (lower0, upper0) in measured[0].items():
+                if code in measured[1]:
+                    lower1, upper1 = measured[1][code]
+                    bound = context._code_levers[code].dot(np.abs(q1 - q0)) + 1e-6  # FCL's tolerance on the upper bounds
+                    assert lower0 - bound <= upper1 and lower1 - bound <= upper0
+                    tested += 1
+    assert tested > 1000 and close > 20
+
+
 def test_entry_levers_bound_how_far_bounds_move(tray_cell: Workcell) -> None:
     """The premise of `first_collision`: between two configurations, the
     distance of each tested pair of bounds changes by at most the entry's
