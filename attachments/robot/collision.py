@@ -109,8 +109,8 @@ MAX_COVER_SPHERES = 3
 # Metres: self-collision pairs provably farther apart than this for every
 # configuration are left out of the fast path (`CollisionChecker.apart_pairs`).
 APART_CLEARANCE = 1e-3 + 2 * SAFETY_BAND
-# Samples per full turn of a joint when bounding a pair's distance: coarse
-# passes, then finer ones if needed (each a subset of the next).
+# Samples per full turn of a joint when bounding a pair's distance: a coarse
+# pass, then finer ones where needed (each resolution divides the next).
 APART_SAMPLES = (9, 36, 72, 360)
 
 
@@ -435,10 +435,12 @@ class CollisionChecker:
         (the same for every arm: one URDF). With no arm joint between them
         (a finger and the hand's parent) their distance is one number; with
         one revolute joint between them (the wrist link and the hand) it is
-        a function of that joint's angle on a full turn, sampled every 40, 10, 5 or
-        every degree (APART_SAMPLES): between samples neither link can move
-        closer by more than half a step times the moving side's reach from
-        the joint. A pair whose lower bound exceeds APART_CLEARANCE is never
+        a function of that joint's angle on a full turn, sampled every 40
+        degrees and, where that is not enough, every 10, 5 or 1 degree
+        (APART_SAMPLES): between samples neither link can move closer by
+        more than half a step times the moving side's reach from the joint.
+        Distances are certain lower bounds (`_separation`). A pair whose
+        lower bound exceeds APART_CLEARANCE is never
         in contact for the reference check and never a candidate of the fast
         path, so leaving it out of the fast path changes no verdict; it saves
         a narrow-phase test on every check for the wrist pair whose bounding
@@ -1322,14 +1324,17 @@ def _lower_distance_bound(arm: ArmModel, kinematics: ArmKinematics, a: LinkShape
     """A lower bound on the distance between two link shapes over all arm
     configurations, or -inf when more than one arm joint lies between them
     or none is found (see `CollisionChecker.apart_pairs`). A turn is first
-    sampled coarsely, then finely if the coarse bound is not enough."""
+    sampled coarsely (APART_SAMPLES[0]); only the stretches of it whose
+    bound is not enough are sampled more finely, down to the last
+    resolution. Between two samples the distance is at least the smaller
+    of theirs less half the gap times the turning side's reach."""
     joints = [j for j in _joints_between(arm, a.link_index, b.link_index) if j in arm.arm_joints]
     if len(joints) > 1:
         return -math.inf
     objects = [fcl.CollisionObject(shape.geometry, fcl.Transform()) for shape in (a, b)]
     home = np.array(arm.home)
     if not joints:
-        return _smallest_distance(objects, (a, b), kinematics.link_frames(home[None, :], finger_opening))
+        return float(_distances(objects, (a, b), kinematics.link_frames(home[None, :], finger_opening))[0])
     joint = joints[0]
     # The side beyond the joint turns about its axis through the joint
     # link's origin: no point of it moves faster than its distance from it.
@@ -1338,32 +1343,55 @@ def _lower_distance_bound(arm: ArmModel, kinematics: ArmKinematics, a: LinkShape
     frame = frames[moving.link_index]
     points = moving.hull.vertices @ frame[:3, :3].T + frame[:3, 3]
     reach = float(np.max(np.linalg.norm(points - frames[joint][:3, 3], axis=1)))
-    bound = -math.inf
-    for samples in APART_SAMPLES:
-        configurations = np.repeat(home[None, :], samples, axis=0)
-        configurations[:, arm.arm_joints.index(joint)] = np.linspace(-math.pi, math.pi, samples, endpoint=False)
-        smallest = _smallest_distance(objects, (a, b), kinematics.link_frames(configurations, finger_opening))
-        bound = smallest - reach * math.pi / samples  # half a step of the turn
-        if bound > APART_CLEARANCE or smallest <= APART_CLEARANCE:
+    column = arm.arm_joints.index(joint)
+
+    def measure(angles: np.ndarray) -> np.ndarray:
+        configurations = np.repeat(home[None, :], len(angles), axis=0)
+        configurations[:, column] = angles
+        return _distances(objects, (a, b), kinematics.link_frames(configurations, finger_opening))
+
+    def bound(stretch: tuple[float, float, float, float]) -> float:
+        _, width, left, right = stretch
+        return min(left, right) - reach * width / 2.0
+
+    starts = np.linspace(-math.pi, math.pi, APART_SAMPLES[0], endpoint=False)
+    measured = measure(starts)
+    # Stretches of the turn: (start, width, distance at the start, at the end).
+    width = 2.0 * math.pi / APART_SAMPLES[0]
+    stretches = [(start, width, left, right) for start, left, right in zip(starts.tolist(), measured.tolist(), np.roll(measured, -1).tolist())]
+    for finer in APART_SAMPLES[1:]:
+        if min(min(left, right) for _, _, left, right in stretches) <= APART_CLEARANCE:
+            break  # a sample is (nearly) in contact: not apart
+        open_ = [stretch for stretch in stretches if bound(stretch) <= APART_CLEARANCE]
+        if not open_:
             break
-    return bound
+        pieces = round(open_[0][1] / (2.0 * math.pi / finer))
+        inner = np.array([start + k * width / pieces for start, width, _, _ in open_ for k in range(1, pieces)])
+        inner_measured = measure(inner).reshape(len(open_), pieces - 1).tolist()
+        stretches = [stretch for stretch in stretches if bound(stretch) > APART_CLEARANCE]
+        for (start, width, left, right), between in zip(open_, inner_measured):
+            ends = [left] + between + [right]
+            stretches += [(start + k * width / pieces, width / pieces, ends[k], ends[k + 1]) for k in range(pieces)]
+    return min(bound(stretch) for stretch in stretches)
 
 
-def _smallest_distance(objects: list[fcl.CollisionObject], shapes: tuple[LinkShape, LinkShape], frames: np.ndarray) -> float:
-    """The smallest certain distance (`_separation`) between two link shapes
-    over a batch of link frames (n, links + 1, 4, 4); -inf if they touch."""
-    smallest = math.inf
+def _distances(objects: list[fcl.CollisionObject], shapes: tuple[LinkShape, LinkShape], frames: np.ndarray) -> np.ndarray:
+    """Certain lower bounds (`_separation`) on the distance between two link
+    shapes for each of a batch of link frames (n, links + 1, 4, 4); -inf
+    where they touch."""
+    found = np.empty(len(frames))
     request = fcl.DistanceRequest(enable_nearest_points=True)
-    for configuration in frames:
+    for k, configuration in enumerate(frames):
         for obj, shape in zip(objects, shapes):
             obj.setRotation(configuration[shape.link_index][:3, :3])
             obj.setTranslation(configuration[shape.link_index][:3, 3])
         result = fcl.DistanceResult()
         if fcl.distance(objects[0], objects[1], request, result) <= 0.0:
-            return -math.inf
-        placed = [(shape.solid, configuration[shape.link_index]) for shape in shapes]
-        smallest = min(smallest, _separation(result, placed[0], placed[1]))
-    return smallest
+            found[k] = -math.inf
+        else:
+            placed = [(shape.solid, configuration[shape.link_index]) for shape in shapes]
+            found[k] = _separation(result, placed[0], placed[1])
+    return found
 
 
 def _joints_between(arm: ArmModel, a: int, b: int) -> list[int]:
