@@ -30,11 +30,18 @@ A segment's configurations are checked in bisection order (midpoint first),
 but not one by one: how far each bound can move between two configurations
 is bounded by lever arms times the joint differences, so the bounds at an
 interval's midpoint that are apart by more than that, and the candidate
-pairs that FCL measures farther apart than that, are apart all over the
-interval. Level by level only the pairs and intervals still in question are
-tested, the narrow phase runs in the order, and the first collision in that
-order, the configurations counted and the verdict are those of a one-by-one
-test.
+pairs certainly farther apart than that (`_separation`: FCL's nearest
+points give a separating plane, whose gap is a lower bound even where FCL's
+own distance overshoots), are apart all over the interval. Level by level
+only the pairs and intervals still in question are tested, the narrow phase
+runs in the order, and the first collision in that order, the
+configurations counted and the verdict are those of a one-by-one test.
+
+What does not change within a run is built once and kept: the tables and
+obstacles, the other arm's bodies per configuration, resting objects per
+pose, the table layouts shared by contexts alike, the self-collision pairs
+that never meet; and each context keeps its answers for configurations and
+segments, which planners ask about again.
 
 PyBullet hands out link frames rounded to float32 (about 1e-7 m, 1e-6 in a
 rotation entry; `b3GetLinkState` composes them in float), so the two see

@@ -7,7 +7,10 @@ at `MotionSettings.check_resolution`: intermediate configurations are tested
 so densely that no point of the arm (or of the held object) moves more than
 that distance between two tested configurations. The bound uses each joint's
 lever arm (distance from the joint to the farthest point it carries), so it
-holds for any configuration.
+holds for any configuration. `SegmentChecker` hands a segment to its
+collision context whole (`ArmCollisionContext.segment_collision`), which
+tests the configurations in bisection order with the answer, and the count,
+of a one-by-one test.
 
 Determinism: OMPL draws its random numbers from a process-wide generator
 whose seed `seed_ompl` fixes, before the first planner exists. For a given
