@@ -106,11 +106,11 @@ PASS_LEVELS = 2
 # starts afresh).
 RESTING_CACHE_SIZE = 4096
 # Bounding-table layouts a checker keeps (then it starts afresh).
-LAYOUT_CACHE_SIZE = 256
+LAYOUT_CACHE_SIZE = 64
 # Segment answers and configuration verdicts a context keeps (then it
 # starts afresh).
-SEGMENT_CACHE_SIZE = 4096
-VERDICT_CACHE_SIZE = 4096
+SEGMENT_CACHE_SIZE = 512
+VERDICT_CACHE_SIZE = 512
 # Bounding spheres per link shape at most (see `_tightest_cover`).
 MAX_COVER_SPHERES = 3
 # Metres: self-collision pairs provably farther apart than this for every
