@@ -49,7 +49,9 @@ def tamp(*args: str | Path) -> tuple[int, str]:
 #   a's first peg by index: 2 1 3 0 2 1 3 0        b's: 1 0 2 0 1 1 2 0
 # a at index 0 covers 2-3: every b (0-2, 1-3, 2-4) overlaps: 8 failures; backtracking moves a to
 # index 1 (pegs 1-2): 8 failures again; a to index 2 (pegs 3-4): b index 0 (1-3) fails, index 1
-# (0-2) fits.  #conf 4, #fail conf 17, #conf bt 3, #fail c bt 9.
+# (0-2) fits.  #conf 4, #fail conf 17, #conf bt 3, #fail c bt 9.  That is the odometer's walk
+# (--backtracking chronological): the package explains no failure, so the informed mode would
+# suspect every earlier choice as well, but cuts the episode at its budget and tries b first.
 PEGS_COUNTERS = {"conf": 4, "fail_conf": 17, "conf_bt": 3, "fail_conf_bt": 9}
 
 
@@ -63,7 +65,8 @@ def check_pegs_result(payload: dict) -> None:
 
 
 def test_outside_file_by_registered_name() -> None:
-    code, output = tamp("solve", PEGS / "domain.pddl", PEGS / "two-rings.pddl", "--attachments", OUTSIDE, "--json")
+    code, output = tamp("solve", PEGS / "domain.pddl", PEGS / "two-rings.pddl", "--attachments", OUTSIDE, "--json",
+                        "--backtracking", "chronological")
     assert code == 0, output
     check_pegs_result(json.loads(output))
 
@@ -121,14 +124,15 @@ def test_outside_package_listed_by_tamp_attachments() -> None:
 
 def test_outside_module_by_python_path() -> None:
     # The domain names outside_pkg:can_hang and outside_pkg:is_hung; no --attachments at all.
-    done = tamp_process("solve", PEGS / "domain-paths.pddl", PEGS / "two-rings.pddl", "--json", pythonpath=DATA)
+    done = tamp_process("solve", PEGS / "domain-paths.pddl", PEGS / "two-rings.pddl", "--json",
+                        "--backtracking", "chronological", pythonpath=DATA)
     assert done.returncode == 0, done.stderr
     check_pegs_result(json.loads(done.stdout))
 
 
 def test_outside_module_by_module_name() -> None:
     done = tamp_process("solve", PEGS / "domain.pddl", PEGS / "two-rings.pddl", "--attachments", "outside_pkg",
-                        "--json", pythonpath=DATA)
+                        "--json", "--backtracking", "chronological", pythonpath=DATA)
     assert done.returncode == 0, done.stderr
     check_pegs_result(json.loads(done.stdout))
 
