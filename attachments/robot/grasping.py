@@ -20,7 +20,8 @@ _POINT_DOWN = quaternion_from_axis_angle((1.0, 0.0, 0.0), math.pi)
 def tcp_in_object(grasp: GraspSpec, yaw: float) -> Pose:
     """The TCP frame in the object frame for this grasp turned by `yaw`."""
     turn = quaternion_from_axis_angle((0.0, 0.0, 1.0), yaw)
-    return Pose(rotate_vector(turn, grasp.tcp_offset), quaternion_multiply(turn, _POINT_DOWN))
+    rotation = _POINT_DOWN if grasp.tcp_rotation is None else grasp.tcp_rotation
+    return Pose(rotate_vector(turn, grasp.tcp_offset), quaternion_multiply(turn, rotation))
 
 
 def approach_pose(tcp: Pose, distance: float) -> Pose:

@@ -65,7 +65,7 @@ from typing import Any, NoReturn
 
 import pybullet_data
 
-from attachments.robot.pose import Pose, UprightPose, Vector3
+from attachments.robot.pose import Pose, Quaternion, UprightPose, Vector3
 
 ARM_DOF = 7
 
@@ -133,13 +133,41 @@ class BoxSpec:
 
 @dataclass(frozen=True)
 class ObjectSpec:
-    """A movable upright cylinder (a cup or a can)."""
+    """A movable upright cylinder (a cup or a can), or a movable mesh (`mesh_path` set: an
+    OBJ in the object's frame, origin on the axis at the bottom); for a mesh `radius` and
+    `height` are its bounding cylinder about the z axis, which the cheap bounds use."""
 
     name: str
     kind: str
     radius: float
     height: float
     initial_pose: UprightPose
+    mesh_path: Path | None = None
+
+
+@dataclass(frozen=True)
+class MeshBodySpec:
+    """A static body given as an OBJ mesh (in its own frame) at a world pose."""
+
+    name: str
+    mesh_path: Path
+    pose: Pose
+
+
+@dataclass(frozen=True)
+class SupportSpec:
+    """Where objects may rest on a body: the rectangle (or, with equal bounds, the point)
+    x_range x y_range at height z in the frame of `owner`, a movable object or a static
+    mesh body, so that it moves with a movable owner."""
+
+    owner: str
+    x_range: tuple[float, float]
+    y_range: tuple[float, float]
+    z: float
+
+    @property
+    def is_point(self) -> bool:
+        return self.x_range[0] == self.x_range[1] and self.y_range[0] == self.y_range[1]
 
 
 @dataclass(frozen=True)
@@ -165,7 +193,8 @@ class GraspSpec:
     """A stored grasp for objects of one kind; its yaw is sampled later.
 
     `tcp_offset` is the TCP position in the object frame (origin at the base
-    centre, z up); the TCP z axis points down, so the hand comes from above.
+    centre, z up); the TCP z axis points down, so the hand comes from above, unless
+    `tcp_rotation` gives the TCP's orientation in the object frame (at yaw 0).
     """
 
     name: str
@@ -173,6 +202,7 @@ class GraspSpec:
     tcp_offset: Vector3
     approach_distance: float
     finger_width: float
+    tcp_rotation: Quaternion | None = None
 
 
 @dataclass(frozen=True)
@@ -185,6 +215,10 @@ class Scene:
     objects: tuple[ObjectSpec, ...]
     regions: tuple[RegionSpec, ...]
     grasps: tuple[GraspSpec, ...]
+    # Imported benchmark scenes only (`benchmark_import`): static meshes and the
+    # support regions of objects.
+    fixed_meshes: tuple[MeshBodySpec, ...] = ()
+    supports: tuple[SupportSpec, ...] = ()
 
     @property
     def static_boxes(self) -> tuple[BoxSpec, ...]:
@@ -210,6 +244,15 @@ class Scene:
 
     def grasps_for(self, kind: str) -> tuple[GraspSpec, ...]:
         return tuple(spec for spec in self.grasps if spec.kind == kind)
+
+    def supports_of(self, owner: str) -> tuple[SupportSpec, ...]:
+        return tuple(spec for spec in self.supports if spec.owner == owner)
+
+    def fixed_mesh(self, name: str) -> MeshBodySpec:
+        for spec in self.fixed_meshes:
+            if spec.name == name:
+                return spec
+        raise KeyError(f"{self.path}: no fixed mesh {name!r}")
 
 
 def _toml_key(key: str) -> str:
