@@ -29,7 +29,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Union
 
-from attachments.robot.scene import Scene, load_scene
+from attachments.robot.scene import Scene, load_scene_file
 from attachments.robot.witnesses import MoveAwayWitness, PickWitness, PlaceWitness
 from tamp.attachment import SolvedPlan
 
@@ -101,7 +101,7 @@ def robot_program(plan: SolvedPlan) -> RobotProgram:
     """The commands for every action of the plan, names validated."""
     scene_path = _scene_path(plan)
     try:
-        scene = load_scene(scene_path)
+        scene = load_scene_file(scene_path)
     except (OSError, ValueError) as error:
         raise ProgramError(f"cannot read the scene {scene_path}: {error}") from error
     segments = []
@@ -180,7 +180,7 @@ def _scene_name(scene: Scene, what: str, value: object) -> str:
     known = {
         "hand": scene.robot.hands,
         "object": [spec.name for spec in scene.objects],
-        "region": [spec.name for spec in scene.regions],
+        "region": [spec.name for spec in scene.regions] + [spec.owner for spec in scene.supports],
     }[what]
     if name not in known:
         raise ProgramError(f"{what} {name!r} is not in the scene {scene.path}")

@@ -384,6 +384,16 @@ def load_scene(path: str | Path) -> Scene:
     return _read_scene(root, file_path)
 
 
+def load_scene_file(path: str | Path) -> Scene:
+    """A TOML scene, or by its suffix ``.xml`` an RA-L 2018 benchmark scene translated
+    by `benchmark_import`."""
+    if Path(path).suffix.lower() == ".xml":
+        from attachments.robot.benchmark_import import load_benchmark_as_scene
+
+        return load_benchmark_as_scene(path)
+    return load_scene(path)
+
+
 def _read_scene(root: _Entry, file_path: Path) -> Scene:
     name = root.string("name", default=file_path.stem)
     robot = _read_robot(root.child("robot"), file_path)

@@ -29,7 +29,7 @@ from collections.abc import Iterable, Sequence
 from pathlib import Path
 
 from attachments.robot.pose import UprightPose, rotate_vector, yaw_of_quaternion
-from attachments.robot.scene import Scene, load_scene
+from attachments.robot.scene import Scene, load_scene_file
 from attachments.robot.sim_contacts import ContactJudge
 from attachments.robot.sim_motion import CHECK_RESOLUTION, MotionChecker, lerp
 from attachments.robot.sim_report import Collision, MotionLog, SimReport, Snapshot
@@ -54,7 +54,7 @@ class SimRobot:
     """The robot a generated program drives; see the module docstring."""
 
     def __init__(self, scene_path: str | Path, check_collisions: bool = True, record: bool = False) -> None:
-        self.scene: Scene = load_scene(scene_path)
+        self.scene: Scene = load_scene_file(scene_path)
         self.world = SimWorld(self.scene)
         self.judge = ContactJudge(self.world)
         self.state = RobotRecord(self.scene, self.world)

@@ -1,0 +1,254 @@
+"""A benchmark XML scene (`scene_xml.BenchmarkScene`) as a robot `Scene`.
+
+The RA-L 2018 benchmarks describe objects, grasps and support regions independent of any
+robot; this module puts our robot into that world and translates the rest, so that the
+predicates, the collision checker and the simulated robot work on it as on a TOML scene.
+The rules (also in attachments/robot/README.md):
+
+(i) Robot placement.  Two Franka Panda arms (pybullet_data ``franka_panda/panda.urdf``)
+    face the scene's fixed support surfaces from the side the benchmark's own robot (the
+    PR2) stands on; its base pose is used for nothing else.  Let P be the corners of every
+    fixed object's support region (rectangles, points), in a frame turned so that the
+    robot looks along +x.  The shoulders (Panda joint 2, SHOULDER_HEIGHT above the arm's
+    base) stand at y = y_c +- ARM_HALF_SPACING (y_c the middle of P's y range) and at
+    z_s = max z of P + SHOULDER_ABOVE_SUPPORTS; their x is the smallest x_0 (the robot as
+    far back as it can stand) that keeps every point p of P within SUPPORT_REACH of its
+    nearer shoulder s:
+        x_0 = max over p of ( p.x - sqrt(SUPPORT_REACH^2 - (p.y - s.y)^2 - (p.z - z_s)^2) ).
+    A point farther than that from both shoulders at any x is a SceneError.
+(ii) Names.  PDDL objects name XML objects (`match_names`): the same name; else the same
+    name ignoring case, '-' and '_'; else the XML name whose alphabetic initials (of its
+    words, split at '_' and digits) and number match (d1 -> disc1, bs1 -> stick_blue1).
+    Two candidates at one rule are an error naming both.
+(iii) Grasps.  The XML's grasp templates are PR2 gripper frames (x the approach axis);
+    the Panda's TCP approaches along its z: Panda z = PR2 x, Panda y = PR2 y, Panda x =
+    -(PR2 z).  The free axis must be the object's z (the angle is the sample); the
+    finger width is the mesh's extent along the closing axis (TCP y) through the TCP.
+(iv) Placements.  An object's stable placement must be upright (identity rotation, axis
+    z): it rests with its frame on a support region of the support the action names
+    (`SupportSpec`, in that support's frame): on a point at a sampled angle, on a
+    rectangle at a sampled x, y and angle; RESTING_CLEARANCE above it.
+(v) Stacks.  What rests on an object moves with it (`scene_xml.world_poses`); the
+    Hanoi predicates never move an object something rests on.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from collections.abc import Iterable
+from pathlib import Path
+
+import numpy as np
+import pybullet_data
+from scipy.spatial.transform import Rotation
+
+from attachments.robot.meshes import TriangleMesh, read_obj
+from attachments.robot.pose import Pose, UprightPose
+from attachments.robot.scene import (ArmSpec, GraspSpec, MeshBodySpec, ObjectSpec, RobotSpec, Scene, SceneError,
+                                     SupportSpec)
+from attachments.robot.scene_xml import BenchmarkObject, BenchmarkScene, load_benchmark_scene
+
+URDF = "franka_panda/panda.urdf"
+TCP_LINK = "panda_grasptarget"
+FINGER_OPEN = 0.04
+HOME = (0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785)
+ARM_HALF_SPACING = 0.2  # metres either side of the middle of the supports
+SHOULDER_ABOVE_SUPPORTS = 0.4  # metres above the highest support point
+SUPPORT_REACH = 0.65  # metres from a shoulder to the farthest support point
+SHOULDER_HEIGHT = 0.333  # Panda: joint 2's origin above the base
+APPROACH_DISTANCE = 0.10  # metres: the hand comes down this far onto a grasp
+UPRIGHT_TOLERANCE = 1e-3
+
+# Panda TCP axes in the PR2 gripper frame: columns x, y, z (see rule iii).
+PR2_TO_PANDA = np.array([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]])
+
+
+def load_benchmark_as_scene(path: str | Path) -> Scene:
+    """Read an XML scene and translate it (module docstring); errors are SceneErrors."""
+    return import_benchmark(load_benchmark_scene(path))
+
+
+def import_benchmark(bench: BenchmarkScene) -> Scene:
+    shown = str(bench.path)
+    objects, grasps, supports, fixed = [], [], [], []
+    for obj in bench.objects:
+        where = f"{shown}: obj {obj.name!r}"
+        supports.extend(_supports(obj, where))
+        if not obj.moveable:
+            fixed.append(MeshBodySpec(obj.name, obj.mesh_path, obj.pose))
+            continue
+        mesh = read_obj(obj.mesh_path)
+        (x_lo, y_lo, z_lo), (_, _, z_hi) = mesh.bounds
+        if z_lo < -1e-6:
+            raise SceneError(f"{where}: the mesh reaches below its origin (z {z_lo:g}); objects rest on their origin")
+        radius = float(np.max(np.hypot(mesh.vertices[:, 0], mesh.vertices[:, 1])))
+        _check_placements(obj, where)
+        objects.append(ObjectSpec(obj.name, obj.name, radius, z_hi, upright(obj.pose, where), obj.mesh_path))
+        if not obj.grasps:
+            raise SceneError(f"{where}: a movable object needs a grasp")
+        grasps.extend(_grasp(obj, index, mesh, where) for index in range(len(obj.grasps)))
+    return Scene(name=bench.name, path=bench.path, robot=place_robot(bench), tables=(), obstacles=(),
+                 objects=tuple(objects), regions=(), grasps=tuple(grasps), fixed_meshes=tuple(fixed),
+                 supports=tuple(supports))
+
+
+def upright(pose: Pose, where: str) -> UprightPose:
+    """The pose as (x, y, z, yaw); a tilted pose is a SceneError."""
+    rotation = pose.rotation_matrix()
+    if abs(rotation[2, 2] - 1.0) > UPRIGHT_TOLERANCE:
+        raise SceneError(f"{where}: pose: only upright objects are supported (z axis {rotation[:, 2].round(3)})")
+    return UprightPose(*pose.position, math.atan2(rotation[1, 0], rotation[0, 0]))
+
+
+def _supports(obj: BenchmarkObject, where: str) -> list[SupportSpec]:
+    found = []
+    for region in obj.supports:
+        if region.low[2] != region.high[2]:
+            raise SceneError(f"{where}: sssp: only flat regions (zmin = zmax) are supported")
+        found.append(SupportSpec(obj.name, (region.low[0], region.high[0]), (region.low[1], region.high[1]),
+                                 region.low[2]))
+    return found
+
+
+def _check_placements(obj: BenchmarkObject, where: str) -> None:
+    for sop in obj.placements:
+        if max(abs(a - b) for a, b in zip(sop.rotation, (0.0, 0.0, 0.0, 1.0))) > UPRIGHT_TOLERANCE \
+                and max(abs(a + b) for a, b in zip(sop.rotation, (0.0, 0.0, 0.0, 1.0))) > UPRIGHT_TOLERANCE:
+            raise SceneError(f"{where}: sop: only the upright placement (identity template) is supported")
+        if max(abs(a - b) for a, b in zip(sop.axis, (0.0, 0.0, 1.0))) > UPRIGHT_TOLERANCE:
+            raise SceneError(f"{where}: sop: only placements turned about z are supported")
+
+
+def panda_tcp(pr2_gripper: Pose) -> Pose:
+    """The Panda TCP frame for a PR2 gripper frame (rule iii): same origin, axes swapped."""
+    rotation = pr2_gripper.rotation_matrix() @ PR2_TO_PANDA
+    x, y, z, w = Rotation.from_matrix(rotation).as_quat()
+    return Pose(pr2_gripper.position, (float(x), float(y), float(z), float(w)))
+
+
+def _grasp(obj: BenchmarkObject, index: int, mesh: TriangleMesh, where: str) -> GraspSpec:
+    template = obj.grasps[index]
+    if max(abs(a - b) for a, b in zip(template.axis, (0.0, 0.0, 1.0))) > UPRIGHT_TOLERANCE:
+        raise SceneError(f"{where}: grasps / gc {template.kind!r}: only grasps turned about z are supported")
+    tcp = panda_tcp(template.tcp)
+    width = grasp_width(mesh, tcp)
+    if not 0.0 < width < 2.0 * FINGER_OPEN:
+        raise SceneError(f"{where}: grasps / gc {template.kind!r}: the object is {width * 1000:.0f} mm wide between "
+                         f"the fingers; the Panda hand opens {2000 * FINGER_OPEN:.0f} mm")
+    name = template.kind if index == 0 else f"{template.kind}{index + 1}"
+    return GraspSpec(name, obj.name, tcp.position, APPROACH_DISTANCE, width, tcp.orientation)
+
+
+def grasp_width(mesh: TriangleMesh, tcp: Pose) -> float:
+    """The mesh's extent along the line through the TCP along its y axis (the fingers'
+    closing axis): where the closed fingers touch it.  0 if the line misses the mesh."""
+    origin = np.array(tcp.position)
+    direction = tcp.rotation_matrix()[:, 1]
+    a, b, c = (mesh.vertices[mesh.triangles[:, k]] for k in range(3))
+    edge1, edge2 = b - a, c - a
+    p = np.cross(direction, edge2)
+    det = np.einsum("ij,ij->i", edge1, p)
+    ok = np.abs(det) > 1e-12
+    inv = np.where(ok, 1.0 / np.where(ok, det, 1.0), 0.0)
+    s = origin - a
+    u = np.einsum("ij,ij->i", s, p) * inv
+    q = np.cross(s, edge1)
+    v = (q @ direction) * inv
+    t = np.einsum("ij,ij->i", edge2, q) * inv
+    hit = ok & (u >= -1e-9) & (v >= -1e-9) & (u + v <= 1.0 + 1e-9)
+    if not hit.any():
+        return 0.0
+    return float(t[hit].max() - t[hit].min())
+
+
+# -- rule (i): where the robot stands -------------------------------------------------------
+
+
+def support_points(bench: BenchmarkScene) -> list[tuple[float, float, float]]:
+    """The world corners of every fixed object's support regions."""
+    points = []
+    for obj in bench.fixed_objects:
+        for region in obj.supports:
+            xs, ys = {region.low[0], region.high[0]}, {region.low[1], region.high[1]}
+            points.extend(obj.pose.transform_point((x, y, region.low[2])) for x in xs for y in ys)
+    return points
+
+
+def robot_side(bench: BenchmarkScene, centre: tuple[float, float]) -> float:
+    """The yaw the robot faces: towards the supports from the PR2's side (-x without a robot)."""
+    if bench.robot is None:
+        return 0.0
+    dx, dy = (centre[0] - bench.robot.base.position[0], centre[1] - bench.robot.base.position[1])
+    if abs(dx) >= abs(dy):
+        return 0.0 if dx >= 0.0 else math.pi
+    return math.pi / 2.0 if dy >= 0.0 else -math.pi / 2.0
+
+
+def place_robot(bench: BenchmarkScene) -> RobotSpec:
+    """Two Panda arms placed by rule (i) of the module docstring."""
+    world = support_points(bench)
+    if not world:
+        raise SceneError(f"{bench.path}: no fixed object has a support region (sssp): nowhere to place the robot")
+    array = np.array(world)
+    centre = ((array[:, 0].min() + array[:, 0].max()) / 2.0, (array[:, 1].min() + array[:, 1].max()) / 2.0)
+    yaw = robot_side(bench, centre)
+    cos, sin = math.cos(yaw), math.sin(yaw)
+    local = [(cos * x + sin * y, -sin * x + cos * y, z) for x, y, z in world]  # the robot looks along +x
+    y_c = (min(p[1] for p in local) + max(p[1] for p in local)) / 2.0
+    z_s = max(p[2] for p in local) + SHOULDER_ABOVE_SUPPORTS
+    shoulders_y = (y_c + ARM_HALF_SPACING, y_c - ARM_HALF_SPACING)
+    x_0 = -math.inf
+    for x, y, z in local:
+        dy = min(abs(y - s) for s in shoulders_y)
+        room = SUPPORT_REACH**2 - dy**2 - (z - z_s) ** 2
+        if room < 0.0:
+            raise SceneError(f"{bench.path}: the support point ({x:.3f}, {y:.3f}, {z:.3f}) is farther than "
+                             f"{SUPPORT_REACH} m from both shoulders wherever the robot stands")
+        x_0 = max(x_0, x - math.sqrt(room))
+    urdf = Path(pybullet_data.getDataPath()) / URDF
+    arms = []
+    for hand, y in zip(("left", "right"), shoulders_y):
+        x, y_world = cos * x_0 - sin * y, sin * x_0 + cos * y
+        base = Pose.from_xyz_rpy((x, y_world, z_s - SHOULDER_HEIGHT), (0.0, 0.0, yaw))
+        arms.append(ArmSpec(hand, base, HOME))
+    return RobotSpec(urdf_path=urdf, tcp_link=TCP_LINK, finger_open=FINGER_OPEN, arms=tuple(arms))
+
+
+# -- rule (ii): PDDL names to XML names -----------------------------------------------------
+
+
+def _folded(name: str) -> str:
+    return name.lower().replace("-", "").replace("_", "")
+
+
+def _initials(name: str) -> str:
+    """Alphabetic initials of the words, then the trailing number: stick_blue1 -> sb1."""
+    words = [word for word in re.split(r"[_\-\d]+", name.lower()) if word]
+    number = re.search(r"\d+$", name)
+    return "".join(word[0] for word in words) + (number.group(0) if number else "")
+
+
+def match_name(pddl: str, xml_names: Iterable[str], where: str = "") -> str | None:
+    """The XML name a PDDL object stands for (rule ii), or None; two candidates at one
+    rule are a SceneError naming both."""
+    names = list(xml_names)
+    for rule in (lambda n: n == pddl, lambda n: _folded(n) == _folded(pddl),
+                 lambda n: _initials(n) == _folded(pddl)):
+        found = [name for name in names if rule(name)]
+        if len(found) > 1:
+            raise SceneError(f"{where}the PDDL object {pddl!r} may be {found[0]!r} or {found[1]!r}")
+        if found:
+            return found[0]
+    return None
+
+
+def match_names(pddl_names: Iterable[str], xml_names: Iterable[str], where: str = "") -> dict[str, str]:
+    """PDDL name -> XML name for every PDDL object that names one (rule ii)."""
+    names = list(xml_names)
+    matched = {}
+    for pddl in pddl_names:
+        found = match_name(pddl, names, where)
+        if found is not None:
+            matched[pddl] = found
+    return matched
