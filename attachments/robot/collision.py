@@ -593,13 +593,17 @@ class CollisionChecker:
         key = (state, hand)
         context = self._contexts.get(key)
         if context is None:
-            context = ArmCollisionContext(self, state, hand)
+            context = self.new_context(state, hand)
             self._contexts[key] = context
             if len(self._contexts) > CONTEXT_CACHE_SIZE:
                 self._contexts.popitem(last=False)
         else:
             self._contexts.move_to_end(key)
         return context
+
+    def new_context(self, state: GeometricState, hand: str) -> ArmCollisionContext:
+        """A context for `context` to keep (a subclass may make its own kind)."""
+        return ArmCollisionContext(self, state, hand)
 
     def in_collision(self, state: GeometricState, hand: str, q: Configuration) -> bool:
         """Whether arm `hand` at q (rest of the world as in `state`) collides."""

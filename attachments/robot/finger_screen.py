@@ -51,7 +51,8 @@ class FingerScreen:
         scene = checker.world.scene
         self._shrunk = {obj.name: (fcl.Cylinder(obj.radius - SCREEN_MARGIN, obj.height - 2 * SCREEN_MARGIN),
                                    obj.radius, obj.height) for obj in scene.objects
-                        if obj.radius > SCREEN_MARGIN and obj.height > 2 * SCREEN_MARGIN}
+                        if obj.radius > SCREEN_MARGIN and obj.height > 2 * SCREEN_MARGIN
+                        and obj.mesh_path is None}  # a mesh's bounding cylinder would not be conservative
 
     def parts(self, hand: str, opening: float) -> tuple[_GripperPart, ...]:
         """The gripper's link shapes in the tool frame at a finger opening (computed once)."""

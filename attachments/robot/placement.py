@@ -76,11 +76,17 @@ def pose_on_border(region: RegionSpec, obj: ObjectSpec, t: float, yaw: float) ->
 
 
 def overlapping_object(scene: Scene, state: GeometricState, obj: ObjectSpec, pose: UprightPose) -> str | None:
-    """The first resting object whose footprint overlaps `pose`'s, if any."""
+    """The first resting object whose footprint overlaps `pose`'s, if any.  Meshes are
+    not tested (their bounding cylinders may overlap where the shapes do not: a disc on a
+    disc's handle); the collision tests decide them."""
+    if obj.mesh_path is not None:
+        return None
     for name, other_pose in state.resting_objects():
         if name == obj.name:
             continue
         other = scene.object(name)
+        if other.mesh_path is not None:
+            continue
         vertical_overlap = pose.z < other_pose.z + other.height and other_pose.z < pose.z + obj.height
         if not vertical_overlap:
             continue

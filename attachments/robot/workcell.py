@@ -14,9 +14,10 @@ from pathlib import Path
 
 from attachments.robot.collision import CollisionChecker
 from attachments.robot.finger_screen import FingerScreen
+from attachments.robot.mesh_collision import MeshCollisionChecker
 from attachments.robot.witnesses import PrimitiveStats
 from attachments.robot.motion import MotionSettings, seed_ompl
-from attachments.robot.scene import Scene, load_scene
+from attachments.robot.scene import Scene, load_scene_file
 from attachments.robot.state import GeometricState, initial_state
 from attachments.robot.world import RobotWorld
 
@@ -41,7 +42,8 @@ class Workcell:
         self.seed = seed
         self.settings = settings or PrimitiveSettings()
         self.world = RobotWorld(scene, contact_shapes)
-        self.checker = CollisionChecker(self.world)
+        meshes = scene.fixed_meshes or any(obj.mesh_path is not None for obj in scene.objects)
+        self.checker = MeshCollisionChecker(self.world) if meshes else CollisionChecker(self.world)
         self.finger_screen = FingerScreen(self.checker)
         # What the predicates cost on this workcell so far (calls, failures by reason): diagnostics.
         self.tally = PrimitiveStats()
@@ -49,7 +51,7 @@ class Workcell:
     @classmethod
     def from_scene_file(cls, path: str | Path, seed: int = 1, settings: PrimitiveSettings | None = None,
                         contact_shapes: bool = False) -> Workcell:
-        return cls(load_scene(path), seed=seed, settings=settings, contact_shapes=contact_shapes)
+        return cls(load_scene_file(path), seed=seed, settings=settings, contact_shapes=contact_shapes)
 
     def initial_state(self) -> GeometricState:
         return initial_state(self.scene)
