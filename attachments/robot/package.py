@@ -55,6 +55,7 @@ SEED_VARIABLE = "TAMP_ROBOT_SEED"
 DEFAULT_SEED = 1
 PICK_RESOLUTION = 6  # the paper's Table 1: "6 x 60"
 PLACE_RESOLUTION = 60
+MOVE_RESOLUTION = 48  # samples of (arm, grasp angle, placement angle[, x, y]) per move
 SCENE_COMMENT = re.compile(r"^\s*;+\s*scene\s*:\s*(\S+)\s*$", re.IGNORECASE | re.MULTILINE)
 
 # PDDL types of the domain and the scene entries they must name.
@@ -70,7 +71,7 @@ _workcells: dict[tuple[Path, int, str], "Workcell"] = {}
 @robot.initial_state
 def initial_state(context: ProblemContext) -> RobotState:
     """The scene's workcell with the arms at home and the objects where the scene puts them."""
-    from attachments.robot.scene import SceneError, load_scene
+    from attachments.robot.scene import SceneError, load_scene_file
 
     path = scene_path(context)
     seed = seed_from_option(context.options["seed"]) if "seed" in context.options else seed_from_environment()
@@ -78,10 +79,13 @@ def initial_state(context: ProblemContext) -> RobotState:
     if placement not in PLACEMENTS:
         raise InputError(f"robot: --option placement={placement}: choose one of {', '.join(PLACEMENTS)}")
     try:
-        scene = load_scene(path)
+        scene = load_scene_file(path)
+        if scene.supports:  # an imported benchmark scene: its names are matched, not typed
+            check_problem_names(context, scene)
+        else:
+            check_problem_against_scene(context, scene)
     except SceneError as error:
         raise InputError(f"robot: {error}") from None
-    check_problem_against_scene(context, scene)
     return RobotState(workcell(scene, seed, placement), _initial_geometry(scene))
 
 
@@ -183,6 +187,30 @@ def check_problem_against_scene(context: ProblemContext, scene: "Scene") -> None
         elif atom[0] == "grasped":
             raise InputError(f"{where}: problem {context.problem_path} starts with ({' '.join(atom)}), but scenes "
                              f"start with every object resting and every hand empty")
+
+
+def check_problem_names(context: ProblemContext, scene: "Scene") -> None:
+    """Every object of the problem names one object of a benchmark scene
+    (`benchmark_import.match_name`); a SceneError naming the scene and the object if not."""
+    from attachments.robot.benchmark_import import match_name
+    from attachments.robot.scene import SceneError
+
+    names = _scene_names(scene)
+    for obj in sorted(context.objects):
+        if match_name(obj, names, f"{scene.path}: ") is None:
+            raise SceneError(f"{scene.path}: no object of the scene stands for the object '{obj}' of problem "
+                             f"{context.problem_path} (the scene has: {', '.join(names)})")
+
+
+def _scene_names(scene: "Scene") -> tuple[str, ...]:
+    return tuple(obj.name for obj in scene.objects) + tuple(spec.name for spec in scene.fixed_meshes)
+
+
+def scene_name(scene: "Scene", pddl: str) -> str:
+    """The scene's name for a PDDL object (`check_problem_names` made sure there is one)."""
+    from attachments.robot.benchmark_import import match_name
+
+    return match_name(pddl, _scene_names(scene)) or pddl
 
 
 def _check_initially_in(where: str, context: ProblemContext, scene: "Scene", obj: str, region: str) -> None:
@@ -299,6 +327,28 @@ def is_moved_away(state: RobotState, args: tuple[str, ...], witness: "MoveAwayWi
     from attachments.robot.primitives import apply_move_hand_away
 
     return state.with_geometry(apply_move_hand_away(state.geometry, witness))
+
+
+# --- move onto a support (the RA-L 2018 benchmarks) -----------------------------------------
+
+@robot.checker("can-move-disc", arity=2, dimensions=5, resolution=MOVE_RESOLUTION)
+def can_move_disc(state: RobotState, args: tuple[str, ...], cursor: Cursor) -> "Failure | Deferred":
+    """Some arm (u[0]) can pick the disc (grasp angle u[1]), nothing resting on it, and put
+    it on the support point or region of ?to (angle u[2], spot u[3], u[4])."""
+    from attachments.robot.support_moves import check_move
+
+    scene = state.cell.scene
+    obj, owner = (scene_name(scene, arg) for arg in args)
+    return _in_robot_states(check_move(state.cell, state.geometry, obj, owner, cursor.sample(), tally(state)))
+
+
+# The hand that moved the disc is not an argument: the planner compares entities instead.
+@robot.effect("is-moved", arity=2)
+def is_moved(state: RobotState, args: tuple[str, ...], witness: object) -> RobotState:
+    """The disc rests on ?to; the arm that moved it waits above it."""
+    from attachments.robot.support_moves import apply_move
+
+    return state.with_geometry(apply_move(state.geometry, witness))
 
 
 # --- after a plan is found ------------------------------------------------------------------

@@ -367,11 +367,10 @@ def _plan_place(
     cell: Workcell, state: GeometricState, hand: str, region: str, obj: str, u: tuple[float, ...], tally: _Tally,
     border: float | None = None,
 ) -> Failure | _Later:
-    world, scene = cell.world, cell.scene
+    scene = cell.scene
     if len(u) < 2:
         raise ValueError(f"plan_place needs u = (x, y[, yaw]) in [0, 1]; got {u!r}")
-    held = state.placement(obj)
-    if not isinstance(held, HeldPlacement) or held.hand != hand:
+    if not _held_by(state, obj, hand):
         return Failure("not-held", frozenset({obj}))
     obj_spec, region_spec = scene.object(obj), scene.region(region)
     # Objects are put down with the heading they have in the scene (picks
@@ -385,6 +384,44 @@ def _plan_place(
         return Failure("region-too-small", frozenset())
     if not region_spec.contains_disc(target.x, target.y, obj_spec.radius):
         return Failure("outside-region", frozenset())
+    return _plan_place_at(cell, state, hand, region, obj, target, u, tally)
+
+
+def _held_by(state: GeometricState, obj: str, hand: str) -> bool:
+    held = state.placement(obj)
+    return isinstance(held, HeldPlacement) and held.hand == hand
+
+
+def check_place_at(
+    cell: Workcell,
+    state: GeometricState,
+    hand: str,
+    label: str,
+    obj: str,
+    target: UprightPose,
+    u: tuple[float, ...],
+    stats: PrimitiveStats | None = None,
+) -> Failure | Deferred:
+    """can-move-place for a pose chosen by the caller (on a support region of another
+    object, say), reported under `label`: the tests of `check_place` after the sampling."""
+
+    def plan(tally: _Tally) -> Failure | _Later:
+        if not _held_by(state, obj, hand):
+            return Failure("not-held", frozenset({obj}))
+        return _plan_place_at(cell, state, hand, label, obj, target, u, tally)
+
+    return _evaluate(stats, plan)
+
+
+def _plan_place_at(
+    cell: Workcell, state: GeometricState, hand: str, region: str, obj: str, target: UprightPose,
+    u: tuple[float, ...], tally: _Tally,
+) -> Failure | _Later:
+    """The tests of a place at `target` (the object is held by `hand`), cheapest first."""
+    world, scene = cell.world, cell.scene
+    held = state.placement(obj)
+    assert isinstance(held, HeldPlacement)
+    obj_spec = scene.object(obj)
     other = overlapping_object(scene, state, obj_spec, target)
     if other is not None:
         return Failure("object-overlap", frozenset({other}))

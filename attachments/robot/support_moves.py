@@ -1,0 +1,143 @@
+"""Moving an object onto a support in one action: a pick, then a place on a support
+region of another body (the RA-L 2018 benchmarks' ``move``, Hanoi's ``move ?disc ?from
+?to``).
+
+The benchmark domains have one action per move, not pick and place apart, so the
+predicate chains the two primitives of `primitives`: the pick's cheap tests, then the
+place's in the state with the object in hand; the deferred part runs the pick's IK and
+lines, then the place's in the state after the pick, and last both transits.  The sample
+u chooses everything: u[0] the arm, u[1] the grasp angle, u[2] the placement angle about
+the support's z, u[3], u[4] the spot on a rectangle (unused on a point).
+
+Supports (`scene.SupportSpec`) are given in their owner's frame: a movable owner carries
+its supports along (a disc on a disc), a static one stays put.  An object something rests
+on is not moved (`resting_on`): the stack would have to move with it.
+"""
+
+from __future__ import annotations
+
+import math
+
+from attachments.robot.grasping import yaw_from_unit
+from attachments.robot.pose import Pose, UprightPose
+from attachments.robot.primitives import apply_pick, apply_place, check_pick, check_place_at
+from attachments.robot.scene import RESTING_CLEARANCE, Scene, SupportSpec
+from attachments.robot.state import GeometricState
+from attachments.robot.witnesses import PickGrip, PickWitness, PlaceSpot, PlaceWitness, PrimitiveStats
+from attachments.robot.workcell import Workcell
+from tamp.attachment import Deferred, Failure
+
+MOVE_SAMPLE_DIMENSIONS = 5
+# An object rests on a support when its frame is this close to the support's plane.
+RESTING_TOLERANCE = 0.005
+
+MoveWitness = tuple[PickWitness, PlaceWitness]  # what the robot program reads: a pick, then a place
+MoveSpot = tuple[PickGrip, PlaceSpot]  # the cheap tests' part of it
+
+
+def support_pose(scene: Scene, state: GeometricState, owner: str) -> Pose | None:
+    """Where the owner of a support is: a static mesh's pose, a resting object's pose;
+    None while it is held."""
+    if owner in {spec.name for spec in scene.fixed_meshes}:
+        return scene.fixed_mesh(owner).pose
+    placement = state.placement(owner)
+    return placement.to_pose() if isinstance(placement, UprightPose) else None
+
+
+def resting_on(scene: Scene, state: GeometricState, owner: str) -> tuple[str, ...]:
+    """The resting objects whose frames lie on one of `owner`'s support regions."""
+    pose = support_pose(scene, state, owner)
+    if pose is None:
+        return ()
+    inverse = pose.inverse()
+    found = []
+    for name, placement in state.resting_objects():
+        if name == owner:
+            continue
+        x, y, z = inverse.transform_point(placement.to_pose().position)
+        if any(_on(support, x, y, z) for support in scene.supports_of(owner)):
+            found.append(name)
+    return tuple(found)
+
+
+def _on(support: SupportSpec, x: float, y: float, z: float) -> bool:
+    eps = 1e-6
+    return (support.x_range[0] - eps <= x <= support.x_range[1] + eps
+            and support.y_range[0] - eps <= y <= support.y_range[1] + eps
+            and -RESTING_TOLERANCE <= z - support.z <= RESTING_TOLERANCE)
+
+
+def target_on_support(support: SupportSpec, owner_pose: Pose, u: tuple[float, ...]) -> UprightPose:
+    """The object's resting pose on the support for the sample: the point, or the spot
+    (u[3], u[4]) of the rectangle, RESTING_CLEARANCE above it, turned by u[2] * 2 pi."""
+    x = support.x_range[0] + (u[3] if len(u) > 3 else 0.5) * (support.x_range[1] - support.x_range[0])
+    y = support.y_range[0] + (u[4] if len(u) > 4 else 0.5) * (support.y_range[1] - support.y_range[0])
+    pose = owner_pose * Pose.from_xyz_yaw(x, y, support.z + RESTING_CLEARANCE, yaw_from_unit(u[2]))
+    rotation = pose.rotation_matrix()
+    return UprightPose(*pose.position, math.atan2(rotation[1, 0], rotation[0, 0]))
+
+
+def hand_for(scene: Scene, u: tuple[float, ...]) -> str:
+    """The arm u[0] picks."""
+    hands = scene.robot.hands
+    return hands[min(int(u[0] * len(hands)), len(hands) - 1)]
+
+
+def check_move(cell: Workcell, state: GeometricState, obj: str, owner: str, u: tuple[float, ...],
+               stats: PrimitiveStats | None = None) -> Failure | Deferred:
+    """Pick `obj` and put it on a support region of `owner` (the module docstring)."""
+    scene = cell.scene
+    hand = hand_for(scene, u)
+    if obj == owner:
+        return Failure("onto-itself", frozenset())
+    above = resting_on(scene, state, obj)
+    if above:
+        return Failure("not-clear", frozenset(above))
+    supports = scene.supports_of(owner)
+    if not supports:
+        return Failure("no-support", frozenset())
+    owner_pose = support_pose(scene, state, owner)
+    if owner_pose is None:
+        return Failure("support-held", frozenset({owner}))
+    grasps = scene.grasps_for(scene.object(obj).kind)
+    if not grasps:
+        return Failure("no-grasp", frozenset())
+    target = target_on_support(supports[0], owner_pose, u)
+    pick = check_pick(cell, state, hand, grasps[0].name, obj, (u[1],), stats)
+    if isinstance(pick, Failure):
+        return pick
+    assert isinstance(pick, Deferred)
+    place = check_place_at(cell, apply_pick(state, pick.witness), hand, owner, obj, target, u, stats)
+    if isinstance(place, Failure):
+        return place
+    assert isinstance(place, Deferred)
+    return Deferred((pick.witness, place.witness), lambda real: _finish(real, pick, place))
+
+
+def _finish(state: GeometricState, pick: Deferred, place: Deferred) -> Failure | Deferred:
+    """The pick's IK and lines in `state`, the place's in the state after the pick; then
+    (a second stage) both transits."""
+    picked = pick.finish(state)
+    if not isinstance(picked, Deferred):
+        return picked
+    placed = place.finish(apply_pick(state, picked.witness))
+    if not isinstance(placed, Deferred):
+        return placed
+
+    def transits(real: GeometricState) -> Failure | MoveWitness:
+        pick_done = picked.finish(real)
+        if isinstance(pick_done, Failure):
+            return pick_done
+        place_done = placed.finish(apply_pick(real, pick_done))
+        if isinstance(place_done, Failure):
+            return place_done
+        return (pick_done, place_done)
+
+    return Deferred((picked.witness, placed.witness), transits)
+
+
+def apply_move(state: GeometricState, witness: MoveWitness | MoveSpot) -> GeometricState:
+    """The object rests at its new pose; with the full witness the arm is where the
+    place left it (above the object), else where it was."""
+    pick, place = witness
+    return apply_place(apply_pick(state, pick), place)
