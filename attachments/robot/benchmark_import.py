@@ -28,8 +28,9 @@ The rules (also in attachments/robot/README.md):
     z): it rests with its frame on a support region of the support the action names
     (`SupportSpec`, in that support's frame): on a point at a sampled angle, on a
     rectangle at a sampled x, y and angle; RESTING_CLEARANCE above it.
-(v) Stacks.  What rests on an object moves with it (`scene_xml.world_poses`); the
-    Hanoi predicates never move an object something rests on.
+(v) Stacks.  What rests on an object moves with it (`lifted_poses`: an object printed
+    closer than RESTING_CLEARANCE above its support's region is raised to it, and what
+    rests on it with it); the Hanoi predicates never move an object something rests on.
 """
 
 from __future__ import annotations
@@ -45,9 +46,10 @@ from scipy.spatial.transform import Rotation
 
 from attachments.robot.meshes import TriangleMesh, read_obj
 from attachments.robot.pose import Pose, UprightPose
-from attachments.robot.scene import (ArmSpec, GraspSpec, MeshBodySpec, ObjectSpec, RobotSpec, Scene, SceneError,
-                                     SupportSpec)
-from attachments.robot.scene_xml import BenchmarkObject, BenchmarkScene, load_benchmark_scene
+from attachments.robot.scene import (RESTING_CLEARANCE, ArmSpec, GraspSpec, MeshBodySpec, ObjectSpec, RobotSpec,
+                                     Scene, SceneError, SupportSpec)
+from attachments.robot.scene_xml import (BenchmarkObject, BenchmarkScene, load_benchmark_scene, pose_on_support,
+                                         support_tree)
 
 URDF = "franka_panda/panda.urdf"
 TCP_LINK = "panda_grasptarget"
@@ -72,6 +74,7 @@ def load_benchmark_as_scene(path: str | Path) -> Scene:
 def import_benchmark(bench: BenchmarkScene) -> Scene:
     shown = str(bench.path)
     objects, grasps, supports, fixed = [], [], [], []
+    poses = lifted_poses(bench)
     for obj in bench.objects:
         where = f"{shown}: obj {obj.name!r}"
         supports.extend(_supports(obj, where))
@@ -84,13 +87,46 @@ def import_benchmark(bench: BenchmarkScene) -> Scene:
             raise SceneError(f"{where}: the mesh reaches below its origin (z {z_lo:g}); objects rest on their origin")
         radius = float(np.max(np.hypot(mesh.vertices[:, 0], mesh.vertices[:, 1])))
         _check_placements(obj, where)
-        objects.append(ObjectSpec(obj.name, obj.name, radius, z_hi, upright(obj.pose, where), obj.mesh_path))
+        objects.append(ObjectSpec(obj.name, obj.name, radius, z_hi, upright(poses[obj.name], where), obj.mesh_path))
         if not obj.grasps:
             raise SceneError(f"{where}: a movable object needs a grasp")
         grasps.extend(_grasp(obj, index, mesh, where) for index in range(len(obj.grasps)))
     return Scene(name=bench.name, path=bench.path, robot=place_robot(bench), tables=(), obstacles=(),
                  objects=tuple(objects), regions=(), grasps=tuple(grasps), fixed_meshes=tuple(fixed),
                  supports=tuple(supports))
+
+
+def lifted_poses(bench: BenchmarkScene) -> dict[str, Pose]:
+    """The file's world poses, with every object that rests on another (its attachments)
+    raised to RESTING_CLEARANCE above the support's region if it is closer (rule v): the
+    planner puts objects down that high, and a stack printed 1 mm apart would otherwise
+    touch its support when lifted off it, by the replay's decomposed shapes."""
+    moved: dict[str, Pose] = {}
+    support = support_tree(bench)
+    for obj in bench.objects:
+        below = support[obj.name]
+        if below is None or not bench.object(below).supports:
+            continue
+        relative = pose_on_support(bench, obj.name)
+        floor = min(region.low[2] for region in bench.object(below).supports) + RESTING_CLEARANCE
+        if relative is not None and relative.position[2] < floor:
+            moved[obj.name] = Pose((relative.position[0], relative.position[1], floor), relative.orientation)
+    poses: dict[str, Pose] = {}
+
+    def place(name: str) -> Pose:
+        if name not in poses:
+            below = support[name]
+            if name in moved and below is not None:
+                poses[name] = place(below) * moved[name]
+            elif below is None:
+                poses[name] = bench.object(name).pose
+            else:
+                poses[name] = place(below) * pose_on_support(bench, name)
+        return poses[name]
+
+    for obj in bench.objects:
+        place(obj.name)
+    return poses
 
 
 def upright(pose: Pose, where: str) -> UprightPose:

@@ -14,23 +14,14 @@ by the fast path as it sees it, where a held cylinder would be left to the refer
 
 from __future__ import annotations
 
-import functools
-from pathlib import Path
-
 import fcl
 import numpy as np
 
 from attachments.robot.collision import ArmCollisionContext, CollisionChecker, FixedBody, _fcl_transform
-from attachments.robot.meshes import TriangleMesh, fcl_convex_hull, fcl_mesh, is_nearly_convex, read_obj
+from attachments.robot.meshes import TriangleMesh, fcl_convex_hull, fcl_mesh, is_nearly_convex, scene_mesh
 from attachments.robot.pose import Pose
 from attachments.robot.state import GeometricState
 from attachments.robot.world import RobotWorld
-
-
-@functools.lru_cache(maxsize=64)
-def scene_mesh(path: Path) -> TriangleMesh:
-    """An OBJ of a scene, read once per process."""
-    return read_obj(path)
 
 
 def fcl_shape(mesh: TriangleMesh, offset: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> fcl.CollisionGeometry:

@@ -115,6 +115,12 @@ def read_obj(path: str | Path) -> TriangleMesh:
     return _checked_mesh(shown, vertices, triangles, lines)
 
 
+@functools.lru_cache(maxsize=64)
+def scene_mesh(path: Path) -> TriangleMesh:
+    """An OBJ of a scene, read once per process (the planner and the replay share it)."""
+    return read_obj(path)
+
+
 def _vertex(where: str, fields: list[str]) -> tuple[float, float, float]:
     if len(fields) not in (3, 4, 6):
         raise SceneError(f"{where}: a vertex needs x y z (then optionally w, or r g b), got {len(fields)} numbers")
@@ -208,13 +214,14 @@ def pybullet_static_shape(mesh: TriangleMesh, client: int) -> int:
                          flags=pybullet.GEOM_FORCE_CONCAVE_TRIMESH)
 
 
-def pybullet_movable_shape(mesh: TriangleMesh, client: int) -> int:
+def pybullet_movable_shape(mesh: TriangleMesh, client: int, options: dict[str, int] | None = None) -> int:
     """A collision shape for a body that moves: PyBullet collides moving bodies only as
     convex shapes, so the hull when the mesh is nearly convex, else a compound of the
-    convex parts of its V-HACD decomposition."""
+    convex parts of its V-HACD decomposition (`options`: V-HACD settings, default
+    VHACD_OPTIONS)."""
     if is_nearly_convex(mesh):
         return _create_shape(mesh, client, vertices=mesh.vertices.tolist())
-    return _create_shape(mesh, client, fileName=str(convex_decomposition(mesh)))
+    return _create_shape(mesh, client, fileName=str(convex_decomposition(mesh, options)))
 
 
 def _create_shape(mesh: TriangleMesh, client: int, **options: object) -> int:
@@ -230,7 +237,7 @@ def _create_shape(mesh: TriangleMesh, client: int, **options: object) -> int:
     return shape
 
 
-def convex_decomposition(mesh: TriangleMesh) -> Path:
+def convex_decomposition(mesh: TriangleMesh, options: dict[str, int] | None = None) -> Path:
     """An OBJ file of convex parts whose union approximates the mesh (V-HACD via
     ``pybullet.vhacd``), one ``o`` group per part, as PyBullet reads a compound.
 
@@ -239,8 +246,9 @@ def convex_decomposition(mesh: TriangleMesh) -> Path:
     hulls) under a digest of both.  V-HACD prints its progress from C; that is kept
     off the terminal.
     """
+    options = VHACD_OPTIONS if options is None else options
     folder = _decomposition_folder()
-    digest = hashlib.sha256(repr((mesh.vertices.shape, mesh.triangles.shape, sorted(VHACD_OPTIONS.items())))
+    digest = hashlib.sha256(repr((mesh.vertices.shape, mesh.triangles.shape, sorted(options.items())))
                             .encode() + mesh.vertices.tobytes() + mesh.triangles.tobytes()).hexdigest()[:32]
     target = folder / f"{digest}.obj"
     if target.is_file():
@@ -249,7 +257,7 @@ def convex_decomposition(mesh: TriangleMesh) -> Path:
     source, output, log = (folder / f"{partial}.{ending}" for ending in ("in.obj", "out.obj", "log"))
     write_obj(mesh, source)
     with c_output_captured():
-        pybullet.vhacd(str(source), str(output), str(log), **VHACD_OPTIONS)
+        pybullet.vhacd(str(source), str(output), str(log), **options)
     source.unlink(missing_ok=True)
     log.unlink(missing_ok=True)
     if not output.is_file() or output.stat().st_size == 0:

@@ -169,6 +169,14 @@ class SupportSpec:
     def is_point(self) -> bool:
         return self.x_range[0] == self.x_range[1] and self.y_range[0] == self.y_range[1]
 
+    def holds(self, point: Vector3, tolerance: float, across: float = 1e-6) -> bool:
+        """Whether an object whose frame is at `point` (in the owner's frame) rests on the
+        region: within `across` of it in x and y, within `tolerance` of its plane."""
+        x, y, z = point
+        return (self.x_range[0] - across <= x <= self.x_range[1] + across
+                and self.y_range[0] - across <= y <= self.y_range[1] + across
+                and abs(z - self.z) <= tolerance)
+
 
 @dataclass(frozen=True)
 class RegionSpec:

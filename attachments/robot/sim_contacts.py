@@ -15,7 +15,8 @@ except for these allowed contacts:
    close onto each other.
 3. The hand holding an object - the TCP's parent link (the palm) and every link on it
    (the fingers) - with that object: a grasp is a contact.
-4. An object resting on a table or obstacle with that support (the box under its base).
+4. An object resting on a table or obstacle with that support (the box under its base),
+   or on another object's support region with that object (a Hanoi disc on a disc).
 5. Tables and obstacles with each other: they are the fixed scene (a tray's rims stand on
    its plate), nothing in a plan moves them.
 
@@ -160,8 +161,10 @@ class ContactJudge:
         for box, box_body in self.world.box_bodies.items():
             if box != support:
                 found += [Contact(name, box, -point[8]) for point in self._points(body, box_body)]
+        supports = dict(holding.supports)
         for other, other_body in self.world.object_bodies.items():
-            if other != name and other not in (skip_objects or ()):
+            resting_pair = support == other or supports.get(other) == name  # rule 4, one on the other
+            if other != name and other not in (skip_objects or ()) and not resting_pair:
                 found += [Contact(name, other, -point[8]) for point in self._points(body, other_body)]
         return _deepest_per_pair(found)
 

@@ -184,9 +184,12 @@ class SimRobot:
                         f"(TCP {math.hypot(x, y) * 1000:.0f} mm off its axis, {z * 1000:.0f} mm above its base)")
             return
         gap = 2.0 * fingers
-        if not 2.0 * spec.radius - 0.01 <= gap <= 2.0 * spec.radius + 0.005:
+        # A cylinder is its diameter wide; a mesh as wide as one of its grasps says.
+        widths = [2.0 * spec.radius] if spec.mesh_path is None else \
+            [grasp.finger_width for grasp in self.scene.grasps_for(spec.kind)]
+        if not any(width - 0.01 <= gap <= width + 0.005 for width in widths):
             self._fault(f"grasp {obj} with {hand}: fingers close to a {gap * 1000:.0f} mm gap, "
-                        f"the object is {2 * spec.radius * 1000:.0f} mm wide")
+                        f"the object is {min(widths) * 1000:.0f} mm wide")
             return
         self.state.objects[obj] = Grip(hand, tcp_in_object, float(fingers))
         self.state.fingers[hand] = float(fingers)

@@ -19,6 +19,9 @@ from attachments.robot.sim_world import Configuration, SimWorld
 # A released object counts as resting if its base is this close above a surface (the
 # planner puts objects 2 mm above; 1 mm below is allowed for round-off).
 REST_HEIGHT_TOLERANCE = 0.01  # metres
+# How far off a support point (or outside a support region) a released object may stand:
+# the arm's joint values put it there, within IK's tolerance.
+REST_ACROSS_TOLERANCE = 0.005  # metres
 
 
 @dataclass
@@ -68,13 +71,26 @@ class RobotRecord:
         return placement if isinstance(placement, Grip) else None
 
     def support_under(self, pose: UprightPose) -> str | None:
-        """The table or obstacle whose top the base of an object at `pose` rests on."""
+        """The table or obstacle whose top the base of an object at `pose` rests on, or
+        the body (a static mesh, a resting object) on whose support region it rests."""
         for box in self.scene.static_boxes:
             (cx, cy, _), (hx, hy, _) = box.center, box.half_extents
             height = pose.z - box.top_z
             if abs(pose.x - cx) <= hx and abs(pose.y - cy) <= hy and -1e-3 <= height <= REST_HEIGHT_TOLERANCE:
                 return box.name
+        for support in self.scene.supports:
+            owner = self._support_pose(support.owner)
+            if owner is not None and not (support.owner in self.objects and owner == pose.to_pose()) \
+                    and support.holds(owner.inverse().transform_point((pose.x, pose.y, pose.z)), REST_HEIGHT_TOLERANCE,
+                                      REST_ACROSS_TOLERANCE):
+                return support.owner
         return None
+
+    def _support_pose(self, owner: str) -> Pose | None:
+        if owner in self.objects:
+            resting = self.resting_pose(owner)
+            return resting.to_pose() if resting is not None else None
+        return self.scene.fixed_mesh(owner).pose
 
     def holding(self) -> Holding:
         """Who grips what, and what each resting object stands on (the judge's rules 3 and 4)."""

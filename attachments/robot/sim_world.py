@@ -13,10 +13,11 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from pathlib import Path
 
 from attachments.robot.pose import Pose
 from attachments.robot.quiet import load_urdf, pybullet
-from attachments.robot.scene import ARM_DOF, Scene
+from attachments.robot.scene import ARM_DOF, ObjectSpec, Scene
 
 Configuration = tuple[float, ...]
 BASE = -1  # PyBullet's index of a body's base link
@@ -49,6 +50,13 @@ class SimArm:
         return ancestor == BASE
 
 
+# V-HACD settings of the replay's movable meshes: the judge allows 1 mm of interpenetration,
+# and a Hanoi disc's decomposition must leave its cavity open to within that around the
+# peg and the handle below (100 000 voxels fill it by 18 mm, a million by 1.0 mm, four
+# million by 0.2 mm in 34 s, kept on disk like the planner's).
+REPLAY_VHACD_OPTIONS = {"resolution": 4_000_000}
+
+
 class SimWorld:
     """The PyBullet client of one replay; see the module docstring."""
 
@@ -59,8 +67,9 @@ class SimWorld:
             self.arms: dict[str, SimArm] = {spec.hand: self._load_arm(spec.hand, spec.base) for spec in scene.robot.arms}
             self.box_bodies: dict[str, int] = {box.name: self._box(box.half_extents, box.center)
                                                for box in scene.static_boxes}
-            self.object_bodies: dict[str, int] = {obj.name: self._cylinder(obj.radius, obj.height)
-                                                  for obj in scene.objects}
+            self.box_bodies.update({spec.name: self._static_mesh(spec.mesh_path, spec.pose)
+                                    for spec in scene.fixed_meshes})
+            self.object_bodies: dict[str, int] = {obj.name: self._object_body(obj) for obj in scene.objects}
         except BaseException:
             self.close()
             raise
@@ -114,6 +123,22 @@ class SimWorld:
                                               physicsClientId=c)
         return pybullet.createMultiBody(0.0, shape, physicsClientId=c)
 
+    def _object_body(self, obj: ObjectSpec) -> int:
+        if obj.mesh_path is None:
+            return self._cylinder(obj.radius, obj.height)
+        from attachments.robot.meshes import pybullet_movable_shape, scene_mesh  # FCL too: only for mesh scenes
+
+        shape = pybullet_movable_shape(scene_mesh(obj.mesh_path), self.client, REPLAY_VHACD_OPTIONS)
+        return pybullet.createMultiBody(0.0, shape, physicsClientId=self.client)
+
+    def _static_mesh(self, path: Path, pose: Pose) -> int:
+        """A static mesh body (the exact triangles: PyBullet's concave trimesh)."""
+        from attachments.robot.meshes import pybullet_static_shape, scene_mesh
+
+        shape = pybullet_static_shape(scene_mesh(path), self.client)
+        return pybullet.createMultiBody(0.0, shape, basePosition=pose.position, baseOrientation=pose.orientation,
+                                        physicsClientId=self.client)
+
     # -- putting things where they are ----------------------------------------
 
     def set_arm(self, hand: str, q: Configuration, fingers: float | None = None) -> None:
@@ -127,7 +152,8 @@ class SimWorld:
 
     def set_object_pose(self, name: str, pose: Pose) -> None:
         """Move an object's cylinder; `pose` is its base-centre frame (PyBullet's is the middle)."""
-        centre = pose * Pose((0.0, 0.0, self.scene.object(name).height / 2.0))
+        spec = self.scene.object(name)
+        centre = pose if spec.mesh_path is not None else pose * Pose((0.0, 0.0, spec.height / 2.0))
         pybullet.resetBasePositionAndOrientation(self.object_bodies[name], centre.position, centre.orientation,
                                                  physicsClientId=self.client)
 

@@ -54,17 +54,10 @@ def resting_on(scene: Scene, state: GeometricState, owner: str) -> tuple[str, ..
     for name, placement in state.resting_objects():
         if name == owner:
             continue
-        x, y, z = inverse.transform_point(placement.to_pose().position)
-        if any(_on(support, x, y, z) for support in scene.supports_of(owner)):
+        point = inverse.transform_point(placement.to_pose().position)
+        if any(support.holds(point, RESTING_TOLERANCE) for support in scene.supports_of(owner)):
             found.append(name)
     return tuple(found)
-
-
-def _on(support: SupportSpec, x: float, y: float, z: float) -> bool:
-    eps = 1e-6
-    return (support.x_range[0] - eps <= x <= support.x_range[1] + eps
-            and support.y_range[0] - eps <= y <= support.y_range[1] + eps
-            and -RESTING_TOLERANCE <= z - support.z <= RESTING_TOLERANCE)
 
 
 def target_on_support(support: SupportSpec, owner_pose: Pose, u: tuple[float, ...]) -> UprightPose:
@@ -77,17 +70,23 @@ def target_on_support(support: SupportSpec, owner_pose: Pose, u: tuple[float, ..
     return UprightPose(*pose.position, math.atan2(rotation[1, 0], rotation[0, 0]))
 
 
-def hand_for(scene: Scene, u: tuple[float, ...]) -> str:
-    """The arm u[0] picks."""
-    hands = scene.robot.hands
-    return hands[min(int(u[0] * len(hands)), len(hands) - 1)]
+def hand_for(cell: Workcell, u: float, points: tuple[tuple[float, float, float], ...]) -> str:
+    """The arm u picks: the arms ordered by their shoulders' summed distance to `points`
+    (the object and where it goes), so that the first samples try the nearer arm."""
+    hands = sorted(cell.scene.robot.hands,
+                   key=lambda hand: sum(math.dist(_shoulder(cell, hand), point) for point in points))
+    return hands[min(int(u * len(hands)), len(hands) - 1)]
+
+
+def _shoulder(cell: Workcell, hand: str) -> tuple[float, float, float]:
+    reach = cell.world.arms[hand].reach
+    return reach.shoulder if reach is not None else cell.world.arms[hand].base.position
 
 
 def check_move(cell: Workcell, state: GeometricState, obj: str, owner: str, u: tuple[float, ...],
                stats: PrimitiveStats | None = None) -> Failure | Deferred:
     """Pick `obj` and put it on a support region of `owner` (the module docstring)."""
     scene = cell.scene
-    hand = hand_for(scene, u)
     if obj == owner:
         return Failure("onto-itself", frozenset())
     above = resting_on(scene, state, obj)
@@ -102,8 +101,15 @@ def check_move(cell: Workcell, state: GeometricState, obj: str, owner: str, u: t
     grasps = scene.grasps_for(scene.object(obj).kind)
     if not grasps:
         return Failure("no-grasp", frozenset())
+    resting = state.placement(obj)
+    if not isinstance(resting, UprightPose):
+        return Failure("object-held", frozenset({obj}))
+    grasp = grasps[0]
+    spot = target_on_support(supports[0], owner_pose, (0.0, 0.0, 0.0) + tuple(u[3:]))
+    here, there = (resting.x, resting.y, resting.z), (spot.x, spot.y, spot.z)
+    hand = hand_for(cell, u[0], (here, there))
     target = target_on_support(supports[0], owner_pose, u)
-    pick = check_pick(cell, state, hand, grasps[0].name, obj, (u[1],), stats)
+    pick = check_pick(cell, state, hand, grasp.name, obj, (u[1],), stats)
     if isinstance(pick, Failure):
         return pick
     assert isinstance(pick, Deferred)
