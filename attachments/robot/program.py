@@ -90,7 +90,7 @@ class RobotProgram:
     scene_path: Path  # absolute
     problem_path: Path | None
     segments: tuple[Segment, ...]
-    goal: tuple[tuple[str, str, str], ...]  # ("in", object, region) atoms
+    goal: tuple[tuple[str, str, str], ...]  # ("in", object, region) and ("on", object, support) atoms
     other_goal_atoms: int  # symbolic goal atoms the robot cannot check
 
 
@@ -121,6 +121,10 @@ def robot_program(plan: SolvedPlan) -> RobotProgram:
         if len(atom) == 3 and atom[0] == "in":
             _, obj, region = atom
             goal.append(("in", _scene_name(scene, "object", obj), _scene_name(scene, "region", region)))
+        elif len(atom) == 3 and atom[0] == "on" and scene.supports:  # a benchmark scene: PDDL names matched
+            _, obj, support = (check_name(name, "goal name") for name in atom)
+            goal.append(("on", _scene_name(scene, "object", _matched(scene, obj)),
+                         _scene_name(scene, "region", _matched(scene, support))))
         else:
             others += 1
     problem = plan.context.problem_path
@@ -173,6 +177,14 @@ def _commands(scene: Scene, witness: PickWitness | PlaceWitness | MoveAwayWitnes
     return "RRT path of the empty hand to its home configuration", [
         Command("execute_path", (hand, _path(witness.path)), (("shorten", True),), "RRT path home (may be shortened)"),
     ]
+
+
+def _matched(scene: Scene, pddl: str) -> str:
+    """The benchmark scene's name for a PDDL object (`benchmark_import.match_name`)."""
+    from attachments.robot.benchmark_import import match_name
+
+    names = [spec.name for spec in scene.objects] + [spec.name for spec in scene.fixed_meshes]
+    return match_name(pddl, names) or pddl
 
 
 def _scene_name(scene: Scene, what: str, value: object) -> str:
@@ -240,7 +252,7 @@ def program_text(program: RobotProgram) -> str:
     ]
     for segment in program.segments:
         lines.extend(_segment_lines(segment))
-    lines.extend(["", "# Goal check: every (in object region) atom of the problem's goal."])
+    lines.extend(["", "# Goal check: every (in object region) and (on object support) atom of the goal."])
     if program.other_goal_atoms:
         lines.append(f"# ({int(program.other_goal_atoms)} symbolic goal atoms are not geometric and not checked here.)")
     lines.append("GOAL = [")

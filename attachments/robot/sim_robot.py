@@ -327,8 +327,10 @@ class SimRobot:
     # -- goal -----------------------------------------------------------------
 
     def _goal_problem(self, atom: tuple[str, ...]) -> str | None:
+        if len(atom) == 3 and atom[0] == "on":
+            return self._on_problem(atom[1], atom[2])
         if len(atom) != 3 or atom[0] != "in":
-            return f"({' '.join(atom)}): only (in object region) goals can be checked"
+            return f"({' '.join(atom)}): only (in object region) and (on object support) goals can be checked"
         _, obj, region_name = atom
         shown = f"(in {obj} {region_name})"
         if obj not in {spec.name for spec in self.scene.objects} or region_name not in {
@@ -343,6 +345,18 @@ class SimRobot:
         height = pose.z - region.z
         if not -1e-3 <= height <= REST_HEIGHT_TOLERANCE:
             return f"{shown}: {obj}'s base is {height * 1000:.0f} mm above the region's surface"
+        return None
+
+    def _on_problem(self, obj: str, support: str) -> str | None:
+        """(on obj support): obj rests on a support region of `support` (benchmark scenes)."""
+        shown = f"(on {obj} {support})"
+        if obj not in {spec.name for spec in self.scene.objects} or not self.scene.supports_of(support):
+            return f"{shown}: the scene has no such object or support"
+        pose = self.state.resting_pose(obj)
+        if pose is None:
+            return f"{shown}: {obj} is held by {self.state.holder(obj)}"
+        if not self.state.rests_on(pose, support):
+            return f"{shown}: {obj} stands at ({pose.x:.3f}, {pose.y:.3f}, {pose.z:.3f}), not on {support}"
         return None
 
     # -- helpers --------------------------------------------------------------

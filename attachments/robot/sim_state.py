@@ -11,7 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from attachments.robot.pose import Pose, UprightPose
-from attachments.robot.scene import Scene
+from attachments.robot.scene import Scene, SupportSpec
 from attachments.robot.sim_contacts import Holding
 from attachments.robot.sim_report import Snapshot
 from attachments.robot.sim_world import Configuration, SimWorld
@@ -78,13 +78,17 @@ class RobotRecord:
             height = pose.z - box.top_z
             if abs(pose.x - cx) <= hx and abs(pose.y - cy) <= hy and -1e-3 <= height <= REST_HEIGHT_TOLERANCE:
                 return box.name
-        for support in self.scene.supports:
-            owner = self._support_pose(support.owner)
-            if owner is not None and not (support.owner in self.objects and owner == pose.to_pose()) \
-                    and support.holds(owner.inverse().transform_point((pose.x, pose.y, pose.z)), REST_HEIGHT_TOLERANCE,
-                                      REST_ACROSS_TOLERANCE):
-                return support.owner
-        return None
+        return next((support.owner for support in self.scene.supports if self._on(pose, support)), None)
+
+    def rests_on(self, pose: UprightPose, owner: str) -> bool:
+        """Whether an object at `pose` rests on a support region of `owner`."""
+        return any(self._on(pose, support) for support in self.scene.supports_of(owner))
+
+    def _on(self, pose: UprightPose, support: SupportSpec) -> bool:
+        owner = self._support_pose(support.owner)
+        return (owner is not None and not (support.owner in self.objects and owner == pose.to_pose())
+                and support.holds(owner.inverse().transform_point((pose.x, pose.y, pose.z)), REST_HEIGHT_TOLERANCE,
+                                  REST_ACROSS_TOLERANCE))
 
     def _support_pose(self, owner: str) -> Pose | None:
         if owner in self.objects:

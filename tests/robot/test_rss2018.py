@@ -1,0 +1,140 @@
+"""The RA-L 2018 TAMP benchmarks' Hanoi, from the benchmark's own files: the import rules
+(robot placement, names, grasps), a move's pick, and the whole solve with its replay.
+
+Tests that read the benchmark carry the ``rss2018`` marker (--rss2018 DIR or
+TAMP_RSS2018, else skipped saying so); the solve and the replay are also ``slow``.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+import helpers
+from attachments.robot.benchmark_import import (FINGER_OPEN, SHOULDER_ABOVE_SUPPORTS, SHOULDER_HEIGHT,
+                                                SUPPORT_REACH, load_benchmark_as_scene, match_name, match_names,
+                                                panda_tcp, support_points)
+from attachments.robot.pose import Pose
+from attachments.robot.scene import RESTING_CLEARANCE, SceneError
+from attachments.robot.scene_xml import load_benchmark_scene
+from tamp.sampling import halton
+
+ROOT = Path(__file__).resolve().parents[2]
+DOMAIN = ROOT / "pddl" / "rss2018" / "hanoi" / "domain.pddl"
+HANOI3 = "problem1/hanoi_xml/hanoi3.xml"
+
+
+def test_names_match_exactly_then_folded_then_by_initials() -> None:
+    names = ["disc1", "disc2", "peg1", "blue_tray", "stick_blue1", "stick_red1"]
+    assert match_name("peg1", names) == "peg1"
+    assert match_name("blue-tray", names) == "blue_tray"
+    assert match_name("d1", names) == "disc1"
+    assert match_name("bs1", names) is None  # initials are in the XML name's word order
+    assert match_name("sb1", names) == "stick_blue1"
+    assert match_name("a", ["block_a"]) is None
+    assert match_names(["d2", "peg1", "x"], names) == {"d2": "disc2", "peg1": "peg1"}
+
+
+def test_an_ambiguous_name_is_an_error_naming_both() -> None:
+    with pytest.raises(SceneError, match="'disc_a1' or 'door_a1'"):
+        match_name("da1", ["disc_a1", "door_a1"])
+
+
+def test_a_pr2_side_grasp_becomes_a_horizontal_panda_approach() -> None:
+    """PR2 x (approach) -> Panda z, PR2 y -> Panda y, PR2 z -> Panda -x."""
+    side = panda_tcp(Pose((0.0, 0.0, 0.12)))
+    np.testing.assert_allclose(side.rotation_matrix(), [[0, 0, 1], [0, 1, 0], [-1, 0, 0]], atol=1e-12)
+    top_pr2 = np.array([[0.0, 0.0, -1.0], [0.0, -1.0, 0.0], [-1.0, 0.0, 0.0]])
+    top = panda_tcp(Pose((0.0, 0.0, 0.06), tuple(Rotation.from_matrix(top_pr2).as_quat())))
+    np.testing.assert_allclose(top.rotation_matrix(), [[1, 0, 0], [0, -1, 0], [0, 0, -1]], atol=1e-12)  # z down
+
+
+@pytest.mark.rss2018
+def test_hanoi3_imports_by_the_rules() -> None:
+    path = helpers.rss2018_file(HANOI3)
+    bench = load_benchmark_scene(path)
+    scene = load_benchmark_as_scene(path)
+    # (i) the arms face +x from the PR2's side; every support point within reach of a
+    # shoulder, the farthest exactly at it; shoulders above the highest support point.
+    points = support_points(bench)
+    shoulders = [arm.base * Pose((0.0, 0.0, SHOULDER_HEIGHT)) for arm in scene.robot.arms]
+    assert [arm.hand for arm in scene.robot.arms] == ["left", "right"]
+    for shoulder in shoulders:
+        assert shoulder.orientation == pytest.approx((0.0, 0.0, 0.0, 1.0))
+        assert shoulder.position[2] == pytest.approx(max(p[2] for p in points) + SHOULDER_ABOVE_SUPPORTS)
+    nearest = [min(math.dist(s.position, p) for s in shoulders) for p in points]
+    assert max(nearest) == pytest.approx(SUPPORT_REACH)
+    assert shoulders[0].position[0] < 0.75  # in front of the pegs
+    # (ii) the problem's names.
+    assert match_names(["d1", "d2", "d3", "peg1", "peg2", "peg3"], bench.names) == {
+        "d1": "disc1", "d2": "disc2", "d3": "disc3", "peg1": "peg1", "peg2": "peg2", "peg3": "peg3"}
+    # (iii) one side grasp per disc, round the handle (3 cm) at 12 cm.
+    for obj in scene.objects:
+        (grasp,) = scene.grasps_for(obj.kind)
+        assert grasp.tcp_offset == pytest.approx((0.0, 0.0, 0.12))
+        assert grasp.finger_width == pytest.approx(0.03, abs=1e-4)
+        assert grasp.finger_width < 2 * FINGER_OPEN
+        assert obj.height == pytest.approx(0.125)
+    assert [round(obj.radius, 3) for obj in scene.objects] == [0.03, 0.04, 0.05]
+    # (iv) support points of the discs and pegs, the table's rectangle; static meshes.
+    assert {s.owner for s in scene.supports if s.is_point} == {"disc2", "disc3", "peg1", "peg2", "peg3"}
+    assert sorted(spec.name for spec in scene.fixed_meshes) == ["peg1", "peg2", "peg3", "table"]
+    # (v) the stack stands on peg1, each disc the resting clearance above the one below.
+    poses = {obj.name: obj.initial_pose for obj in scene.objects}
+    assert (poses["disc3"].x, poses["disc3"].y, poses["disc3"].z) == pytest.approx((0.75, 0.075, 0.1))
+    assert poses["disc2"].z == pytest.approx(0.1 + 0.065 + RESTING_CLEARANCE)
+    assert poses["disc1"].z == pytest.approx(poses["disc2"].z + 0.065 + RESTING_CLEARANCE)
+
+
+@pytest.mark.rss2018
+def test_a_move_of_disc1_picks_it_and_a_covered_disc_is_not_moved() -> None:
+    from attachments.robot.primitives import eager, plan_pick
+    from attachments.robot.support_moves import check_move
+    from attachments.robot.witnesses import PickWitness, PlaceWitness
+    from attachments.robot.workcell import Workcell
+    from tamp.attachment import Failure
+
+    with Workcell(load_benchmark_as_scene(helpers.rss2018_file(HANOI3))) as cell:
+        state = cell.initial_state()
+        pick = next(w for k in range(6) if (w := plan_pick(cell, state, "right", "side", "disc1", (k / 6,))))
+        assert pick.approach_path and pick.transit_path
+        covered = check_move(cell, state, "disc2", "peg3", (0.0,) * 5)
+        assert isinstance(covered, Failure) and covered.reason == "not-clear" and covered.culprits == {"disc1"}
+        moved = next(w for n in range(24) if (w := eager(check_move(cell, state, "disc1", "peg3", halton(n, 5)),
+                                                          state)))
+        assert isinstance(moved[0], PickWitness) and isinstance(moved[1], PlaceWitness)
+        peg3 = cell.scene.fixed_mesh("peg3").pose.position
+        assert (moved[1].pose.x, moved[1].pose.y, moved[1].pose.z) == pytest.approx(
+            (peg3[0], peg3[1], peg3[2] + RESTING_CLEARANCE))
+
+
+@pytest.mark.rss2018
+@pytest.mark.slow
+def test_hanoi3_solves_in_seven_moves_validates_and_replays(tmp_path: Path) -> None:
+    problem = helpers.rss2018_file("problem1/hanoi_pb_3.pddl")
+    program = tmp_path / "h3.py"
+    done = subprocess.run([sys.executable, "-m", "cli.main", "solve", str(DOMAIN), str(problem), "--scene",
+                           str(helpers.rss2018_file(HANOI3)), "--search", "wastar", "--program", str(program),
+                           "--json"], cwd=ROOT, capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr
+    plan = [tuple(step.strip("()").split()) for step in json.loads(done.stdout)["plan"]]
+    assert len(plan) == 7
+    assert helpers.up_verdict(DOMAIN, problem, plan).valid
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    replay = subprocess.run([sys.executable, str(program)], cwd=tmp_path, env=env, capture_output=True, text=True,
+                            timeout=900)
+    # The replay's judge sees one graze the planner does not (disc1 carried past disc2, 1.3 mm
+    # deep in PyBullet's decomposed shapes, clear in the exact meshes): no faults, the goal
+    # holds, and at most that one collision.
+    assert "faults: none" in replay.stdout, replay.stdout
+    assert "goal: holds (3 atoms)" in replay.stdout, replay.stdout
+    collisions = int(replay.stdout.split("collisions: ")[1].split()[0]) if "collisions: " in replay.stdout else 0
+    assert collisions <= 1, replay.stdout
