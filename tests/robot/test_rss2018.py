@@ -138,3 +138,15 @@ def test_hanoi3_solves_in_seven_moves_validates_and_replays(tmp_path: Path) -> N
     assert "goal: holds (3 atoms)" in replay.stdout, replay.stdout
     collisions = int(replay.stdout.split("collisions: ")[1].split()[0]) if "collisions: " in replay.stdout else 0
     assert collisions <= 1, replay.stdout
+
+
+def test_an_unusable_xml_scene_is_an_input_error_naming_file_and_element(tmp_path: Path) -> None:
+    scene = tmp_path / "scene.xml"
+    scene.write_text("<problem><objects><obj><name>peg1</name></obj></objects></problem>")
+    problem = tmp_path / "problem.pddl"
+    problem.write_text("(define (problem p) (:domain hanoi) (:objects peg1 d1)\n"
+                       " (:init (clear d1) (on d1 peg1) (smaller peg1 d1)) (:goal (on d1 peg1)))\n")
+    done = subprocess.run([sys.executable, "-m", "cli.main", "solve", str(DOMAIN), str(problem), "--scene", str(scene)],
+                          cwd=ROOT, capture_output=True, text=True, timeout=120)
+    assert done.returncode == 2, done.stderr
+    assert f"{scene}: obj 'peg1': missing <geom>" in done.stderr
