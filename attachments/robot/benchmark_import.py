@@ -49,7 +49,7 @@ from attachments.robot.pose import Pose, UprightPose
 from attachments.robot.scene import (RESTING_CLEARANCE, ArmSpec, GraspSpec, MeshBodySpec, ObjectSpec, RobotSpec,
                                      Scene, SceneError, SupportSpec)
 from attachments.robot.scene_xml import (BenchmarkObject, BenchmarkScene, load_benchmark_scene, pose_on_support,
-                                         support_tree)
+                                         support_tree, world_poses)
 
 URDF = "franka_panda/panda.urdf"
 TCP_LINK = "panda_grasptarget"
@@ -101,32 +101,22 @@ def lifted_poses(bench: BenchmarkScene) -> dict[str, Pose]:
     raised to RESTING_CLEARANCE above the support's region if it is closer (rule v): the
     planner puts objects down that high, and a stack printed 1 mm apart would otherwise
     touch its support when lifted off it, by the replay's decomposed shapes."""
-    moved: dict[str, Pose] = {}
     support = support_tree(bench)
-    for obj in bench.objects:
+
+    def depth(name: str) -> int:
+        return 0 if support[name] is None else 1 + depth(support[name])
+
+    moved: dict[str, Pose] = {}  # world poses of the raised objects, lowest first
+    for obj in sorted(bench.objects, key=lambda obj: depth(obj.name)):
         below = support[obj.name]
-        if below is None or not bench.object(below).supports:
-            continue
         relative = pose_on_support(bench, obj.name)
+        if below is None or relative is None or not bench.object(below).supports:
+            continue
         floor = min(region.low[2] for region in bench.object(below).supports) + RESTING_CLEARANCE
-        if relative is not None and relative.position[2] < floor:
-            moved[obj.name] = Pose((relative.position[0], relative.position[1], floor), relative.orientation)
-    poses: dict[str, Pose] = {}
-
-    def place(name: str) -> Pose:
-        if name not in poses:
-            below = support[name]
-            if name in moved and below is not None:
-                poses[name] = place(below) * moved[name]
-            elif below is None:
-                poses[name] = bench.object(name).pose
-            else:
-                poses[name] = place(below) * pose_on_support(bench, name)
-        return poses[name]
-
-    for obj in bench.objects:
-        place(obj.name)
-    return poses
+        if relative.position[2] < floor:
+            raised = Pose((relative.position[0], relative.position[1], floor), relative.orientation)
+            moved[obj.name] = world_poses(bench, moved)[below] * raised
+    return world_poses(bench, moved)
 
 
 def upright(pose: Pose, where: str) -> UprightPose:
