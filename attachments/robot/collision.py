@@ -976,10 +976,11 @@ class ArmCollisionContext:
                 other = moving.get(target - self._fixed_count, grown, frames)
                 other_shrunk = None
             own = moving.get(body, grown, frames)
-            if clearances is not None:
+            second = self._solid(target, frames) if clearances is not None else None
+            if second is not None:  # a body without a support function (a mesh) has no certain bound
                 result = fcl.DistanceResult()
                 if fcl.distance(own, other, self._distance_request, result) > CLEARANCE:
-                    gap = _separation(result, (moving.solids[body], moving.frame(body, frames)), self._solid(target, frames))
+                    gap = _separation(result, (moving.solids[body], moving.frame(body, frames)), second)
                     if gap > CLEARANCE:
                         clearances[code] = gap
                         continue
@@ -991,12 +992,14 @@ class ArmCollisionContext:
                 unsure = True
         return None if unsure else False
 
-    def _solid(self, target: int, frames: np.ndarray) -> tuple[Solid, np.ndarray]:
+    def _solid(self, target: int, frames: np.ndarray) -> tuple[Solid, np.ndarray] | None:
         """The solid of a pair's second body (a fixed body, or a grown
-        moving one placed for `frames`) and its frame."""
+        moving one placed for `frames`) and its frame; None for a fixed
+        body that has none (a mesh: its distance is not bounded here)."""
         if target < self._fixed_count:
             body = self.fixed[target]
-            assert body.solid is not None and body.frame is not None
+            if body.solid is None or body.frame is None:
+                return None
             return body.solid, body.frame
         moving = target - self._fixed_count
         return self._moving.solids[moving], self._moving.frame(moving, frames)
