@@ -642,7 +642,10 @@ class _MovingBodies:
     def __init__(self, geometries: list[tuple[fcl.CollisionGeometry, fcl.CollisionGeometry]], links: list[int], held: np.ndarray | None,
                  solids: list[Solid]) -> None:
         self.geometries = geometries
-        self.solids = solids  # the grown shapes, for support values
+        # The grown shapes, for support values (`_separation`), each for the
+        # grown FCL geometry it was made for (a subclass that puts another
+        # geometry in its place gets no certain distances for that body).
+        self._solids = [(pair[0], solid) for pair, solid in zip(geometries, solids)]
         self.objects: list[list[fcl.CollisionObject | None]] = [[None, None] for _ in geometries]  # made on first use
         self.links = links
         self.held = held  # the held object's centre frame in the TCP frame (last body)
@@ -664,6 +667,11 @@ class _MovingBodies:
             obj.setTranslation(frame[:3, 3])
             self.placed.add((body, kind))
         return obj
+
+    def solid(self, body: int) -> Solid | None:
+        """The body's grown shape for support values, if known."""
+        geometry, solid = self._solids[body]
+        return solid if self.geometries[body][0] is geometry else None
 
     def frame(self, body: int, frames: np.ndarray) -> np.ndarray:
         """Where the body is for `frames`: its link frame, or the held
@@ -977,10 +985,11 @@ class ArmCollisionContext:
                 other_shrunk = None
             own = moving.get(body, grown, frames)
             second = self._solid(target, frames) if clearances is not None else None
-            if second is not None:  # a body without a support function (a mesh) has no certain bound
+            first = self._solid(self._fixed_count + body, frames) if second is not None else None
+            if first is not None and second is not None:  # a body without a support function (a mesh) has no certain bound
                 result = fcl.DistanceResult()
                 if fcl.distance(own, other, self._distance_request, result) > CLEARANCE:
-                    gap = _separation(result, (moving.solids[body], moving.frame(body, frames)), second)
+                    gap = _separation(result, first, second)
                     if gap > CLEARANCE:
                         clearances[code] = gap
                         continue
@@ -994,15 +1003,16 @@ class ArmCollisionContext:
 
     def _solid(self, target: int, frames: np.ndarray) -> tuple[Solid, np.ndarray] | None:
         """The solid of a pair's second body (a fixed body, or a grown
-        moving one placed for `frames`) and its frame; None for a fixed
-        body that has none (a mesh: its distance is not bounded here)."""
+        moving one placed for `frames`) and its frame; None for a body
+        that has none (a mesh: its distance is not bounded here)."""
         if target < self._fixed_count:
             body = self.fixed[target]
             if body.solid is None or body.frame is None:
                 return None
             return body.solid, body.frame
         moving = target - self._fixed_count
-        return self._moving.solids[moving], self._moving.frame(moving, frames)
+        solid = self._moving.solid(moving)
+        return None if solid is None else (solid, self._moving.frame(moving, frames))
 
     def in_collision(self, q: Configuration) -> bool:
         """Whether the arm at q collides: the reference's answer, computed

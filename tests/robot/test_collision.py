@@ -393,7 +393,7 @@ def test_code_levers_bound_how_far_bodies_move(tray_cell: Workcell) -> None:
                     result = fcl.DistanceResult()
                     upper = fcl.distance(own, other, request, result)
                     if upper > 0.0:
-                        lower = _separation(result, (moving.solids[body], moving.frame(body, frames)), context._solid(target, frames))
+                        lower = _separation(result, context._solid(context._fixed_count + body, frames), context._solid(target, frames))
                         assert lower <= upper + 1e-6  # FCL places its nearest points to its tolerance
                         if upper < 0.05:
                             assert upper - lower < 2e-3
