@@ -34,14 +34,6 @@ class Backtracker(Protocol):
     memoise: bool  # whether checker answers are memoised for it
     orders_values: bool  # whether a checker's samples are tried in its preferred order
 
-    def forward_limit(self) -> int | None:
-        """Failed deferred parts after which a new action's own samples are given up for now (None: never)."""
-        ...
-
-    def note_cut(self, space: "HybridSpace") -> None:
-        """A new action was given up at ``forward_limit``: the verdict is not final."""
-        ...
-
     def backtrack(self, space: "HybridSpace", parent: HybridState, operator: Operator,
                   symbolic: int) -> HybridState | None: ...
 
@@ -145,15 +137,7 @@ class HybridSpace:
         indices = list(range(spec.resolution))
         if self.backtracker is not None and self.backtracker.orders_values:
             indices = self.calls.preferred(spec, parent.geometry, indices)
-        # A new action whose samples keep failing in their costly (deferred) parts -- IK with the
-        # other hand in the way -- is given up for now after the backtracker's limit, so that the
-        # search tries other actions first (and comes back with a larger limit if it must).
-        limit = self.backtracker.forward_limit() if self.backtracker is not None else None
-        failed_at_start = self.calls.statistics.deferred_failed
         for index in indices:
-            if limit is not None and self.calls.statistics.deferred_failed - failed_at_start > limit:
-                self.backtracker.note_cut(self)  # let the search try other actions first
-                return None
             outcome = self.calls.attempt(spec, parent.geometry, index, step, backtracking=False)
             if isinstance(outcome, Success):
                 child = HybridState(symbolic, self.calls.apply(spec, parent.geometry, outcome.witness),

@@ -287,31 +287,6 @@ def test_a_preference_that_does_not_rate_every_sample_is_the_packages_error() ->
     assert "preference of ranked.can-put-badly" in done.stderr and "1 ratings for 4 samples" in done.stderr
 
 
-def test_a_new_action_is_given_up_for_now_after_the_limit_of_failed_deferred_parts(tmp_path: Path) -> None:
-    """Lamp b's "ik" stage fails while a stands at 0.5: with a limit of 0 failed deferred parts the
-    forward search gives b up after its first sample (the episode is marked cut, so a later search
-    with a larger limit would come back to it) instead of finishing every sample."""
-    from tamp.attachment import ProblemContext
-    from tamp.backtracking.informed import InformedBacktracker
-    from tamp.hybrid import HybridSpace
-    from tamp.loading import load
-
-    domain, problem = TOYS / "stages-domain.pddl", TOYS / "stages-1.pddl"
-    loaded = load(domain, problem, TOY_PACKAGES)
-    package = next(p for p in loaded.bindings.packages if p.name == "stages")
-    context = ProblemContext(domain, problem, loaded.objects, loaded.init_atoms, loaded.goal_atoms,
-                             {"log": str(tmp_path / "stages.log")})
-    backtracker = InformedBacktracker(budget=0)
-    space = HybridSpace(loaded.task, loaded.bindings, package.initial_state_builder(context), {}, backtracker)
-    operators = {op.name: op for op in loaded.task.operators}
-    first = operators["(put-first a)"]
-    a = space.realize(space.initial(), first, first.apply(space.initial().symbolic))
-    after = operators["(put-after b a)"]
-    assert a is not None and space.realize(a, after, after.apply(a.symbolic)) is None
-    assert (tmp_path / "stages.log").read_text().splitlines() == ["ik a 0.5", "path a 0.5", "ik b 0.5"]
-    assert backtracker.cut and space.statistics.episodes_cut == 1
-
-
 def test_an_effect_that_returns_an_unhashable_state_is_the_packages_error() -> None:
     done = subprocess.run([sys.executable, "-m", "cli.main", "solve", str(TOYS / "broken-domain.pddl"),
                            str(TOYS / "broken-1.pddl"), "--attachments", str(TOYS / "toys.py")],

@@ -23,12 +23,6 @@ class ChronologicalBacktracker:
     memoise = False
     orders_values = False  # the paper's cursor order
 
-    def forward_limit(self) -> None:
-        return None  # the paper's search tries every sample of a new action
-
-    def note_cut(self, space) -> None:
-        raise AssertionError("no forward limit, so never cut")
-
     def backtrack(self, space, parent: HybridState, operator: Operator, symbolic: int) -> HybridState | None:
         return run(space.calls, Chain.for_action(parent, space.spec_of, operator, symbolic))
 
@@ -95,12 +89,6 @@ class NoBacktracker:
     name = "off"
     memoise = False
     orders_values = False
-
-    def forward_limit(self) -> None:
-        return None  # the paper's search tries every sample of a new action
-
-    def note_cut(self, space) -> None:
-        raise AssertionError("no forward limit, so never cut")
 
     def backtrack(self, space, parent: HybridState, operator: Operator, symbolic: int) -> HybridState | None:
         return None

@@ -70,14 +70,6 @@ class InformedBacktracker:
     def fix_goal(self, space, state: HybridState) -> HybridState | None:
         return self._run(space, Chain.for_goal(state, space.spec_of, space.goal_geometry))
 
-    def forward_limit(self) -> int | None:
-        """A new action's own samples get the budget of one geometric action, as in an episode."""
-        return self.budget
-
-    def note_cut(self, space) -> None:
-        self.cut = True
-        space.calls.statistics.episodes_cut += 1
-
     def deepen(self) -> bool:
         """Before another search: whether one can change the verdict (an episode was cut)."""
         if not self.cut:

@@ -155,9 +155,9 @@ def test_p3_needs_geometric_backtracking() -> None:
 # The chronological figures are the seed paper's odometer as it was before informed backtracking;
 # the informed ones try each place's spots that leave the most room first (its value ordering).
 PINNED = {
-    ("demo1", "informed"): (4, 4, 4, 0, 0, 0),
+    ("demo1", "informed"): (4, 4, 7, 0, 0, 0),
     ("demo1", "chronological"): (4, 9, 37, 5, 30, 0),
-    ("demo2", "informed"): (7, 7, 15, 0, 0, 0),
+    ("demo2", "informed"): (7, 7, 18, 0, 0, 0),
     ("demo2", "chronological"): (7, 12, 48, 5, 30, 0),
     ("p1_box", "informed"): (5, 15, 368, 10, 300, 0),
     ("p1_box", "chronological"): (5, 10, 366, 5, 300, 0),
