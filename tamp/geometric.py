@@ -13,7 +13,7 @@ from __future__ import annotations
 import math
 import time
 from collections import OrderedDict
-from collections.abc import Hashable, Mapping
+from collections.abc import Callable, Hashable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -408,17 +408,10 @@ class GeometricCalls:
             self.deadline.check()
         attachment = call.attachment
         cursor = Cursor(call.resolution, attachment.dimensions, index)
-        start = time.perf_counter()
-        try:
-            answer = attachment.function(geometry, call.arguments, cursor)
-        except PASSED_THROUGH:
-            raise
-        except BaseException as error:  # SystemExit too: an attachment may not end the run
-            raise AttachmentFailure(f"condition checker {attachment.name}{_call_text(call.arguments)} "
-                                    f"{raised_text(error)} (checking {label}, cursor index {index})") from error
-        finally:
-            self.statistics.attachment_time += time.perf_counter() - start
-        answer = normal_answer(answer)
+        answer = normal_answer(self._package_code(
+            lambda: attachment.function(geometry, call.arguments, cursor),
+            f"condition checker {attachment.name}{_call_text(call.arguments)}",
+            f" (checking {label}, cursor index {index})"))
         self._note(call, answer)
         return answer
 
@@ -435,16 +428,10 @@ class GeometricCalls:
     def _call_finish(self, call: CheckerCall, deferred: Deferred, geometry: Any, index: int, label: str) -> Any:
         if self.deadline is not None:
             self.deadline.check()
-        start = time.perf_counter()
-        try:
-            answer = normal_answer(deferred.finish(geometry))
-        except PASSED_THROUGH:
-            raise
-        except BaseException as error:
-            raise AttachmentFailure(f"finishing the witness of {call.attachment.name}{_call_text(call.arguments)} "
-                                    f"{raised_text(error)} (checking {label}, cursor index {index})") from error
-        finally:
-            self.statistics.attachment_time += time.perf_counter() - start
+        answer = normal_answer(self._package_code(
+            lambda: deferred.finish(geometry),
+            f"finishing the witness of {call.attachment.name}{_call_text(call.arguments)}",
+            f" (checking {label}, cursor index {index})"))
         self.statistics.deferred_completed += 1
         if isinstance(answer, Failure):
             self.statistics.deferred_failed += 1
@@ -469,16 +456,9 @@ class GeometricCalls:
     def _rate(self, call: CheckerCall, geometry: Any) -> tuple[float, ...]:
         attachment = call.attachment
         cursors = [Cursor(call.resolution, attachment.dimensions, index) for index in range(call.resolution)]
-        start = time.perf_counter()
-        try:
-            ratings = tuple(float(value) for value in attachment.preference(geometry, call.arguments, cursors))
-        except PASSED_THROUGH:
-            raise
-        except BaseException as error:
-            raise AttachmentFailure(f"the preference of {attachment.name}{_call_text(call.arguments)} "
-                                    f"{raised_text(error)}") from error
-        finally:
-            self.statistics.attachment_time += time.perf_counter() - start
+        ratings = self._package_code(
+            lambda: tuple(float(value) for value in attachment.preference(geometry, call.arguments, cursors)),
+            f"the preference of {attachment.name}{_call_text(call.arguments)}")
         if len(ratings) != len(cursors) or any(math.isnan(value) for value in ratings):
             raise AttachmentFailure(f"the preference of {attachment.name}{_call_text(call.arguments)} returned "
                                     f"{len(ratings)} ratings for {len(cursors)} samples (or a NaN): it must rate "
@@ -489,21 +469,27 @@ class GeometricCalls:
     def apply(self, spec: StepGeometry, geometry: Any, witness: Any) -> Any:
         for call in spec.effects:
             attachment = call.attachment
-            start = time.perf_counter()
-            try:
-                geometry = attachment.function(geometry, call.arguments, witness)
-            except PASSED_THROUGH:
-                raise
-            except BaseException as error:
-                raise AttachmentFailure(f"effect applier {attachment.name}{_call_text(call.arguments)} "
-                                        f"{raised_text(error)} (in action {spec.label})") from error
-            finally:
-                self.statistics.attachment_time += time.perf_counter() - start
+            geometry = self._package_code(
+                lambda: attachment.function(geometry, call.arguments, witness),
+                f"effect applier {attachment.name}{_call_text(call.arguments)}", f" (in action {spec.label})")
             try:
                 hash(geometry)
             except TypeError as error:
                 raise _unhashable(attachment, error, f"effect applier {attachment.name}") from None
         return geometry
+
+    def _package_code(self, run: Callable[[], Any], who: str, where: str = "") -> Any:
+        """``run()``, the package's own code, timed as attachment time; anything it raises
+        (SystemExit too: an attachment may not end the run) is the package's error, naming ``who``."""
+        start = time.perf_counter()
+        try:
+            return run()
+        except PASSED_THROUGH:
+            raise
+        except BaseException as error:
+            raise AttachmentFailure(f"{who} {raised_text(error)}{where}") from error
+        finally:
+            self.statistics.attachment_time += time.perf_counter() - start
 
     # --- counting -----------------------------------------------------------------------------
     def _count(self, success: bool, backtracking: bool, step: int, label: str, index: int, source: str,

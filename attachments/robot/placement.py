@@ -75,6 +75,11 @@ def pose_on_border(region: RegionSpec, obj: ObjectSpec, t: float, yaw: float) ->
     return UprightPose(x_lo, y_lo, region.z + RESTING_CLEARANCE, yaw)
 
 
+def _heights_overlap(z: float, height: float, other_z: float, other_height: float) -> bool:
+    """Whether two upright objects standing at these heights share a horizontal slice."""
+    return z < other_z + other_height and other_z < z + height
+
+
 def overlapping_object(scene: Scene, state: GeometricState, obj: ObjectSpec, pose: UprightPose) -> str | None:
     """The first resting object whose footprint overlaps `pose`'s, if any.  Meshes are
     not tested (their bounding cylinders may overlap where the shapes do not: a disc on a
@@ -87,8 +92,7 @@ def overlapping_object(scene: Scene, state: GeometricState, obj: ObjectSpec, pos
         other = scene.object(name)
         if other.mesh_path is not None:
             continue
-        vertical_overlap = pose.z < other_pose.z + other.height and other_pose.z < pose.z + obj.height
-        if not vertical_overlap:
+        if not _heights_overlap(pose.z, obj.height, other_pose.z, other.height):
             continue
         gap = math.hypot(pose.x - other_pose.x, pose.y - other_pose.y) - obj.radius - other.radius
         if gap < MIN_FOOTPRINT_GAP:
@@ -120,7 +124,7 @@ def room_taken(scene: Scene, state: GeometricState, region: str, obj: str,
     z = region_spec.z + RESTING_CLEARANCE
     for name, other_pose in state.resting_objects():
         other = scene.object(name)
-        if name != obj and other_pose.z < z + obj_spec.height and z < other_pose.z + other.height:
+        if name != obj and _heights_overlap(z, obj_spec.height, other_pose.z, other.height):
             reach = obj_spec.radius + other.radius + MIN_FOOTPRINT_GAP
             free &= np.hypot(grid[:, 0] - other_pose.x, grid[:, 1] - other_pose.y) >= reach
     yaw = obj_spec.initial_pose.yaw

@@ -15,6 +15,7 @@ import numpy as np
 
 from attachments.robot.grasping import tcp_in_object
 from attachments.robot.workcell import Workcell
+from conftest import SCENES
 
 
 def test_every_pose_of_a_configuration_within_the_limits_may_be_reached(demo_cell: Workcell) -> None:
@@ -26,14 +27,14 @@ def test_every_pose_of_a_configuration_within_the_limits_may_be_reached(demo_cel
             q = tuple(float(v) for v in rng.uniform(lower, upper))
             assert world.may_reach(hand, world.tcp_pose(hand, q)), (hand, q)
         # The arm stretched as far as its elbow allows: on the boundary, still accepted.
-        stretched = tuple(lo if index == 3 else 0.0 for index, lo in enumerate(upper))
+        stretched = tuple(upper[3] if index == 3 else 0.0 for index in range(len(upper)))
         assert world.may_reach(hand, world.tcp_pose(hand, stretched))
 
 
-def test_a_can_beyond_the_elbow_limit_is_out_of_reach_before_ik(box_cell: Workcell) -> None:
+def test_a_can_beyond_the_elbow_limit_is_out_of_reach_before_ik() -> None:
     """The left arm and a can 0.87 m from its shoulder (wrist): the summed link lengths
     (0.88 m) let it through to IK, which fails from every start; the elbow's limit does not."""
-    cell = Workcell.from_scene_file(box_cell.scene.path.parent / "p2_tray2.toml", seed=1)
+    cell = Workcell.from_scene_file(SCENES / "p2_tray2.toml", seed=1)
     try:
         state, world = cell.initial_state(), cell.world
         can = cell.scene.object("can2")
