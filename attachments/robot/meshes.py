@@ -205,10 +205,26 @@ def fcl_convex_hull(mesh: TriangleMesh) -> fcl.Convex:
 
 # --- PyBullet ----------------------------------------------------------------------------------
 
+# What kind of PyBullet shape each function below makes (the replay's contact judge measures
+# each kind's collision margin, `sim_world.shape_margins`): a convex hull of given vertices,
+# a concave triangle mesh, or a compound of convex parts read from an OBJ file.
+PYBULLET_HULL, PYBULLET_TRIMESH, PYBULLET_COMPOUND = "hull", "trimesh", "compound"
+
+
+def pybullet_static_kind(mesh: TriangleMesh) -> str:
+    """The kind of shape `pybullet_static_shape` makes of `mesh`."""
+    return PYBULLET_HULL if is_nearly_convex(mesh) else PYBULLET_TRIMESH
+
+
+def pybullet_movable_kind(mesh: TriangleMesh) -> str:
+    """The kind of shape `pybullet_movable_shape` makes of `mesh`."""
+    return PYBULLET_HULL if is_nearly_convex(mesh) else PYBULLET_COMPOUND
+
+
 def pybullet_static_shape(mesh: TriangleMesh, client: int) -> int:
     """A collision shape for a body that never moves (mass 0): the exact triangles, or
     the hull when that is the same thing and cheaper."""
-    if is_nearly_convex(mesh):
+    if pybullet_static_kind(mesh) == PYBULLET_HULL:
         return _create_shape(mesh, client, vertices=mesh.vertices.tolist())
     return _create_shape(mesh, client, vertices=mesh.vertices.tolist(), indices=mesh.triangles.ravel().tolist(),
                          flags=pybullet.GEOM_FORCE_CONCAVE_TRIMESH)
@@ -219,7 +235,7 @@ def pybullet_movable_shape(mesh: TriangleMesh, client: int, options: dict[str, i
     convex shapes, so the hull when the mesh is nearly convex, else a compound of the
     convex parts of its V-HACD decomposition (`options`: V-HACD settings, default
     VHACD_OPTIONS)."""
-    if is_nearly_convex(mesh):
+    if pybullet_movable_kind(mesh) == PYBULLET_HULL:
         return _create_shape(mesh, client, vertices=mesh.vertices.tolist())
     return _create_shape(mesh, client, fileName=str(convex_decomposition(mesh, options)))
 

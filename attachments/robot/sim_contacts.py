@@ -3,10 +3,20 @@
 The judge does not ask the planner's collision model (python-fcl on convex hulls, with
 its own exclusions); it asks PyBullet, in the replay's own client (`sim_world.py`),
 ``getClosestPoints`` between the shapes PyBullet built from the URDF's collision meshes,
-the tables and obstacles (boxes) and the movable objects (cylinders). Two shapes collide
-when they interpenetrate by more than PENETRATION_TOLERANCE (1 mm): touching and the
-sub-millimetre overlaps of numerical contact do not count, deeper overlaps always do,
-except for these allowed contacts:
+the tables and obstacles (boxes) and the movable objects (cylinders; for benchmark scenes
+static meshes and V-HACD compounds). Two shapes collide when they truly interpenetrate by
+more than PENETRATION_TOLERANCE (1 mm): touching and the sub-millimetre overlaps of
+numerical contact do not count, deeper overlaps always do, except for the allowed
+contacts below.
+
+True depth: PyBullet reports the distance between shapes padded by Bullet's collision
+margin, 1 mm out of every convex mesh (each Panda link, each V-HACD part) and of a concave
+triangle mesh, none for boxes and cylinders: two arm links that truly clear each other by
+0.6 mm are reported 1.4 mm deep in each other. Taken as it stands, that would make the
+judge call pairs up to 1-2 mm apart collisions, by the kinds of shape involved rather than
+by their geometry. So every reported distance is corrected by the margins of the two
+shapes involved, as the world measured them when it was built (`SimWorld.margin`, see
+`sim_world`), and the tolerance applies to the true depth. The allowed contacts:
 
 1. Links of one arm that are adjacent in its kinematic tree (parent and child, looking
    through links without a collision shape, such as the Panda's link8): they meet at their
@@ -123,26 +133,24 @@ class ContactJudge:
         for other_hand, other in self.world.arms.items():
             if other_hand == hand or (skip_arm is not None and other_hand in skip_arm):
                 continue
-            for point in self._points(arm.body, other.body):
-                found.append(Contact(arm.name(point[3]), other.name(point[4]), -point[8]))
+            for point, depth in self._points(arm.body, other.body):
+                found.append(Contact(arm.name(point[3]), other.name(point[4]), depth))
         for name, body in self.world.box_bodies.items():
-            for point in self._points(arm.body, body):
-                found.append(Contact(arm.name(point[3]), name, -point[8]))
+            for point, depth in self._points(arm.body, body):
+                found.append(Contact(arm.name(point[3]), name, depth))
         for name, body in self.world.object_bodies.items():
             allowed = self._gripper_links[hand] if grips.get(name) == hand else frozenset()
-            for point in self._points(arm.body, body):
+            for point, depth in self._points(arm.body, body):
                 if point[3] not in allowed:
-                    found.append(Contact(arm.name(point[3]), name, -point[8]))
+                    found.append(Contact(arm.name(point[3]), name, depth))
         return _deepest_per_pair(found)
 
     def _arm_against_itself(self, hand: str) -> list[Contact]:
-        arm, c = self.world.arms[hand], self.world.client
+        arm = self.world.arms[hand]
         found = []
         for a, b in self._self_pairs[hand]:
-            for point in pybullet.getClosestPoints(arm.body, arm.body, 0.0, linkIndexA=a, linkIndexB=b,
-                                                   physicsClientId=c):
-                if point[8] < -PENETRATION_TOLERANCE:
-                    found.append(Contact(arm.name(a), arm.name(b), -point[8]))
+            for _, depth in self._points(arm.body, arm.body, a, b):
+                found.append(Contact(arm.name(a), arm.name(b), depth))
         return _deepest_per_pair(found)
 
     def _object_against_world(self, name: str, holding: Holding, skip_arms: set[str],
@@ -155,23 +163,33 @@ class ContactJudge:
             if hand in skip_arms:
                 continue
             allowed = self._gripper_links[hand] if hand == holder else frozenset()
-            for point in self._points(body, arm.body):
+            for point, depth in self._points(body, arm.body):
                 if point[4] not in allowed:
-                    found.append(Contact(name, arm.name(point[4]), -point[8]))
+                    found.append(Contact(name, arm.name(point[4]), depth))
         for box, box_body in self.world.box_bodies.items():
             if box != support:
-                found += [Contact(name, box, -point[8]) for point in self._points(body, box_body)]
+                found += [Contact(name, box, depth) for _, depth in self._points(body, box_body)]
         supports = dict(holding.supports)
         for other, other_body in self.world.object_bodies.items():
             resting_pair = support == other or supports.get(other) == name  # rule 4, one on the other
             if other != name and other not in (skip_objects or ()) and not resting_pair:
-                found += [Contact(name, other, -point[8]) for point in self._points(body, other_body)]
+                found += [Contact(name, other, depth) for _, depth in self._points(body, other_body)]
         return _deepest_per_pair(found)
 
-    def _points(self, body_a: int, body_b: int) -> list[tuple]:
-        """PyBullet's closest points of two bodies that interpenetrate beyond the tolerance."""
-        points = pybullet.getClosestPoints(body_a, body_b, 0.0, physicsClientId=self.world.client)
-        return [point for point in points if point[8] < -PENETRATION_TOLERANCE]
+    def _points(self, body_a: int, body_b: int, link_a: int | None = None,
+                link_b: int | None = None) -> list[tuple[tuple, float]]:
+        """PyBullet's closest points of two bodies (of two links, if given) that truly
+        interpenetrate beyond the tolerance, each with its true depth (module docstring)."""
+        world = self.world
+        links = {} if link_a is None else {"linkIndexA": link_a, "linkIndexB": link_b}
+        points = pybullet.getClosestPoints(body_a, body_b, world.query_distance, physicsClientId=world.client,
+                                           **links)
+        found = []
+        for point in points:
+            depth = -(point[8] + world.margin(body_a, point[3], body_b, point[4]))
+            if depth > PENETRATION_TOLERANCE:
+                found.append((point, depth))
+        return found
 
 
 def _deepest_per_pair(contacts: list[Contact]) -> list[Contact]:

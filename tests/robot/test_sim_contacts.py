@@ -7,6 +7,7 @@ PyBullet's penetration depths filtered by `attachments.robot.sim_contacts`' rule
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import subprocess
 import sys
@@ -15,12 +16,12 @@ from pathlib import Path
 import pybullet
 import pytest
 
-from attachments.robot.pose import UprightPose, quaternion_from_rpy
-from attachments.robot.scene import load_scene
+from attachments.robot.pose import Pose, UprightPose, quaternion_from_rpy
+from attachments.robot.scene import ObjectSpec, load_scene
 from attachments.robot.sim_contacts import PENETRATION_TOLERANCE, ContactJudge, Holding
 from attachments.robot.sim_robot import SimRobot
 from attachments.robot.sim_state import RobotRecord
-from attachments.robot.sim_world import SimWorld
+from attachments.robot.sim_world import BASE, SimWorld
 
 ROOT = Path(__file__).resolve().parents[2]
 SCENE = ROOT / "scenes" / "demo1.toml"
@@ -154,3 +155,66 @@ def test_a_scene_whose_objects_overlap_is_reported_before_the_first_action(tmp_p
         report = robot.report()
     assert [(c.action, c.pairs) for c in report.collisions] == [("initial state", (("cup1", "cup2"),))]
     assert not report.ok
+
+
+# --- true depth: PyBullet's collision margins taken off --------------------------------------------
+
+# A 0.1 m cube, its frame at the middle of its base (as a movable mesh's is).
+CUBE_OBJ = "\n".join(
+    [f"v {x} {y} {z}" for x in (-0.05, 0.05) for y in (-0.05, 0.05) for z in (0.0, 0.1)]
+    + ["f 1 3 4", "f 1 4 2", "f 5 6 8", "f 5 8 7", "f 1 2 6", "f 1 6 5",
+       "f 3 7 8", "f 3 8 4", "f 1 5 7", "f 1 7 3", "f 2 4 8", "f 2 8 6"]) + "\n"
+
+
+@pytest.fixture(scope="module")
+def cube_world(tmp_path_factory: pytest.TempPathFactory):
+    """demo1 with its cups replaced by two movable cube meshes (convex: PyBullet hulls)."""
+    path = tmp_path_factory.mktemp("cubes") / "cube.obj"
+    path.write_text(CUBE_OBJ)
+    scene = load_scene(SCENE)
+    cubes = tuple(ObjectSpec(name, "cube", math.hypot(0.05, 0.05), 0.1, UprightPose(1.0, y, 0.702, 0.0), path)
+                  for name, y in (("cube1", -0.6), ("cube2", -0.4)))
+    world = SimWorld(dataclasses.replace(scene, objects=cubes))
+    yield world
+    world.close()
+
+
+def test_the_world_measures_pybullets_margins(cube_world: SimWorld) -> None:
+    """PyBullet reports distances 1 mm short per convex mesh (a Panda link, a hull), none
+    for boxes and cylinders; the world knows it for each pair of its links."""
+    world = cube_world
+    arm, table, cube = world.arms["left"], world.box_bodies["table"], world.object_bodies["cube1"]
+    assert world.margins[("hull", "hull")] == pytest.approx(0.002, abs=1e-5)
+    assert world.margins[("box", "box")] == pytest.approx(0.0, abs=1e-6)
+    assert world.margin(cube, BASE, table, BASE) == pytest.approx(0.001, abs=1e-5)
+    assert world.margin(arm.body, arm.link_names.index("panda_hand"), table, BASE) == pytest.approx(0.001, abs=1e-5)
+    assert world.margin(arm.body, 3, world.arms["right"].body, 5) == pytest.approx(0.002, abs=1e-5)
+    assert world.margin(arm.body, 3, cube, BASE) == pytest.approx(0.002, abs=1e-5)
+
+
+@pytest.mark.parametrize("gap, expected", [(0.5e-3, []), (-0.5e-3, []), (-2e-3, [("cube1", "cube2")])])
+def test_two_meshes_collide_by_their_true_depth(cube_world: SimWorld, gap: float, expected: list) -> None:
+    """Two cube meshes side by side in the air, 0.5 mm apart, 0.5 mm into each other
+    (touching) and 2 mm into each other (a collision). PyBullet reports them 2 mm closer."""
+    world = cube_world
+    world.set_object_pose("cube1", Pose((1.0, -0.6, 1.0)))
+    world.set_object_pose("cube2", Pose((1.0, -0.6 + 0.1 + gap, 1.0)))
+    reported = min(point[8] for point in pybullet.getClosestPoints(
+        world.object_bodies["cube1"], world.object_bodies["cube2"], 0.01, physicsClientId=world.client))
+    assert reported == pytest.approx(gap - 0.002, abs=1e-5)
+    found = ContactJudge(world).objects(["cube1"], Holding())
+    assert sorted(pairs(found)) == expected
+    if found:
+        assert found[0].depth == pytest.approx(-gap, abs=1e-5)
+
+
+@pytest.mark.parametrize("sunk, expected", [(0.5e-3, []), (2e-3, [("cube1", "table")])])
+def test_a_mesh_sunk_into_the_table_by_its_true_depth(cube_world: SimWorld, sunk: float, expected: list) -> None:
+    world = cube_world
+    top = world.scene.tables[0].top_z
+    world.set_object_pose("cube1", Pose((1.0, -0.6, top - sunk)))
+    world.set_object_pose("cube2", Pose((1.0, -0.4, 1.0)))
+    found = ContactJudge(world).objects(["cube1"], Holding())
+    assert sorted(pairs(found)) == expected
+    if found:
+        assert found[0].depth == pytest.approx(sunk, abs=1e-5)
