@@ -9,17 +9,25 @@ The rules (also in attachments/robot/README.md):
     face the scene's fixed support surfaces from the side the benchmark's own robot (the
     PR2) stands on; its base pose is used for nothing else.  Let P be the corners of every
     fixed object's support region (rectangles, points), in a frame turned so that the
-    robot looks along +x.  The shoulders (Panda joint 2, SHOULDER_HEIGHT above the arm's
-    base) stand at y = y_c +- ARM_HALF_SPACING (y_c the middle of P's y range) and at
-    z_s = max z of P + SHOULDER_ABOVE_SUPPORTS; their x is the smallest x_0 (the robot as
-    far back as it can stand) that keeps every point p of P within SUPPORT_REACH of its
-    nearer shoulder s:
-        x_0 = max over p of ( p.x - sqrt(SUPPORT_REACH^2 - (p.y - s.y)^2 - (p.z - z_s)^2) ).
-    A point farther than that from both shoulders at any x is a SceneError.
+    robot looks along +x, and w(p) = p + WRIST_ABOVE_SUPPORT z the wrist of a top grasp
+    there.  The shoulders (Panda joint 2, SHOULDER_HEIGHT above the arm's base) stand at
+    y = y_c +- max(ARM_HALF_SPACING, w / 4) (y_c the middle of P's y range, w its width:
+    on a wide scene each arm stands before the middle of its half) and at
+    z_s = (min z of P + max z of P) / 2 + SHOULDER_ABOVE_SUPPORTS; their x is the smallest
+    x_0 (the robot as far back as it can stand) that keeps every wrist point within
+    WRIST_REACH of its nearer shoulder s:
+        x_0 = max over p of ( p.x - sqrt(WRIST_REACH^2 - (p.y - s.y)^2 - (w(p).z - z_s)^2) ).
+    On one level (Hanoi) that puts the shoulders 0.4 m above the supports and 0.65 m from
+    the farthest corner; supports on several levels (blocksworld's low red tray) put them
+    between.  The robot never stands closer than that: x_0 is at most the front of every
+    fixed object with supports whose bounding box meets an arm's base column (BASE_RADIUS
+    round the arm's axis, from its base to the shoulder) less BASE_RADIUS, and then every
+    wrist point must be within MAX_WRIST_REACH (0.8 m; blocksworld's far table corner is
+    0.78 m) of the nearer shoulder.  A point that is not is a SceneError.
 (ii) Names.  PDDL objects name XML objects (`match_names`): the same name; else the same
     name ignoring case, '-' and '_'; else the XML name whose alphabetic initials (of its
-    words, split at '_' and digits) and number match (d1 -> disc1, bs1 -> stick_blue1).
-    Two candidates at one rule are an error naming both.
+    words, split at '_' and digits) and number match (d1 -> disc1, bs1 -> stick_blue1);
+    else the XML name whose last word it is (a -> block_a).  Two candidates at one rule are an error naming both.
 (iii) Grasps.  The XML's grasp templates are PR2 gripper frames (x the approach axis);
     the Panda's TCP approaches along its z: Panda z = PR2 x, Panda y = PR2 y, Panda x =
     -(PR2 z).  The free axis must be the object's z (the angle is the sample); the
@@ -31,6 +39,13 @@ The rules (also in attachments/robot/README.md):
 (v) Stacks.  What rests on an object moves with it (`lifted_poses`: an object printed
     closer than RESTING_CLEARANCE above its support's region is raised to it, and what
     rests on it with it); the Hanoi predicates never move an object something rests on.
+(vi) Fingertips.  The stock Panda hand opens 80 mm; when the scene's widest grasp leaves
+    less than OPEN_CLEARANCE (20 mm) in it, both fingertips are set out just enough, in
+    whole millimetres (`fingertip_offset`, `wide_hand`: the blocksworld's 80 mm cubes get
+    10 mm, a 20-100 mm hand).  Every grasp must then be at least twice that wide.
+(vii) Home.  Each arm starts (and rests) at the first configuration of HOMES that is free
+    of collision in the scene as given: the Panda's "ready" pose, else one folded lower
+    (blocksworld's ceiling is in the way of the first).
 """
 
 from __future__ import annotations
@@ -38,6 +53,7 @@ from __future__ import annotations
 import math
 import re
 from collections.abc import Iterable
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -50,16 +66,31 @@ from attachments.robot.scene import (RESTING_CLEARANCE, ArmSpec, GraspSpec, Mesh
                                      Scene, SceneError, SupportSpec)
 from attachments.robot.scene_xml import (BenchmarkObject, BenchmarkScene, load_benchmark_scene, pose_on_support,
                                          support_tree, world_poses)
+from attachments.robot.wide_hand import wide_hand_urdf
 
 URDF = "franka_panda/panda.urdf"
 TCP_LINK = "panda_grasptarget"
 FINGER_OPEN = 0.04
 HOME = (0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785)
-ARM_HALF_SPACING = 0.2  # metres either side of the middle of the supports
-SHOULDER_ABOVE_SUPPORTS = 0.4  # metres above the highest support point
-SUPPORT_REACH = 0.65  # metres from a shoulder to the farthest support point
+# Rule (vii): the home configurations tried in turn, the usual "ready" pose first, then
+# one with the elbow folded lower (the hand 0.1 m lower and nearer the base: under
+# blocksworld's ceiling).
+HOMES = (HOME, (0.0, -1.2, 0.0, -2.8, 0.0, 1.6, 0.785))
+ARM_HALF_SPACING = 0.2  # metres either side of the middle of the supports, at least
+SHOULDER_ABOVE_SUPPORTS = 0.4  # metres above the supports' middle height
+WRIST_ABOVE_SUPPORT = 0.3  # metres: the wrist (joint 6) of a top grasp above the support
+# Metres from a shoulder to the farthest wrist point: 0.65 m from a shoulder 0.4 m above
+# the support point itself, the arms' placement before supports on several levels.
+WRIST_REACH = math.sqrt(0.65**2 - SHOULDER_ABOVE_SUPPORTS**2 + (SHOULDER_ABOVE_SUPPORTS - WRIST_ABOVE_SUPPORT) ** 2)
+# Metres: what the robot may need when it stands clear of the supports (the elbow's joint
+# limit allows 0.809 m shoulder to wrist: world._elbow_reach).
+MAX_WRIST_REACH = 0.8
+BASE_RADIUS = 0.12  # metres: an arm's base column (link 0, link 1) round its axis
 SHOULDER_HEIGHT = 0.333  # Panda: joint 2's origin above the base
 APPROACH_DISTANCE = 0.10  # metres: the hand comes down this far onto a grasp
+OPEN_CLEARANCE = 0.02  # metres: the open hand is at least this much wider than what it grasps
+MAX_FINGER_OFFSET = 0.02  # metres: the longest fingertip offset (`wide_hand`) the importer fits
+MAX_GRASP_WIDTH = 2.0 * (FINGER_OPEN + MAX_FINGER_OFFSET) - OPEN_CLEARANCE
 UPRIGHT_TOLERANCE = 1e-3
 
 # Panda TCP axes in the PR2 gripper frame: columns x, y, z (see rule iii).
@@ -91,9 +122,55 @@ def import_benchmark(bench: BenchmarkScene) -> Scene:
         if not obj.grasps:
             raise SceneError(f"{where}: a movable object needs a grasp")
         grasps.extend(_grasp(obj, index, mesh, where) for index in range(len(obj.grasps)))
-    return Scene(name=bench.name, path=bench.path, robot=place_robot(bench), tables=(), obstacles=(),
-                 objects=tuple(objects), regions=(), grasps=tuple(grasps), fixed_meshes=tuple(fixed),
-                 supports=tuple(supports))
+    robot = with_fingertips(place_robot(bench), grasps, shown)
+    scene = Scene(name=bench.name, path=bench.path, robot=robot, tables=(), obstacles=(),
+                  objects=tuple(objects), regions=(), grasps=tuple(grasps), fixed_meshes=tuple(fixed),
+                  supports=tuple(supports))
+    return with_free_homes(scene)
+
+
+def with_free_homes(scene: Scene) -> Scene:
+    """Rule (vii): each arm's home is the first of HOMES free of collision in the scene as
+    given; none free is a SceneError."""
+    from attachments.robot.workcell import Workcell  # builds the collision model; imported on call
+
+    homes = {}
+    with Workcell(scene) as cell:
+        state = cell.initial_state()
+        for arm in scene.robot.arms:
+            free = next((q for q in HOMES if not cell.checker.in_collision(state, arm.hand, q)), None)
+            if free is None:
+                pairs = cell.checker.colliding_pairs(state, arm.hand, HOMES[0])
+                raise SceneError(f"{scene.path}: the {arm.hand} arm collides at every home configuration "
+                                 f"(at the first: {', '.join(f'{a} with {b}' for a, b in pairs)})")
+            homes[arm.hand] = free
+    if all(homes[arm.hand] == arm.home for arm in scene.robot.arms):
+        return scene
+    arms = tuple(replace(arm, home=homes[arm.hand]) for arm in scene.robot.arms)
+    return replace(scene, robot=replace(scene.robot, arms=arms))
+
+
+def fingertip_offset(widths: Iterable[float]) -> float:
+    """Rule (vi): how far out each fingertip sits (`wide_hand`), in whole millimetres: 0
+    (the stock hand) unless the widest grasp leaves less than OPEN_CLEARANCE in the open
+    hand, else just enough for it."""
+    widest = max(widths, default=0.0)
+    needed = (widest + OPEN_CLEARANCE - 2.0 * FINGER_OPEN) / 2.0
+    return 0.0 if needed <= 0.0 else math.ceil(needed * 1000.0 - 1e-9) / 1000.0
+
+
+def with_fingertips(robot: RobotSpec, grasps: Iterable[GraspSpec], where: str) -> RobotSpec:
+    """The robot with the fingertips of rule (vi); a grasp narrower than the offset hand
+    closes is a SceneError."""
+    grasps = list(grasps)
+    offset = fingertip_offset(grasp.finger_width for grasp in grasps)
+    if offset == 0.0:
+        return robot
+    for grasp in grasps:
+        if grasp.finger_width < 2.0 * offset:
+            raise SceneError(f"{where}: obj {grasp.kind!r}: its grasp is {grasp.finger_width * 1000:.0f} mm wide, "
+                             f"narrower than the {offset * 2000:.0f} mm the hand for the scene's widest object closes to")
+    return replace(robot, urdf_path=wide_hand_urdf(robot.urdf_path, offset), finger_offset=offset)
 
 
 def lifted_poses(bench: BenchmarkScene) -> dict[str, Pose]:
@@ -159,9 +236,9 @@ def _grasp(obj: BenchmarkObject, index: int, mesh: TriangleMesh, where: str) -> 
         raise SceneError(f"{where}: grasps / gc {template.kind!r}: only grasps turned about z are supported")
     tcp = panda_tcp(template.tcp)
     width = grasp_width(mesh, tcp)
-    if not 0.0 < width < 2.0 * FINGER_OPEN:
+    if not 0.0 < width <= MAX_GRASP_WIDTH:
         raise SceneError(f"{where}: grasps / gc {template.kind!r}: the object is {width * 1000:.0f} mm wide between "
-                         f"the fingers; the Panda hand opens {2000 * FINGER_OPEN:.0f} mm")
+                         f"the fingers; the widest hand holds {MAX_GRASP_WIDTH * 1000:.0f} mm")
     name = template.kind if index == 0 else f"{template.kind}{index + 1}"
     return GraspSpec(name, obj.name, tcp.position, APPROACH_DISTANCE, width, tcp.orientation)
 
@@ -222,23 +299,50 @@ def place_robot(bench: BenchmarkScene) -> RobotSpec:
     cos, sin = math.cos(yaw), math.sin(yaw)
     local = [(cos * x + sin * y, -sin * x + cos * y, z) for x, y, z in world]  # the robot looks along +x
     y_c = (min(p[1] for p in local) + max(p[1] for p in local)) / 2.0
-    z_s = max(p[2] for p in local) + SHOULDER_ABOVE_SUPPORTS
-    shoulders_y = (y_c + ARM_HALF_SPACING, y_c - ARM_HALF_SPACING)
+    z_s = (min(p[2] for p in local) + max(p[2] for p in local)) / 2.0 + SHOULDER_ABOVE_SUPPORTS
+    spacing = max(ARM_HALF_SPACING, (max(p[1] for p in local) - min(p[1] for p in local)) / 4.0)
+    shoulders_y = (y_c + spacing, y_c - spacing)
     x_0 = -math.inf
     for x, y, z in local:
         dy = min(abs(y - s) for s in shoulders_y)
-        room = SUPPORT_REACH**2 - dy**2 - (z - z_s) ** 2
+        room = WRIST_REACH**2 - dy**2 - (z + WRIST_ABOVE_SUPPORT - z_s) ** 2
         if room < 0.0:
             raise SceneError(f"{bench.path}: the support point ({x:.3f}, {y:.3f}, {z:.3f}) is farther than "
-                             f"{SUPPORT_REACH} m from both shoulders wherever the robot stands")
+                             f"{WRIST_REACH:.3f} m (to the wrist above it) from both shoulders wherever the robot stands")
         x_0 = max(x_0, x - math.sqrt(room))
+    x_0 = min(x_0, _clear_of_supports(bench, yaw, shoulders_y, z_s))
+    for x, y, z in local:
+        reach = min(math.dist((x_0, s, z_s), (x, y, z + WRIST_ABOVE_SUPPORT)) for s in shoulders_y)
+        if reach > MAX_WRIST_REACH:
+            raise SceneError(f"{bench.path}: the support point ({x:.3f}, {y:.3f}, {z:.3f}) is {reach:.3f} m (to the "
+                             f"wrist above it) from the nearer shoulder, beyond the arm's {MAX_WRIST_REACH} m, where "
+                             f"the robot stands clear of the supports")
     urdf = Path(pybullet_data.getDataPath()) / URDF
     arms = []
     for hand, y in zip(("left", "right"), shoulders_y):
         x, y_world = cos * x_0 - sin * y, sin * x_0 + cos * y
         base = Pose.from_xyz_rpy((x, y_world, z_s - SHOULDER_HEIGHT), (0.0, 0.0, yaw))
-        arms.append(ArmSpec(hand, base, HOME))
+        arms.append(ArmSpec(hand, base, HOMES[0]))
     return RobotSpec(urdf_path=urdf, tcp_link=TCP_LINK, finger_open=FINGER_OPEN, arms=tuple(arms))
+
+
+def _clear_of_supports(bench: BenchmarkScene, yaw: float, shoulders_y: tuple[float, ...], z_s: float) -> float:
+    """The largest shoulder x (robot frame) that keeps each arm's base column (BASE_RADIUS
+    round the arm's axis, from its base up to the shoulder) BASE_RADIUS in front of every
+    fixed object with a support region, by their bounding boxes."""
+    cos, sin = math.cos(yaw), math.sin(yaw)
+    limit = math.inf
+    for obj in bench.fixed_objects:
+        if not obj.supports:
+            continue
+        world = np.array([obj.pose.transform_point(tuple(v)) for v in read_obj(obj.mesh_path).vertices.tolist()])
+        x = cos * world[:, 0] + sin * world[:, 1]
+        y = -sin * world[:, 0] + cos * world[:, 1]
+        if world[:, 2].max() < z_s - SHOULDER_HEIGHT or world[:, 2].min() > z_s:
+            continue
+        if any(y.min() < s + BASE_RADIUS and y.max() > s - BASE_RADIUS for s in shoulders_y):
+            limit = min(limit, float(x.min()) - BASE_RADIUS)
+    return limit
 
 
 # -- rule (ii): PDDL names to XML names -----------------------------------------------------
@@ -255,12 +359,17 @@ def _initials(name: str) -> str:
     return "".join(word[0] for word in words) + (number.group(0) if number else "")
 
 
+def _last_word(name: str) -> str:
+    """The name's last word (split at '_' and '-'): block_a -> a."""
+    return _folded(re.split(r"[_\-]", name)[-1])
+
+
 def match_name(pddl: str, xml_names: Iterable[str], where: str = "") -> str | None:
     """The XML name a PDDL object stands for (rule ii), or None; two candidates at one
     rule are a SceneError naming both."""
     names = list(xml_names)
     for rule in (lambda n: n == pddl, lambda n: _folded(n) == _folded(pddl),
-                 lambda n: _initials(n) == _folded(pddl)):
+                 lambda n: _initials(n) == _folded(pddl), lambda n: _last_word(n) == _folded(pddl)):
         found = [name for name in names if rule(name)]
         if len(found) > 1:
             raise SceneError(f"{where}the PDDL object {pddl!r} may be {found[0]!r} or {found[1]!r}")

@@ -29,10 +29,10 @@ def approach_pose(tcp: Pose, distance: float) -> Pose:
     return tcp.translated(0.0, 0.0, distance)
 
 
-def finger_opening_for(grasp: GraspSpec) -> float:
+def finger_opening_for(grasp: GraspSpec, finger_offset: float = 0.0) -> float:
     """Per-finger joint value that closes the hand to the grasp's width
-    (each Panda finger moves half the gap)."""
-    return grasp.finger_width / 2.0
+    (each Panda finger moves half the gap, from `finger_offset` out: `wide_hand`)."""
+    return grasp.finger_width / 2.0 - finger_offset
 
 
 def yaw_from_unit(u: float) -> float:

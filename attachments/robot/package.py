@@ -42,6 +42,7 @@ from tamp.sexpr import InputError
 
 if TYPE_CHECKING:  # PyBullet, FCL and OMPL load only when a robot problem is solved
     from attachments.robot.scene import Scene
+    from attachments.robot.support_moves import PutWitness
     from attachments.robot.witnesses import MoveAwayWitness, PickWitness, PlaceWitness, PrimitiveStats
     from attachments.robot.workcell import Workcell
 
@@ -56,6 +57,8 @@ DEFAULT_SEED = 1
 PICK_RESOLUTION = 6  # the paper's Table 1: "6 x 60"
 PLACE_RESOLUTION = 60
 MOVE_RESOLUTION = 48  # samples of (arm, grasp angle, placement angle[, x, y]) per move
+PICK_UP_RESOLUTION = 12  # samples of (arm, grasp angle) per pick-up
+PUT_ON_RESOLUTION = 36  # samples of (placement angle[, x, y]) per put-on
 SCENE_COMMENT = re.compile(r"^\s*;+\s*scene\s*:\s*(\S+)\s*$", re.IGNORECASE | re.MULTILINE)
 
 # PDDL types of the domain and the scene entries they must name.
@@ -349,6 +352,46 @@ def is_moved(state: RobotState, args: tuple[str, ...], witness: object) -> Robot
     from attachments.robot.support_moves import apply_move
 
     return state.with_geometry(apply_move(state.geometry, witness))
+
+
+# --- pick up and put on, apart (the RA-L 2018 blocksworld) ---------------------------------
+
+@robot.checker("can-pick-up", arity=1, dimensions=2, resolution=PICK_UP_RESOLUTION)
+def can_pick_up(state: RobotState, args: tuple[str, ...], cursor: Cursor) -> "Failure | Deferred":
+    """Some empty arm (u[0]) can pick ?ob (grasp angle u[1]) from wherever it rests,
+    nothing resting on it."""
+    from attachments.robot.support_moves import check_pick_up
+
+    (obj,) = (scene_name(state.cell.scene, arg) for arg in args)
+    return _in_robot_states(check_pick_up(state.cell, state.geometry, obj, cursor.sample(), tally(state)))
+
+
+# The hand is not an argument: the planner compares entities instead.
+@robot.effect("is-picked-up", arity=1)
+def is_picked_up(state: RobotState, args: tuple[str, ...], witness: "PickWitness") -> RobotState:
+    """The arm that picked ?ob holds it above where it rested."""
+    from attachments.robot.primitives import apply_pick
+
+    return state.with_geometry(apply_pick(state.geometry, witness))
+
+
+@robot.checker("can-put-on", arity=2, dimensions=3, resolution=PUT_ON_RESOLUTION)
+def can_put_on(state: RobotState, args: tuple[str, ...], cursor: Cursor) -> "Failure | Deferred":
+    """The arm holding ?ob can put it on the support point or region of ?support (angle
+    u[0], spot u[1], u[2]) and go back home."""
+    from attachments.robot.support_moves import check_put_on
+
+    scene = state.cell.scene
+    obj, owner = (scene_name(scene, arg) for arg in args)
+    return _in_robot_states(check_put_on(state.cell, state.geometry, obj, owner, cursor.sample(), tally(state)))
+
+
+@robot.effect("is-put-on", arity=2)
+def is_put_on(state: RobotState, args: tuple[str, ...], witness: "PutWitness") -> RobotState:
+    """?ob rests on ?support; the empty arm is back home."""
+    from attachments.robot.support_moves import apply_put
+
+    return state.with_geometry(apply_put(state.geometry, witness))
 
 
 # --- after a plan is found ------------------------------------------------------------------

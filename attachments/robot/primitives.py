@@ -250,7 +250,7 @@ def _plan_pick(
     blocker = cell.finger_screen.blocking_object(state, hand, grasp_pose, world.finger_open, obj)
     if blocker is not None:  # the open gripper cuts into a neighbour: IK at the grasp pose fails
         return Failure("fingers-blocked", frozenset({obj, blocker}))
-    grip = PickGrip(hand, obj, grasp, yaw, tcp_obj, finger_opening_for(grasp_spec), resting)
+    grip = PickGrip(hand, obj, grasp, yaw, tcp_obj, finger_opening_for(grasp_spec, cell.scene.robot.finger_offset), resting)
 
     def finish(real: GeometricState, costly: _Tally) -> _Later | Failure:
         return _finish_pick(cell, real, grip, grasp_pose, above, u, costly)

@@ -102,6 +102,9 @@ class RobotSpec:
     tcp_link: str
     finger_open: float
     arms: tuple[ArmSpec, ...]
+    # Metres each fingertip sits beyond its joint's zero (`wide_hand`): a finger joint
+    # value q leaves a gap of 2 * (q + finger_offset).
+    finger_offset: float = 0.0
 
     @property
     def hands(self) -> tuple[str, ...]:
@@ -413,7 +416,7 @@ def _read_scene(root: _Entry, file_path: Path) -> Scene:
     surfaces = {box.name: box for box in tables + obstacles}
     grasps = tuple(_read_grasp(grasp_entry, kind) for kind, grasp_entry in _grasp_entries(root))
     for (_, grasp_entry), grasp in zip(_grasp_entries(root), grasps):
-        if grasp.finger_width > 2 * robot.finger_open + 1e-9:
+        if grasp.finger_width > 2 * (robot.finger_open + robot.finger_offset) + 1e-9:
             grasp_entry.fail(
                 f"finger_width {grasp.finger_width} is wider than the open hand ({2 * robot.finger_open})"
             )

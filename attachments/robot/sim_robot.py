@@ -183,7 +183,7 @@ class SimRobot:
             self._fault(f"grasp {obj} with {hand}: the hand is not around it "
                         f"(TCP {math.hypot(x, y) * 1000:.0f} mm off its axis, {z * 1000:.0f} mm above its base)")
             return
-        gap = 2.0 * fingers
+        gap = 2.0 * (fingers + self.scene.robot.finger_offset)
         # A cylinder is its diameter wide; a mesh as wide as one of its grasps says.
         widths = [2.0 * spec.radius] if spec.mesh_path is None else \
             [grasp.finger_width for grasp in self.scene.grasps_for(spec.kind)]

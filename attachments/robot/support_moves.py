@@ -20,19 +20,23 @@ import math
 
 from attachments.robot.grasping import yaw_from_unit
 from attachments.robot.pose import Pose, UprightPose
-from attachments.robot.primitives import apply_pick, apply_place, check_pick, check_place_at
+from attachments.robot.primitives import (apply_move_hand_away, apply_pick, apply_place, check_move_hand_away,
+                                          check_pick, check_place_at)
 from attachments.robot.scene import RESTING_CLEARANCE, Scene, SupportSpec
 from attachments.robot.state import GeometricState
-from attachments.robot.witnesses import PickGrip, PickWitness, PlaceSpot, PlaceWitness, PrimitiveStats
+from attachments.robot.witnesses import (MoveAwayWitness, PickGrip, PickWitness, PlaceSpot, PlaceWitness,
+                                         PrimitiveStats)
 from attachments.robot.workcell import Workcell
 from tamp.attachment import Deferred, Failure
 
 MOVE_SAMPLE_DIMENSIONS = 5
-# An object rests on a support when its frame is this close to the support's plane.
-RESTING_TOLERANCE = 0.005
+# An object rests on a support when its frame is this close to the support's plane: the
+# benchmark's blocksworld files print each block 5 mm above the one below.
+RESTING_TOLERANCE = 0.01
 
 MoveWitness = tuple[PickWitness, PlaceWitness]  # what the robot program reads: a pick, then a place
 MoveSpot = tuple[PickGrip, PlaceSpot]  # the cheap tests' part of it
+PutWitness = tuple[PlaceWitness, MoveAwayWitness]  # a put: the place, then the empty arm home
 
 
 def support_pose(scene: Scene, state: GeometricState, owner: str) -> Pose | None:
@@ -70,10 +74,12 @@ def target_on_support(support: SupportSpec, owner_pose: Pose, u: tuple[float, ..
     return UprightPose(*pose.position, math.atan2(rotation[1, 0], rotation[0, 0]))
 
 
-def hand_for(cell: Workcell, u: float, points: tuple[tuple[float, float, float], ...]) -> str:
-    """The arm u picks: the arms ordered by their shoulders' summed distance to `points`
-    (the object and where it goes), so that the first samples try the nearer arm."""
-    hands = sorted(cell.scene.robot.hands,
+def hand_for(cell: Workcell, u: float, points: tuple[tuple[float, float, float], ...],
+             among: list[str] | None = None) -> str:
+    """The arm u picks (of `among`, else all): the arms ordered by their shoulders' summed
+    distance to `points` (the object and where it goes), so that the first samples try the
+    nearer arm."""
+    hands = sorted(cell.scene.robot.hands if among is None else among,
                    key=lambda hand: sum(math.dist(_shoulder(cell, hand), point) for point in points))
     return hands[min(int(u * len(hands)), len(hands) - 1)]
 
@@ -147,3 +153,86 @@ def apply_move(state: GeometricState, witness: MoveWitness | MoveSpot) -> Geomet
     place left it (above the object), else where it was."""
     pick, place = witness
     return apply_place(apply_pick(state, pick), place)
+
+
+# --- pick and place apart (the RA-L blocksworld's pickup / unstack, putdown / stack) -------
+
+PICK_UP_SAMPLE_DIMENSIONS = 2  # u[0] the arm, u[1] the grasp angle
+PUT_ON_SAMPLE_DIMENSIONS = 3  # u[0] the angle about the support's z, u[1], u[2] the spot
+
+
+def check_pick_up(cell: Workcell, state: GeometricState, obj: str, u: tuple[float, ...],
+                  stats: PrimitiveStats | None = None) -> Failure | Deferred:
+    """Some empty arm (u[0]) can pick `obj` from wherever it rests (grasp angle u[1]),
+    nothing resting on it: "free on top" is decided by the geometry, not by a fact."""
+    scene = cell.scene
+    above = resting_on(scene, state, obj)
+    if above:
+        return Failure("not-clear", frozenset(above))
+    resting = state.placement(obj)
+    if not isinstance(resting, UprightPose):
+        return Failure("object-held", frozenset({obj}))
+    grasps = scene.grasps_for(scene.object(obj).kind)
+    if not grasps:
+        return Failure("no-grasp", frozenset())
+    empty = [hand for hand in scene.robot.hands if state.held_object(hand) is None]
+    if not empty:
+        return Failure("hands-full", frozenset(scene.robot.hands))
+    here = (resting.x, resting.y, resting.z)
+    hand = hand_for(cell, u[0], (here,), empty)
+    return check_pick(cell, state, hand, grasps[0].name, obj, (u[1],), stats)
+
+
+def check_put_on(cell: Workcell, state: GeometricState, obj: str, owner: str, u: tuple[float, ...],
+                 stats: PrimitiveStats | None = None) -> Failure | Deferred:
+    """The arm holding `obj` can put it on a support region of `owner` (a fixed surface or
+    a movable object's top): angle u[0], spot u[1], u[2] of a rectangle."""
+    scene = cell.scene
+    if obj == owner:
+        return Failure("onto-itself", frozenset())
+    hand = next((hand for hand in scene.robot.hands if state.held_object(hand) == obj), None)
+    if hand is None:
+        return Failure("not-held", frozenset({obj}))
+    supports = scene.supports_of(owner)
+    if not supports:
+        return Failure("no-support", frozenset())
+    owner_pose = support_pose(scene, state, owner)
+    if owner_pose is None:
+        return Failure("support-held", frozenset({owner}))
+    target = target_on_support(supports[0], owner_pose, (0.0, 0.0) + tuple(u))
+    place = check_place_at(cell, state, hand, owner, obj, target, (0.0, 0.0) + tuple(u), stats)
+    if isinstance(place, Failure):
+        return place
+    assert isinstance(place, Deferred)
+    away = check_move_hand_away(cell, apply_place(state, place.witness), hand, obj, stats)
+    if isinstance(away, Failure):
+        return away
+    assert isinstance(away, Deferred)
+    return Deferred((place.witness, away.witness), lambda real: _finish_put(real, place, away))
+
+
+def _finish_put(state: GeometricState, place: Deferred, away: Deferred) -> Failure | Deferred:
+    """The place's IK and lines in `state`; then (a second stage) its transit, and the
+    empty arm's path home from above the object: the benchmark's arm is free after a
+    put, so that the other arm may work where this one was."""
+    placed = place.finish(state)
+    if not isinstance(placed, Deferred):
+        return placed
+
+    def transits(real: GeometricState) -> Failure | PutWitness:
+        place_done = placed.finish(real)
+        if isinstance(place_done, Failure):
+            return place_done
+        away_done = away.finish(apply_place(real, place_done))
+        if isinstance(away_done, Failure):
+            return away_done
+        return (place_done, away_done)
+
+    return Deferred((placed.witness, away.witness), transits)
+
+
+def apply_put(state: GeometricState, witness: PutWitness | tuple[PlaceSpot, MoveAwayWitness]) -> GeometricState:
+    """The object rests at its new pose and the arm is home (with the full witness; at
+    its provisional pose otherwise)."""
+    place, away = witness
+    return apply_move_hand_away(apply_place(state, place), away)

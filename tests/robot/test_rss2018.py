@@ -20,8 +20,9 @@ from scipy.spatial.transform import Rotation
 
 import helpers
 from attachments.robot.benchmark_import import (FINGER_OPEN, SHOULDER_ABOVE_SUPPORTS, SHOULDER_HEIGHT,
-                                                SUPPORT_REACH, load_benchmark_as_scene, match_name, match_names,
+                                                WRIST_ABOVE_SUPPORT, WRIST_REACH, load_benchmark_as_scene, match_name, match_names,
                                                 panda_tcp, support_points)
+from attachments.robot.meshes import read_obj
 from attachments.robot.pose import Pose
 from attachments.robot.scene import RESTING_CLEARANCE, SceneError
 from attachments.robot.scene_xml import load_benchmark_scene
@@ -39,7 +40,7 @@ def test_names_match_exactly_then_folded_then_by_initials() -> None:
     assert match_name("d1", names) == "disc1"
     assert match_name("bs1", names) is None  # initials are in the XML name's word order
     assert match_name("sb1", names) == "stick_blue1"
-    assert match_name("a", ["block_a"]) is None
+    assert match_name("a", ["block_a", "table"]) == "block_a"  # the last word
     assert match_names(["d2", "peg1", "x"], names) == {"d2": "disc2", "peg1": "peg1"}
 
 
@@ -63,15 +64,16 @@ def test_hanoi3_imports_by_the_rules() -> None:
     bench = load_benchmark_scene(path)
     scene = load_benchmark_as_scene(path)
     # (i) the arms face +x from the PR2's side; every support point within reach of a
-    # shoulder, the farthest exactly at it; shoulders above the highest support point.
+    # shoulder (its wrist point), the farthest exactly at it; shoulders above the supports' middle height.
     points = support_points(bench)
     shoulders = [arm.base * Pose((0.0, 0.0, SHOULDER_HEIGHT)) for arm in scene.robot.arms]
     assert [arm.hand for arm in scene.robot.arms] == ["left", "right"]
     for shoulder in shoulders:
         assert shoulder.orientation == pytest.approx((0.0, 0.0, 0.0, 1.0))
-        assert shoulder.position[2] == pytest.approx(max(p[2] for p in points) + SHOULDER_ABOVE_SUPPORTS)
-    nearest = [min(math.dist(s.position, p) for s in shoulders) for p in points]
-    assert max(nearest) == pytest.approx(SUPPORT_REACH)
+        middle = (min(p[2] for p in points) + max(p[2] for p in points)) / 2.0
+        assert shoulder.position[2] == pytest.approx(middle + SHOULDER_ABOVE_SUPPORTS)
+    wrists = [(x, y, z + WRIST_ABOVE_SUPPORT) for x, y, z in points]
+    assert max(min(math.dist(s.position, w) for s in shoulders) for w in wrists) == pytest.approx(WRIST_REACH)
     assert shoulders[0].position[0] < 0.75  # in front of the pegs
     # (ii) the problem's names.
     assert match_names(["d1", "d2", "d3", "peg1", "peg2", "peg3"], bench.names) == {
@@ -131,13 +133,11 @@ def test_hanoi3_solves_in_seven_moves_validates_and_replays(tmp_path: Path) -> N
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
     replay = subprocess.run([sys.executable, str(program)], cwd=tmp_path, env=env, capture_output=True, text=True,
                             timeout=900)
-    # The replay's judge sees one graze the planner does not (disc1 carried past disc2, 1.3 mm
-    # deep in PyBullet's decomposed shapes, clear in the exact meshes): no faults, the goal
-    # holds, and at most that one collision.
+    # The judge measures true depths (PyBullet's collision margins taken off, sim_contacts):
+    # no collision, no faults, and the goal holds.
+    assert "collisions: none" in replay.stdout, replay.stdout
     assert "faults: none" in replay.stdout, replay.stdout
     assert "goal: holds (3 atoms)" in replay.stdout, replay.stdout
-    collisions = int(replay.stdout.split("collisions: ")[1].split()[0]) if "collisions: " in replay.stdout else 0
-    assert collisions <= 1, replay.stdout
 
 
 def test_an_unusable_xml_scene_is_an_input_error_naming_file_and_element(tmp_path: Path) -> None:
@@ -150,3 +150,95 @@ def test_an_unusable_xml_scene_is_an_input_error_naming_file_and_element(tmp_pat
                           cwd=ROOT, capture_output=True, text=True, timeout=120)
     assert done.returncode == 2, done.stderr
     assert f"{scene}: obj 'peg1': missing <geom>" in done.stderr
+
+
+def test_fingertips_are_set_out_only_for_objects_the_stock_hand_cannot_hold() -> None:
+    from attachments.robot.benchmark_import import fingertip_offset
+
+    assert fingertip_offset([0.03, 0.05]) == 0.0  # 30 mm of room left in an 80 mm hand
+    assert fingertip_offset([0.06]) == 0.0  # exactly the clearance
+    assert fingertip_offset([0.08]) == pytest.approx(0.01)  # blocksworld's cubes: a 20-100 mm hand
+    assert fingertip_offset([0.0805]) == pytest.approx(0.011)  # whole millimetres, rounded up
+
+
+def test_the_wide_hand_moves_only_the_finger_joints(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """Real PyBullet: the fingertips of the offset hand are 2 x offset further apart at
+    every opening, and the rest of the arm is where it was."""
+    import pybullet
+    import pybullet_data
+
+    from attachments.robot.wide_hand import wide_hand_urdf
+
+    monkeypatch.setenv("TAMP_CACHE_DIR", str(tmp_path))
+    stock = Path(pybullet_data.getDataPath()) / "franka_panda" / "panda.urdf"
+    wide = wide_hand_urdf(stock, 0.01)
+    assert wide.parent == tmp_path / "hands" and wide_hand_urdf(stock, 0.0) == stock
+    client = pybullet.connect(pybullet.DIRECT)
+    try:
+        gaps, hands = [], []
+        for path in (stock, wide):
+            body = pybullet.loadURDF(str(path), useFixedBase=True, physicsClientId=client)
+            for finger in (9, 10):
+                pybullet.resetJointState(body, finger, 0.02, physicsClientId=client)
+            left, right = (np.array(pybullet.getLinkState(body, k, physicsClientId=client)[4]) for k in (9, 10))
+            gaps.append(float(np.linalg.norm(left - right)))
+            hands.append(pybullet.getLinkState(body, 8, physicsClientId=client)[4])
+        assert gaps[1] - gaps[0] == pytest.approx(0.02, abs=1e-6)
+        assert hands[0] == pytest.approx(hands[1])
+    finally:
+        pybullet.disconnect(client)
+
+
+BLOCKS_C = "problem2/blocksworld_xml/blocksworldC.xml"
+
+
+@pytest.mark.rss2018
+def test_blocksworld_imports_with_wide_fingertips_a_folded_home_and_the_arms_clear_of_the_table() -> None:
+    from attachments.robot.benchmark_import import BASE_RADIUS, HOMES, MAX_WRIST_REACH
+    from attachments.robot.workcell import Workcell
+
+    path = helpers.rss2018_file(BLOCKS_C)
+    bench = load_benchmark_scene(path)
+    scene = load_benchmark_as_scene(path)
+    # (vi) 80 mm cubes: fingertips 10 mm out; the grasp closes each finger to 30 mm.
+    assert scene.robot.finger_offset == pytest.approx(0.01)
+    assert all(grasp.finger_width == pytest.approx(0.08, abs=1e-3) for grasp in scene.grasps)
+    # (i) the table's front edge (x 0.26) is not under an arm's base; every support point
+    # is within the arm's reach of the nearer shoulder (its wrist point).
+    shoulders = [arm.base * Pose((0.0, 0.0, SHOULDER_HEIGHT)) for arm in scene.robot.arms]
+    table = bench.object("table")
+    front = min(table.pose.transform_point(tuple(v))[0] for v in read_obj(table.mesh_path).vertices.tolist())
+    assert all(s.position[0] <= front - BASE_RADIUS + 1e-9 for s in shoulders)
+    for x, y, z in support_points(bench):
+        assert min(math.dist(s.position, (x, y, z + WRIST_ABOVE_SUPPORT)) for s in shoulders) <= MAX_WRIST_REACH
+    # (vii) the ready pose hits the ceiling, so both arms rest folded lower, free.
+    assert all(arm.home == HOMES[1] for arm in scene.robot.arms)
+    with Workcell(scene) as cell:
+        state = cell.initial_state()
+        assert cell.checker.colliding_pairs(state, "left", HOMES[0])  # the ceiling
+        assert not any(cell.checker.in_collision(state, arm.hand, arm.home) for arm in scene.robot.arms)
+
+
+@pytest.mark.rss2018
+def test_a_block_is_picked_only_free_on_top_and_put_on_a_block_or_a_tray() -> None:
+    from attachments.robot.primitives import apply_pick, eager
+    from attachments.robot.support_moves import apply_put, check_pick_up, check_put_on
+    from attachments.robot.witnesses import MoveAwayWitness, PlaceWitness
+    from attachments.robot.workcell import Workcell
+    from tamp.attachment import Failure
+
+    scene = load_benchmark_as_scene(helpers.rss2018_file("problem2/blocksworld_xml/blocksworldD.xml"))
+    with Workcell(scene) as cell:
+        state = cell.initial_state()
+        covered = check_pick_up(cell, state, "block_b", (0.0, 0.0))  # block_d rests on it
+        assert isinstance(covered, Failure) and covered.reason == "not-clear" and covered.culprits == {"block_d"}
+        pick = next(w for n in range(12) if (w := eager(check_pick_up(cell, state, "block_d", halton(n + 1, 2)), state)))
+        held = apply_pick(state, pick)
+        assert held.held_object(pick.hand) == "block_d"
+        put = next(w for n in range(36) if (w := eager(check_put_on(cell, held, "block_d", "table", halton(n + 1, 3)),
+                                                         held)))
+        assert isinstance(put[0], PlaceWitness) and isinstance(put[1], MoveAwayWitness)
+        after = apply_put(held, put)
+        assert after.arm(pick.hand) == cell.world.home(pick.hand)  # the arm is back home
+        free = check_pick_up(cell, after, "block_b", (0.0, 0.0))
+        assert not (isinstance(free, Failure) and free.reason == "not-clear")
