@@ -39,6 +39,10 @@ from tamp.task import Operator
 
 
 FIRST_BUDGET = 2  # costly failures per geometric action of the sequence, in the first search
+# Attempts of any kind (memoised answers and stored explanations too) an episode may make per
+# unit of its budget: cheap failures cost little each, but a long sequence whose failures
+# blame early choices can enumerate the product of its samples through them.
+ATTEMPTS_PER_BUDGET = 250
 
 
 class InformedBacktracker:
@@ -48,7 +52,8 @@ class InformedBacktracker:
     arm that cannot reach) may have to try every combination of samples before it gives up,
     while another action would have worked at once.  So an episode stops after ``budget``
     costly failures (failed calls of checkers that do not defer, and failed deferred parts)
-    per geometric action of its sequence, and the search goes on with other actions.  If the
+    per geometric action of its sequence, or after ATTEMPTS_PER_BUDGET times that many attempts
+    of any kind, and the search goes on with other actions.  If the
     search then ends without a plan and some episode was cut, it runs again with twice the
     budget, reusing every memoised answer; a search in which no episode was cut has the exact
     verdict.  The first budget is small (2): with the checkers' value ordering an episode that
@@ -100,6 +105,7 @@ class Episode:
         self.budget = budget
         self.cut = False
         self.costly_at_start = calls.statistics.costly_failures
+        self.attempts = 0  # samples tried by `_try_values`, answered from the memo or not
         self.geometric = chain.geometric()
         self.is_geometric = set(self.geometric)
         self.conflicts: dict[int, set[int]] = {k: set() for k in self.geometric}
@@ -134,8 +140,9 @@ class Episode:
             conflict = self.conflicts[current]
             if not conflict:
                 return None
-            if self.budget is not None and \
-                    self.calls.statistics.costly_failures - self.costly_at_start > self.budget:
+            if self.budget is not None and (
+                    self.calls.statistics.costly_failures - self.costly_at_start > self.budget
+                    or self.attempts > ATTEMPTS_PER_BUDGET * self.budget):
                 self.cut = True
                 return None
             target = max(conflict)
@@ -152,6 +159,7 @@ class Episode:
         tried = self.tried[k]
         for index in self._order(k):
             tried.add(index)
+            self.attempts += 1
             outcome = chain.attempt(self.calls, k, index, backtracking=True, complete=False)
             if isinstance(outcome, Success):
                 chain.assign(self.calls, k, index, outcome)
