@@ -60,6 +60,7 @@ import numpy as np
 import pybullet_data
 from scipy.spatial.transform import Rotation
 
+from attachments.robot.grasping import grasp_width
 from attachments.robot.meshes import TriangleMesh, read_obj
 from attachments.robot.pose import Pose, UprightPose
 from attachments.robot.scene import (RESTING_CLEARANCE, ArmSpec, GraspSpec, MeshBodySpec, ObjectSpec, RobotSpec,
@@ -241,28 +242,6 @@ def _grasp(obj: BenchmarkObject, index: int, mesh: TriangleMesh, where: str) -> 
                          f"the fingers; the widest hand holds {MAX_GRASP_WIDTH * 1000:.0f} mm")
     name = template.kind if index == 0 else f"{template.kind}{index + 1}"
     return GraspSpec(name, obj.name, tcp.position, APPROACH_DISTANCE, width, tcp.orientation)
-
-
-def grasp_width(mesh: TriangleMesh, tcp: Pose) -> float:
-    """The mesh's extent along the line through the TCP along its y axis (the fingers'
-    closing axis): where the closed fingers touch it.  0 if the line misses the mesh."""
-    origin = np.array(tcp.position)
-    direction = tcp.rotation_matrix()[:, 1]
-    a, b, c = (mesh.vertices[mesh.triangles[:, k]] for k in range(3))
-    edge1, edge2 = b - a, c - a
-    p = np.cross(direction, edge2)
-    det = np.einsum("ij,ij->i", edge1, p)
-    ok = np.abs(det) > 1e-12
-    inv = np.where(ok, 1.0 / np.where(ok, det, 1.0), 0.0)
-    s = origin - a
-    u = np.einsum("ij,ij->i", s, p) * inv
-    q = np.cross(s, edge1)
-    v = (q @ direction) * inv
-    t = np.einsum("ij,ij->i", edge2, q) * inv
-    hit = ok & (u >= -1e-9) & (v >= -1e-9) & (u + v <= 1.0 + 1e-9)
-    if not hit.any():
-        return 0.0
-    return float(t[hit].max() - t[hit].min())
 
 
 # -- rule (i): where the robot stands -------------------------------------------------------

@@ -40,7 +40,10 @@ from typing import Callable, TypeVar
 
 import numpy as np
 
-from attachments.robot.grasping import approach_pose, finger_opening_for, tcp_in_object, yaw_from_unit
+from attachments.robot.grasping import (approach_pose, finger_opening_for, tcp_in_object, too_wide_to_straddle,
+                                        yaw_from_unit)
+from attachments.robot.finger_screen import SCREEN_MARGIN
+from attachments.robot.meshes import scene_mesh
 from attachments.robot.motion import ArmPath, SegmentChecker, interpolate_cartesian, run_rrt_connect
 from attachments.robot.placement import overlapping_object, pose_in_region, pose_on_border
 from attachments.robot.pose import Pose, UprightPose
@@ -247,6 +250,11 @@ def _plan_pick(
     above = approach_pose(grasp_pose, grasp_spec.approach_distance)
     if not (world.may_reach(hand, grasp_pose) and world.may_reach(hand, above)):
         return Failure("out-of-reach", frozenset({obj}))
+    obj_spec = cell.scene.object(obj)
+    if obj_spec.mesh_path is not None and too_wide_to_straddle(
+            scene_mesh(obj_spec.mesh_path), tcp_obj, 2.0 * (world.finger_open + cell.scene.robot.finger_offset),
+            SCREEN_MARGIN):
+        return Failure("too-wide-at-this-angle", frozenset())  # the object's shape and the sample alone
     blocker = cell.finger_screen.blocking_object(state, hand, grasp_pose, world.finger_open, obj)
     if blocker is not None:  # the open gripper cuts into a neighbour: IK at the grasp pose fails
         return Failure("fingers-blocked", frozenset({obj, blocker}))

@@ -315,3 +315,19 @@ def test_pybullet_the_disc_cavity_stays_open(client: int, cache: Path) -> None:
     movable = pybullet_movable_shape(disc, client)
     assert not touches(client, movable, 1.0, in_cavity, radius=0.01)
     assert touches(client, movable, 1.0, on_wall, radius=0.002)
+
+
+def test_a_cube_is_too_wide_to_straddle_across_its_diagonal_only(tmp_path: Path) -> None:
+    """An 80 mm cube in a 100 mm hand: across the faces it fits (80 mm), at 45 degrees the
+    closing line crosses 113 mm of it; the margin keeps a borderline case possible."""
+    from attachments.robot.grasping import grasp_width, too_wide_to_straddle
+
+    path = tmp_path / "cube.obj"
+    path.write_text(CUBE)
+    unit = read_obj(path)
+    cube = TriangleMesh((unit.vertices - [0.5, 0.5, 0.0]) * 0.08, unit.triangles)
+    for yaw, width, too_wide in ((0.0, 0.08, False), (np.pi / 4, 0.08 * np.sqrt(2), True), (np.pi / 2, 0.08, False)):
+        tcp = Pose.from_xyz_yaw(0.0, 0.0, 0.06, yaw)
+        assert grasp_width(cube, tcp) == pytest.approx(width)
+        assert too_wide_to_straddle(cube, tcp, 0.10, 0.005) is too_wide
+    assert not too_wide_to_straddle(cube, Pose.from_xyz_yaw(0.0, 0.0, 0.06, np.pi / 4), 0.11, 0.002)
