@@ -139,7 +139,7 @@ def solve_command(domain: Path, problem: Path, search: str | None, heuristic: st
         if validate and result.status == "solved":
             from tamp.validation import validate_plan
             monitor.phase = "validation"
-            verdict = validate_plan(domain, problem, result.plan)
+            verdict = validate_plan(domain, problem, result.plan, result.observed)
             result.statistics["valid"] = verdict.valid if verdict.checked else None
             result.statistics["validation"] = verdict.reason
         errors = list(result.statistics.get("output_errors", []))

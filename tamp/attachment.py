@@ -52,6 +52,7 @@ from typing import Any
 
 CHECKER = "checker"
 EFFECT = "effect"
+OBSERVER = "observer"  # decides a fluent's initial truth from the initial geometric state
 
 Checker = Callable[[Any, tuple[str, ...], Any], Any]
 EffectApplier = Callable[[Any, tuple[str, ...], Any], Any]
@@ -138,6 +139,9 @@ class ProblemContext:
     init: frozenset[tuple[str, ...]]  # symbolic initial atoms as (predicate, arg, ...)
     goal: frozenset[tuple[str, ...]]  # positive atoms of the goal's top-level conjunction
     options: dict[str, str]  # e.g. {"scene": "scenes/p1.toml"} from the command line
+    # A goal that is a disjunction of conjunctions: the positive atoms of each alternative
+    # (the RA-L blocksworld's "a on the table, or on either tray"); () for any other goal.
+    goal_alternatives: tuple[frozenset[tuple[str, ...]], ...] = ()
 
 
 @dataclass(frozen=True)
@@ -211,6 +215,21 @@ class AttachmentPackage:
         def register(function: EffectApplier) -> EffectApplier:
             self._add(Attachment(f"{self.name}.{predicate}", EFFECT, function, arity, package=self,
                                  changes=declared))
+            return function
+        return register
+
+    def observer(self, predicate: str, arity: int | None = None) -> Callable[[Callable[..., bool]], Callable[..., bool]]:
+        """Register an observer: ``function(state, args) -> bool`` says whether a fluent holds
+        in the initial geometric state (``state`` as the initial-state builder made it).
+
+        A domain declares it ``(on ?x ?y observer pkg.rests-on)``; the predicate stays an
+        ordinary fluent that actions add and delete, but its initial atoms are the observer's
+        for every tuple of objects of the declared types, not the problem's: where a scene and
+        a problem file disagree about where things are (the RA-L blocksworld's files do), the
+        scene is what the robot sees.  Each disagreement is reported as a warning.
+        """
+        def register(function: Callable[..., bool]) -> Callable[..., bool]:
+            self._add(Attachment(f"{self.name}.{predicate}", OBSERVER, function, arity, package=self))
             return function
         return register
 

@@ -12,13 +12,13 @@ from dataclasses import dataclass, field
 
 from fast_downward.translate import pddl
 
-from tamp.attachment import CHECKER, EFFECT, Attachment, AttachmentPackage
+from tamp.attachment import CHECKER, EFFECT, OBSERVER, Attachment, AttachmentPackage
 from tamp.modules import ModuleDeclaration
 from tamp.registry import Registry, resolve_python_path
 from tamp.sexpr import Block, InputError, Location, Word
 
-KIND_WORD = {CHECKER: "condition checker", EFFECT: "effect applier"}
-A_KIND = {CHECKER: "a condition checker", EFFECT: "an effect applier"}
+KIND_WORD = {CHECKER: "condition checker", EFFECT: "effect applier", OBSERVER: "observer"}
+A_KIND = {CHECKER: "a condition checker", EFFECT: "an effect applier", OBSERVER: "an observer"}
 
 
 @dataclass(frozen=True)
@@ -39,7 +39,9 @@ class Bindings:
     effects: dict[str, list[ExternalCall]] = field(default_factory=dict)
     goal: list[ExternalCall] = field(default_factory=list)  # checkers of the goal (constant arguments)
     packages: list[AttachmentPackage] = field(default_factory=list)
-    attachments: dict[str, Attachment] = field(default_factory=dict)  # by predicate
+    attachments: dict[str, Attachment] = field(default_factory=dict)  # by predicate (observers too)
+    # Observed fluents: predicate -> (observer, parameter types); they stay in the task.
+    observers: dict[str, tuple[Attachment, tuple[str, ...]]] = field(default_factory=dict)
 
 
 def bind(task: pddl.Task, declarations: list[ModuleDeclaration], registry: Registry,
@@ -52,7 +54,11 @@ def bind(task: pddl.Task, declarations: list[ModuleDeclaration], registry: Regis
         bindings.attachments[declaration.predicate] = attachment
         if attachment.package is not None and attachment.package not in bindings.packages:
             bindings.packages.append(attachment.package)
-    external = bindings.attachments
+    for declaration in declarations:
+        attachment = bindings.attachments[declaration.predicate]
+        if attachment.kind == OBSERVER:
+            bindings.observers[declaration.predicate] = (attachment, declaration.parameter_types)
+    external = {name: a for name, a in bindings.attachments.items() if a.kind != OBSERVER}
     for atom in task.init:
         if isinstance(atom, pddl.Atom) and atom.predicate in external:
             raise InputError(f"external predicate '{atom.predicate}' appears in :init; its truth comes "

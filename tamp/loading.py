@@ -14,6 +14,7 @@ optional deadline stops reading, parsing and grounding soon after it has passed.
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Union
@@ -47,6 +48,7 @@ class LoadedTask:
     objects: dict[str, str] = field(default_factory=dict)  # object name -> type name
     init_atoms: frozenset[tuple[str, ...]] = frozenset()
     goal_atoms: frozenset[tuple[str, ...]] = frozenset()
+    goal_alternatives: tuple[frozenset[tuple[str, ...]], ...] = ()
 
 
 def read_files(domain_path: str | Path, problem_path: str | Path, located: bool = True,
@@ -90,8 +92,12 @@ def deadline_check(deadline: DeadlineLike) -> Check:
 
 
 def load(domain_path: str | Path, problem_path: str | Path, attachment_sources: tuple[str, ...] = (),
-         deadline: DeadlineLike = None) -> LoadedTask:
+         deadline: DeadlineLike = None, before_grounding: "Callable[[ParsedTask], None] | None" = None
+         ) -> LoadedTask:
     """Read, bind external predicates (if the domain declares any) and ground.
+
+    ``before_grounding(parsed)``, if given, runs between binding and grounding: it may change
+    ``parsed.fd_task``'s initial state (observed fluents, ``tamp.observation``).
 
     With a ``deadline`` (see ``deadline_check``) reading, parsing and grounding stop with
     ``tamp.search.base.SearchTimeout`` soon after it has passed.  Bad input raises
@@ -107,6 +113,8 @@ def load(domain_path: str | Path, problem_path: str | Path, attachment_sources: 
     with collector_paused(), recursion_room():
         try:
             front = _front_end(domain_path, problem_path, attachment_sources, check)
+            if before_grounding is not None:
+                before_grounding(front)
             parsed = time.perf_counter()
             grounding.prepare(front.fd_task, check)
             # Actions whose only effects are external must survive grounding; Fast Downward drops no-ops.
@@ -124,11 +132,11 @@ def load(domain_path: str | Path, problem_path: str | Path, attachment_sources: 
         raise SearchTimeout
     grounded = time.perf_counter()
     return LoadedTask(task, front.domain, front.problem, LoadTimes(parse=parsed - start, ground=grounded - parsed),
-                      front.bindings, front.objects, front.init_atoms, front.goal_atoms)
+                      front.bindings, front.objects, front.init_atoms, front.goal_atoms, front.goal_alternatives)
 
 
 @dataclass
-class _Parsed:
+class ParsedTask:
     fd_task: "pddl.Task"
     domain: Block
     problem: Block
@@ -136,10 +144,11 @@ class _Parsed:
     objects: dict[str, str]
     init_atoms: frozenset[tuple[str, ...]]
     goal_atoms: frozenset[tuple[str, ...]]
+    goal_alternatives: tuple[frozenset[tuple[str, ...]], ...] = ()
 
 
 def _front_end(domain_path: str | Path, problem_path: str | Path, attachment_sources: tuple[str, ...],
-               check: Check) -> _Parsed:
+               check: Check) -> ParsedTask:
     """Read and parse, lean first; read again located only to report a mistake at its place.
 
     A domain with a ``(:modules ...)`` section is read located from the start: binding its
@@ -171,7 +180,7 @@ def _front_end(domain_path: str | Path, problem_path: str | Path, attachment_sou
     raise lean_error  # not reached: both readings give the same lists, so the same mistake
 
 
-def _parse(domain: Block, problem: Block, attachment_sources: tuple[str, ...], check: Check) -> _Parsed:
+def _parse(domain: Block, problem: Block, attachment_sources: tuple[str, ...], check: Check) -> ParsedTask:
     from tamp import parsing
     from tamp.modules import split_modules
 
@@ -188,4 +197,20 @@ def _parse(domain: Block, problem: Block, attachment_sources: tuple[str, ...], c
         from tamp.binding import bind
         from tamp.registry import discover
         bindings = bind(fd_task, declarations, discover(attachment_sources), domain, problem)
-    return _Parsed(fd_task, domain, problem, bindings, objects, init_atoms, goal_atoms)
+    return ParsedTask(fd_task, domain, problem, bindings, objects, init_atoms, goal_atoms, goal_alternatives(fd_task.goal))
+
+
+def goal_alternatives(goal: "pddl.Condition") -> tuple[frozenset[tuple[str, ...]], ...]:
+    """The positive atoms of each alternative of a goal ``(or (and ...) ...)``; () for a goal
+    of any other shape."""
+    from fast_downward.translate import pddl
+
+    if not isinstance(goal, pddl.Disjunction):
+        return ()
+    alternatives = []
+    for part in goal.parts:
+        literals = part.parts if isinstance(part, pddl.Conjunction) else (part,)
+        if not all(isinstance(literal, pddl.Literal) for literal in literals):
+            return ()
+        alternatives.append(frozenset((lit.predicate, *lit.args) for lit in literals if not lit.negated))
+    return tuple(alternatives)

@@ -6,8 +6,9 @@ It follows TFD/M's module declarations::
       (can-place ?d - disc ?t - tray conditionchecker trays.can-place)
       (is-placed ?d - disc ?t - tray effect trays.is-placed))
 
-Each entry repeats the predicate's typed parameters, says ``conditionchecker`` or
-``effect``, and names the implementation: a registered attachment (``package.predicate``,
+Each entry repeats the predicate's typed parameters, says ``conditionchecker``,
+``effect`` or ``observer`` (an ordinary fluent whose initial atoms the attachment decides
+from the initial geometric state), and names the implementation: a registered attachment (``package.predicate``,
 see ``tamp attachments``) or a Python path ``package.module:callable``.  The predicates
 are also declared in ``:predicates`` as usual, so once this section is removed the file is
 plain PDDL that any reader (unified-planning included) accepts.
@@ -17,11 +18,11 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from tamp.attachment import CHECKER, EFFECT
+from tamp.attachment import CHECKER, EFFECT, OBSERVER
 from tamp.sexpr import Block, InputError, Location, Word, location_of
 
 SECTION = ":modules"
-KINDS = {"conditionchecker": CHECKER, "effect": EFFECT}
+KINDS = {"conditionchecker": CHECKER, "effect": EFFECT, "observer": OBSERVER}
 
 
 @dataclass(frozen=True)
@@ -52,7 +53,7 @@ def split_modules(domain: Block) -> tuple[Block, list[ModuleDeclaration]]:
 
 
 def _declaration(entry: object) -> ModuleDeclaration:
-    syntax = "(PREDICATE ?x - type ... conditionchecker|effect IMPLEMENTATION)"
+    syntax = "(PREDICATE ?x - type ... conditionchecker|effect|observer IMPLEMENTATION)"
     if not isinstance(entry, list) or len(entry) < 3 or not all(isinstance(w, Word) for w in entry):
         raise InputError(f"a (:modules ...) entry must look like {syntax}", location_of(entry))
     predicate, *middle, kind, implementation = entry
@@ -60,7 +61,7 @@ def _declaration(entry: object) -> ModuleDeclaration:
         raise InputError(f"the module entry for '{predicate}' ends with '{implementation}': the implementation "
                          f"(a registered name or module:callable) is missing after it", implementation.where)
     if kind not in KINDS:
-        raise InputError(f"expected 'conditionchecker' or 'effect' before '{implementation.raw}' "
+        raise InputError(f"expected 'conditionchecker', 'effect' or 'observer' before '{implementation.raw}' "
                          f"in the module entry for '{predicate}', found '{kind}'", kind.where)
     types: list[str] = []
     pending = 0

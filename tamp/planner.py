@@ -8,8 +8,8 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import asdict, dataclass, field
 from collections.abc import Callable
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -32,6 +32,8 @@ class PlanResult:
     statistics: dict[str, Any] = field(default_factory=dict)
     search_result: SearchResult | None = None
     details: list[dict[str, Any]] = field(default_factory=list)  # per step: cursor index and witness (hybrid)
+    # The initial atoms of observed fluents (tamp.observation), when the domain has any.
+    observed: dict[str, frozenset[tuple[str, ...]]] | None = None
 
     def plan_lines(self) -> list[str]:
         return ["(" + " ".join(step) + ")" for step in self.plan]
@@ -139,9 +141,18 @@ def solve(domain: str | Path, problem: str | Path, search: str | None = None,
     monitor.phase = "loading"
     # The limit is for the whole run: loading, grounding and building the geometric state count.
     limit_start = start if started is None else min(started, start)
+    prepared: dict[str, Any] = {}  # the initial geometric state, when observed fluents needed it early
+
+    def observe(front) -> None:
+        if front.bindings is not None and front.bindings.observers:
+            monitor.phase = "setup"
+            prepared["geometry"], prepared["context"], prepared["observed"] = _observed_init(
+                front, Path(domain), Path(problem), resolutions or {}, options or {})
+            monitor.phase = "loading"
+
     try:
         loaded = load(domain, problem, attachments,
-                      deadline=None if time_limit is None else limit_start + time_limit)
+                      deadline=None if time_limit is None else limit_start + time_limit, before_grounding=observe)
     except SearchTimeout:
         statistics = _statistics(monitor, time.perf_counter(), None, None)
         statistics["timeout_phase"] = monitor.phase
@@ -167,7 +178,7 @@ def solve(domain: str | Path, problem: str | Path, search: str | None = None,
         _check_plan_output_options(loaded.bindings, options or {})
         monitor.phase = "setup"
         space = _hybrid_space(loaded, Path(domain), Path(problem), resolutions or {}, backtracking,
-                              options or {}, trace, deepen_resolution)
+                              options or {}, trace, deepen_resolution, prepared)
     else:
         from tamp.classical import ClassicalSpace
         monitor.phase = "search"
@@ -210,7 +221,8 @@ def solve(domain: str | Path, problem: str | Path, search: str | None = None,
                                 "witness": to_jsonable(state.witness)})
         if trace:
             statistics["trace"] = [asdict(event) for event in space.trace or []]
-    planned = PlanResult(result.status, steps, result.cost if solved else None, statistics, result, details)
+    planned = PlanResult(result.status, steps, result.cost if solved else None, statistics, result, details,
+                         prepared.get("observed"))
     if hybrid and solved:
         monitor.result = planned  # known from now on, even if writing the outputs never ends
         monitor.phase = "outputs"
@@ -264,14 +276,58 @@ def _check_plan_output_options(bindings, options: dict[str, str]) -> None:
 
 
 def _hybrid_space(loaded, domain: Path, problem: Path, resolutions: dict[str, int], backtracking: str,
-                  options: dict[str, str], trace: bool, deepen_resolution: bool):
+                  options: dict[str, str], trace: bool, deepen_resolution: bool, prepared: dict[str, Any]):
     from tamp.attachment import ProblemContext
     from tamp.backtracking import make_backtracker
-    from tamp.geometric import PASSED_THROUGH, AttachmentFailure, raised_text
     from tamp.hybrid import HybridSpace
-    from tamp.sexpr import InputError
 
     bindings = loaded.bindings
+    if "geometry" in prepared:
+        geometry, context = prepared["geometry"], prepared["context"]
+    else:
+        _check_options(bindings, resolutions, options)
+        context = ProblemContext(domain, problem, loaded.objects, loaded.init_atoms, loaded.goal_atoms, options,
+                                 loaded.goal_alternatives)
+        geometry = _initial_geometry(bindings, context)
+    return HybridSpace(loaded.task, bindings, geometry, resolutions, make_backtracker(backtracking), trace, context,
+                       deepen_resolution)
+
+
+def _observed_init(front, domain: Path, problem: Path, resolutions: dict[str, int], options: dict[str, str]):
+    """Before grounding: the initial geometric state, and the observed fluents' initial atoms
+    decided in it (``tamp.observation``), each change reported on stderr."""
+    import sys
+
+    from tamp.attachment import ProblemContext
+    from tamp.geometric import PASSED_THROUGH, AttachmentFailure, raised_text
+    from tamp.observation import observe_init
+    from tamp.sexpr import InputError
+
+    _check_options(front.bindings, resolutions, options)
+    context = ProblemContext(domain, problem, front.objects, front.init_atoms, front.goal_atoms, options,
+                             front.goal_alternatives)
+    geometry = _initial_geometry(front.bindings, context)
+
+    def call(attachment, args: tuple[str, ...]) -> bool:
+        try:
+            return bool(attachment.function(geometry, args))
+        except (InputError, *PASSED_THROUGH):
+            raise
+        except BaseException as error:  # SystemExit too: a package may not end the run
+            raise AttachmentFailure(f"observer {attachment.name}({', '.join(args)}) {raised_text(error)}") from error
+
+    for note in observe_init(front.fd_task, front.bindings.observers, geometry, call):
+        sys.stderr.write(note + "\n")
+    front.init_atoms = frozenset((atom.predicate, *atom.args) for atom in front.fd_task.init
+                                 if hasattr(atom, "predicate") and atom.predicate != "=")
+    observed = {predicate: frozenset(atom[1:] for atom in front.init_atoms if atom[0] == predicate)
+                for predicate in front.bindings.observers}
+    return geometry, replace(context, init=front.init_atoms), observed
+
+
+def _check_options(bindings, resolutions: dict[str, int], options: dict[str, str]) -> None:
+    from tamp.sexpr import InputError
+
     unknown = sorted(set(resolutions) - {p for p, a in bindings.attachments.items() if a.kind == "checker"})
     if unknown:
         raise InputError(f"--resolution names {', '.join(unknown)}, which is not a condition checker of this "
@@ -282,21 +338,24 @@ def _hybrid_space(loaded, domain: Path, problem: Path, resolutions: dict[str, in
         offered = ", ".join(f"{name} ({package.name})" for package in bindings.packages for name in package.options)
         raise InputError(f"--option {unknown_options[0]}: no attachment package of this domain has that option "
                          f"(options: {offered or 'none'})")
-    context = ProblemContext(domain, problem, loaded.objects, loaded.init_atoms, loaded.goal_atoms, options)
-    geometry = None
+
+
+def _initial_geometry(bindings, context) -> Any:
+    """The first package's initial geometric state (None without a builder)."""
+    from tamp.geometric import PASSED_THROUGH, AttachmentFailure, raised_text
+    from tamp.sexpr import InputError
+
     for package in bindings.packages:
         if package.initial_state_builder is not None:
             try:
-                geometry = package.initial_state_builder(context)
+                return package.initial_state_builder(context)
             except (InputError, *PASSED_THROUGH):
                 raise
             except BaseException as error:  # SystemExit too: a package may not end the run
                 raise AttachmentFailure(f"attachment package {package.name} could not build the initial "
                                         f"geometric state: its initial-state builder {raised_text(error)}"
                                         ) from error
-            break
-    return HybridSpace(loaded.task, bindings, geometry, resolutions, make_backtracker(backtracking), trace, context,
-                       deepen_resolution)
+    return None
 
 
 def _plan_outputs(space, states: list, kept: list) -> tuple[list[str], list[str]]:

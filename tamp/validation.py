@@ -17,8 +17,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from tamp.attachment import OBSERVER
 from tamp.pddl_cleanup import up_readable_text
-from tamp.sexpr import InputError, parse_file
+from tamp.sexpr import Block, InputError, parse_file
 
 if TYPE_CHECKING:
     from unified_planning.model import Problem
@@ -34,15 +35,17 @@ class Verdict:
 
 
 def validate_plan(domain_path: str | Path, problem_path: str | Path,
-                  plan: list[tuple[str, ...]]) -> Verdict:
+                  plan: list[tuple[str, ...]], observed: "Observed | None" = None) -> Verdict:
     """Replay ``plan`` (steps ``("action", "arg", ...)``, any case) in unified-planning.
 
-    Raises ``tamp.sexpr.InputError`` when the files cannot be read at all; a task that
-    unified-planning itself rejects gives an invalid verdict saying so, since then the
-    plan could not be checked.
+    ``observed`` (predicate -> argument tuples) replaces the problem's initial atoms of
+    observed fluents (``tamp.observation``): the plan starts where the planner saw the
+    objects, and the warnings said so.  Raises ``tamp.sexpr.InputError`` when the files
+    cannot be read at all; a task that unified-planning itself rejects gives an invalid
+    verdict saying so, since then the plan could not be checked.
     """
     try:
-        problem = read_up_problem(domain_path, problem_path)
+        problem = read_up_problem(domain_path, problem_path, observed)
     except InputError:
         raise
     except Exception as error:  # UP's parser raises many types (SyntaxError, UPException, ...)
@@ -54,13 +57,17 @@ def validate_plan(domain_path: str | Path, problem_path: str | Path,
     return _replay(problem, mapped)
 
 
-def read_up_problem(domain_path: str | Path, problem_path: str | Path) -> "Problem":
+Observed = dict[str, frozenset[tuple[str, ...]]]
+
+
+def read_up_problem(domain_path: str | Path, problem_path: str | Path, observed: Observed | None = None) -> "Problem":
     """The task as a UP ``Problem`` (in UP's global environment, see ``_read_cached``).
 
     Cached per file version, because ``tamp compare`` validates several planners' plans
     for the same problem and UP's parser needs seconds on the larger ones.
     """
-    return _read_cached(_file_key(domain_path), _file_key(problem_path))
+    frozen = None if observed is None else tuple(sorted((p, tuple(sorted(a))) for p, a in observed.items()))
+    return _read_cached(_file_key(domain_path), _file_key(problem_path), frozen)
 
 
 def _file_key(path: str | Path) -> tuple[str, int, int]:
@@ -73,7 +80,8 @@ def _file_key(path: str | Path) -> tuple[str, int, int]:
 
 
 @functools.lru_cache(maxsize=8)
-def _read_cached(domain_key: tuple[str, int, int], problem_key: tuple[str, int, int]) -> "Problem":
+def _read_cached(domain_key: tuple[str, int, int], problem_key: tuple[str, int, int],
+                 observed: tuple[tuple[str, tuple[tuple[str, ...], ...]], ...] | None = None) -> "Problem":
     """Read in UP's global environment, allowing one name for different kinds of element.
 
     IPC domains often name a type and a predicate alike (``(truck ?t - truck)``); UP's
@@ -88,9 +96,13 @@ def _read_cached(domain_key: tuple[str, int, int], problem_key: tuple[str, int, 
     from tamp.modules import split_modules
 
     domain_block = parse_file(domain_key[0])
-    external = frozenset(declaration.predicate for declaration in split_modules(domain_block)[1])
+    external = frozenset(declaration.predicate for declaration in split_modules(domain_block)[1]
+                         if declaration.kind != OBSERVER)
     domain_text = up_readable_text(domain_block, external)
-    problem_text = up_readable_text(parse_file(problem_key[0]), external)
+    problem_block = parse_file(problem_key[0])
+    if observed:
+        problem_block = with_initial_atoms(problem_block, dict(observed))
+    problem_text = up_readable_text(problem_block, external)
     environment = get_environment()
     strict = environment.error_used_name
     environment.error_used_name = False
@@ -100,6 +112,18 @@ def _read_cached(domain_key: tuple[str, int, int], problem_key: tuple[str, int, 
             return PDDLReader(environment=environment).parse_problem_string(domain_text, problem_text)
     finally:
         environment.error_used_name = strict
+
+
+def with_initial_atoms(problem: Block, observed: dict[str, tuple[tuple[str, ...], ...]]) -> Block:
+    """The problem with the :init atoms of each observed predicate replaced by ``observed``'s."""
+    changed = Block(problem.where)
+    for part in problem:
+        if isinstance(part, list) and part and part[0] == ":init":
+            kept = [atom for atom in part[1:] if not (isinstance(atom, list) and atom and atom[0] in observed)]
+            part = [part[0], *kept, *([predicate, *args] for predicate, tuples in sorted(observed.items())
+                                      for args in tuples)]
+        changed.append(part)
+    return changed
 
 
 def to_up_plan(problem: "Problem", plan: list[tuple[str, ...]]) -> "SequentialPlan | str":

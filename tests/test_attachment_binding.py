@@ -116,7 +116,7 @@ CASES = {
         "duplicate", ["predicate 'can-place' is declared twice in (:modules ...)"],
         "can-place", "conditionchecker trays.can-place)", occurrence=2),  # the second entry
     "malformed entry: no kind": Case(
-        "malformed-kind", ["expected 'conditionchecker' or 'effect'", "module entry for 'can-place'", "found 'tray'"],
+        "malformed-kind", ["expected 'conditionchecker', 'effect' or 'observer'", "module entry for 'can-place'", "found 'tray'"],
         "tray", "trays.can-place)", " trays.can-place"),
     "malformed entry: no implementation": Case(
         "missing-implementation", ["module entry for 'can-place' ends with 'conditionchecker'",
@@ -124,7 +124,7 @@ CASES = {
         "conditionchecker", "tray conditionchecker)"),
     "malformed entry: a bare word": Case(
         "malformed-word", ["a (:modules ...) entry must look like",
-                           "(PREDICATE ?x - type ... conditionchecker|effect IMPLEMENTATION)"],
+                           "(PREDICATE ?x - type ... conditionchecker|effect|observer IMPLEMENTATION)"],
         "can-place", "    can-place"),
     "malformed entry: a nested list": Case(
         "nested-list", ["a (:modules ...) entry must look like"], "(can-place", "(?t)"),
