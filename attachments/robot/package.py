@@ -57,7 +57,7 @@ DEFAULT_SEED = 1
 PICK_RESOLUTION = 6  # the paper's Table 1: "6 x 60"
 PLACE_RESOLUTION = 60
 MOVE_RESOLUTION = 48  # samples of (arm, grasp angle, placement angle[, x, y]) per move
-PICK_UP_RESOLUTION = 12  # samples of (arm, grasp angle) per pick-up
+PICK_UP_RESOLUTION = 24  # samples of (arm, grasp angle) per pick-up: 12 angles per arm
 PUT_ON_RESOLUTION = 36  # samples of (placement angle[, x, y]) per put-on
 SCENE_COMMENT = re.compile(r"^\s*;+\s*scene\s*:\s*(\S+)\s*$", re.IGNORECASE | re.MULTILINE)
 
@@ -366,6 +366,16 @@ def can_pick_up(state: RobotState, args: tuple[str, ...], cursor: Cursor) -> "Fa
     return _in_robot_states(check_pick_up(state.cell, state.geometry, obj, cursor.sample(), tally(state)))
 
 
+@robot.preference("can-pick-up")
+def pick_up_preference(state: RobotState, args: tuple[str, ...], cursors: "list[Cursor]") -> list[float]:
+    """Grasp angles with the object narrowest between the fingers first (a cube across its
+    faces, not its diagonal); the samples stay the same, only their order changes."""
+    from attachments.robot.support_moves import pick_up_ratings
+
+    (obj,) = (scene_name(state.cell.scene, arg) for arg in args)
+    return pick_up_ratings(state.cell, state.geometry, obj, [cursor.sample() for cursor in cursors])
+
+
 # The hand is not an argument: the planner compares entities instead.
 @robot.effect("is-picked-up", arity=1)
 def is_picked_up(state: RobotState, args: tuple[str, ...], witness: "PickWitness") -> RobotState:
@@ -392,6 +402,29 @@ def is_put_on(state: RobotState, args: tuple[str, ...], witness: "PutWitness") -
     from attachments.robot.support_moves import apply_put
 
     return state.with_geometry(apply_put(state.geometry, witness))
+
+
+# --- what the scene shows at the start (observed fluents) -----------------------------------
+
+@robot.observer("rests-on", arity=2)
+def rests_on(state: RobotState, args: tuple[str, ...]) -> bool:
+    """?x rests on a support region of ?y in the scene (a surface, a block's top): the
+    initial (on-surface ?x ?y) and (on ?x ?y) of the RA-L blocksworld."""
+    from attachments.robot.support_moves import resting_on
+
+    scene = state.cell.scene
+    obj, owner = (scene_name(scene, arg) for arg in args)
+    return obj in resting_on(scene, state.geometry, owner)
+
+
+@robot.observer("free-on-top", arity=1)
+def free_on_top(state: RobotState, args: tuple[str, ...]) -> bool:
+    """Nothing rests on ?x in the scene: the initial (clear ?x)."""
+    from attachments.robot.support_moves import resting_on
+
+    scene = state.cell.scene
+    (obj,) = (scene_name(scene, arg) for arg in args)
+    return not resting_on(scene, state.geometry, obj)
 
 
 # --- after a plan is found ------------------------------------------------------------------

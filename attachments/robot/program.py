@@ -39,7 +39,7 @@ NAME = re.compile(r"[a-z0-9_-]+")
 ROBOT_COMMANDS = frozenset(
     {"begin_action", "move_hand", "execute_path", "move_cartesian", "grasp", "bind", "release", "expect_resting"}
 )
-_ALLOWED_CALLS = {("robot", name) for name in ROBOT_COMMANDS | {"finish"}} | {
+_ALLOWED_CALLS = {("robot", name) for name in ROBOT_COMMANDS | {"finish", "finish_any"}} | {
     ("", "SimRobot"), ("sys", "exit"), ("sys.path", "insert")
 }
 
@@ -92,6 +92,8 @@ class RobotProgram:
     segments: tuple[Segment, ...]
     goal: tuple[tuple[str, str, str], ...]  # ("in", object, region) and ("on", object, support) atoms
     other_goal_atoms: int  # symbolic goal atoms the robot cannot check
+    # A goal "(or (and ...) ...)": the geometric atoms of each alternative (then `goal` is unused).
+    goal_alternatives: tuple[tuple[tuple[str, str, str], ...], ...] = ()
 
 
 # -- from a plan to commands ---------------------------------------------------
@@ -115,20 +117,34 @@ def robot_program(plan: SolvedPlan) -> RobotProgram:
             summaries.append(summary)
             commands.extend(witness_commands)
         segments.append(Segment(number, action, args, "; ".join(summaries) or "no robot motion", tuple(commands)))
+    goal, others = _geometric_goal(scene, plan.context.goal)
+    alternatives = tuple(_geometric_goal(scene, atoms) for atoms in plan.context.goal_alternatives)
+    if alternatives:
+        others = max(count for _, count in alternatives)
+    problem = plan.context.problem_path
+    return RobotProgram(scene_path, Path(problem).resolve() if problem else None, tuple(segments), goal, others,
+                        tuple(atoms for atoms, _ in alternatives))
+
+
+# The benchmark domains' predicates for an object resting on a support.
+SUPPORT_PREDICATES = ("on", "on-surface")
+
+
+def _geometric_goal(scene: Scene, atoms: frozenset[tuple[str, ...]]) -> tuple[tuple[tuple[str, str, str], ...], int]:
+    """The goal atoms the replay can check, and how many others there are."""
     goal = []
     others = 0
-    for atom in sorted(plan.context.goal):
+    for atom in sorted(atoms):
         if len(atom) == 3 and atom[0] == "in":
             _, obj, region = atom
             goal.append(("in", _scene_name(scene, "object", obj), _scene_name(scene, "region", region)))
-        elif len(atom) == 3 and atom[0] == "on" and scene.supports:  # a benchmark scene: PDDL names matched
+        elif len(atom) == 3 and atom[0] in SUPPORT_PREDICATES and scene.supports:  # a benchmark scene
             _, obj, support = (check_name(name, "goal name") for name in atom)
             goal.append(("on", _scene_name(scene, "object", _matched(scene, obj)),
                          _scene_name(scene, "region", _matched(scene, support))))
         else:
             others += 1
-    problem = plan.context.problem_path
-    return RobotProgram(scene_path, Path(problem).resolve() if problem else None, tuple(segments), tuple(goal), others)
+    return tuple(goal), others
 
 
 def _scene_path(plan: SolvedPlan) -> Path:
@@ -255,9 +271,18 @@ def program_text(program: RobotProgram) -> str:
     lines.extend(["", "# Goal check: every (in object region) and (on object support) atom of the goal."])
     if program.other_goal_atoms:
         lines.append(f"# ({int(program.other_goal_atoms)} symbolic goal atoms are not geometric and not checked here.)")
-    lines.append("GOAL = [")
-    lines.extend(f"    ({', '.join(_literal(part) for part in atom)})," for atom in program.goal)
-    lines.extend(["]", "sys.exit(robot.finish(GOAL))", ""])
+    if program.goal_alternatives:
+        lines.append("# The goal is a disjunction: it holds if every atom of one alternative does.")
+        lines.append("GOAL_ALTERNATIVES = [")
+        for atoms in program.goal_alternatives:
+            lines.append("    [")
+            lines.extend(f"        ({', '.join(_literal(part) for part in atom)})," for atom in atoms)
+            lines.append("    ],")
+        lines.extend(["]", "sys.exit(robot.finish_any(GOAL_ALTERNATIVES))", ""])
+    else:
+        lines.append("GOAL = [")
+        lines.extend(f"    ({', '.join(_literal(part) for part in atom)})," for atom in program.goal)
+        lines.extend(["]", "sys.exit(robot.finish(GOAL))", ""])
     text = "\n".join(lines)
     _audit(text)
     return text

@@ -83,6 +83,8 @@ class SimReport:
             out.append("goal: not checked")
         elif self.goal_failures:
             out.append("goal: FAILS " + "; ".join(self.goal_failures))
+        elif self.goal_atoms == 0:
+            out.append("goal: not checked (no geometric atom in it)")
         else:
             out.append(f"goal: holds ({self.goal_atoms} atoms)")
         return out

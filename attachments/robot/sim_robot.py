@@ -262,9 +262,33 @@ class SimRobot:
             goal_atoms=self._goal_atoms,
         )
 
+    def check_goal_any(self, alternatives: Iterable[Iterable[Sequence[str]]]) -> list[str]:
+        """A disjunctive goal: the failures of the first alternative that holds, else of the
+        one with the fewest (an empty list when one holds)."""
+        best: tuple[list[str], int] | None = None
+        for number, atoms in enumerate(alternatives, start=1):
+            failures = self.check_goal(atoms)
+            if best is None or len(failures) < len(best[0]):
+                best = ([f"alternative {number}: {failure}" for failure in failures], self._goal_atoms)
+            if not failures:
+                break
+        if best is None:
+            self._goal_failures, self._goal_atoms = None, 0
+            return []
+        self._goal_failures, self._goal_atoms = best
+        return list(best[0])
+
+    def finish_any(self, alternatives: Iterable[Iterable[Sequence[str]]]) -> int:
+        """`finish` for a goal that is a disjunction of conjunctions."""
+        self.check_goal_any(alternatives)
+        return self._print_report()
+
     def finish(self, goal_atoms: Iterable[Sequence[str]]) -> int:
         """Check the goal, print the summary; 0 only without any problem."""
         self.check_goal(goal_atoms)
+        return self._print_report()
+
+    def _print_report(self) -> int:
         report = self.report()
         for line in report.lines():
             print(line)

@@ -18,7 +18,8 @@ from __future__ import annotations
 
 import math
 
-from attachments.robot.grasping import yaw_from_unit
+from attachments.robot.grasping import grasp_width, tcp_in_object, yaw_from_unit
+from attachments.robot.meshes import scene_mesh
 from attachments.robot.pose import Pose, UprightPose
 from attachments.robot.primitives import (apply_move_hand_away, apply_pick, apply_place, check_move_hand_away,
                                           check_pick, check_place_at)
@@ -181,6 +182,18 @@ def check_pick_up(cell: Workcell, state: GeometricState, obj: str, u: tuple[floa
     here = (resting.x, resting.y, resting.z)
     hand = hand_for(cell, u[0], (here,), empty)
     return check_pick(cell, state, hand, grasps[0].name, obj, (u[1],), stats)
+
+
+def pick_up_ratings(cell: Workcell, state: GeometricState, obj: str, samples: list[tuple[float, ...]]) -> list[float]:
+    """Grasp angles at which the object is narrowest between the fingers first (whole
+    millimetres, so that both arms keep their turns): a cube is best taken across its
+    faces, and Halton's angles seldom fall there.  An object without a mesh: all alike."""
+    spec = cell.scene.object(obj)
+    grasps = cell.scene.grasps_for(spec.kind)
+    if spec.mesh_path is None or not grasps:
+        return [0.0] * len(samples)
+    mesh = scene_mesh(spec.mesh_path)
+    return [round(grasp_width(mesh, tcp_in_object(grasps[0], yaw_from_unit(u[1]))), 3) for u in samples]
 
 
 def check_put_on(cell: Workcell, state: GeometricState, obj: str, owner: str, u: tuple[float, ...],
