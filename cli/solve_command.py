@@ -200,7 +200,7 @@ def _print_time_up(monitor: SolveMonitor, as_json: bool, quiet: bool, plan_file:
     else:
         click.echo(f"Time limit reached before a plan was found (while {phase}).", file=out)
     if not quiet:
-        click.echo(statistics_block(result.statistics), file=out)
+        click.echo(statistics_block(result.statistics, result.package_text), file=out)
 
 
 def _backtracking(name: str | None, no_geometric_backtracking: bool) -> str | None:
@@ -276,16 +276,19 @@ def _print_human(result: PlanResult, quiet: bool, verdict) -> None:
                    + ("" if verdict.valid else f" -- {verdict.reason}"))
     if quiet:
         return
-    stats = result.statistics
-    click.echo(statistics_block(stats))
+    click.echo(statistics_block(result.statistics, result.package_text))
 
 
 def _seconds(value: float | None) -> str:
     return "-" if value is None else f"{value:.4f}s"
 
 
-def statistics_block(stats: dict) -> str:
-    """The end-of-run block, in the manner of Fast Downward's; '-' for a phase not reached (time limit)."""
+def statistics_block(stats: dict, package_text: dict[str, list[str]] | None = None) -> str:
+    """The end-of-run block, in the manner of Fast Downward's; '-' for a phase not reached (time limit).
+
+    ``package_text``: the lines of each attachment package's own statistics (``PlanResult.package_text``),
+    printed after the geometry under the package's name.
+    """
     ground = _seconds(stats['ground_time'])
     if stats.get("facts") is not None:
         ground += f" ({stats['facts']} facts, {stats['operators']} operators)"
@@ -319,5 +322,8 @@ def statistics_block(stats: dict) -> str:
             f"  memoised: {geometry['cache_hits']} cache hits, {geometry['nogood_hits']} explained failures; "
             f"deferred parts (IK, paths): {geometry['deferred_completed']} computed, {geometry['deferred_failed']} failed",
         ]
+    for name, text in (package_text or {}).items():
+        lines.append(f"{name}:")
+        lines += [f"  {line}" for line in text]
     lines.append(f"Total time: {stats['total_time']:.4f}s")
     return "\n".join(lines)

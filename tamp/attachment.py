@@ -12,8 +12,10 @@ An *attachment package* is a module holding an ``AttachmentPackage``.  It declar
   state for an external effect atom of the same action instance, given the checker's
   witness (``None`` when the action has no checker; a tuple of the witnesses, in the order
   of the precondition, when it has several);
-* optionally ``initial_state(context) -> state``: the geometric state at the start, and
-  ``plan_output(solved_plan) -> [lines]``: write files about a found plan.
+* optionally ``initial_state(context) -> state``: the geometric state at the start,
+  ``plan_output(solved_plan) -> [lines]``: write files about a found plan, and
+  ``statistics(state) -> {name: number or text}``: the package's own figures for the run
+  (``statistics_text(figures) -> [lines]`` says how they read in the statistics block).
 
 Geometric states are immutable, hashable values (a frozen dataclass, a tuple): search
 nodes share them freely and use them for duplicate detection, and the planner memoises
@@ -55,6 +57,7 @@ EFFECT = "effect"
 
 Checker = Callable[[Any, tuple[str, ...], Any], Any]
 EffectApplier = Callable[[Any, tuple[str, ...], Any], Any]
+StatisticValue = int | float | str  # one figure of a package's statistics (``AttachmentPackage.statistics``)
 
 
 @dataclass(frozen=True)
@@ -171,6 +174,8 @@ class AttachmentPackage:
         self.description = description
         self.initial_state_builder = initial_state
         self.plan_output_hook: Callable[[SolvedPlan], list[str]] | None = None
+        self.statistics_hook: Callable[[Any], dict[str, StatisticValue]] | None = None
+        self.statistics_text_hook: Callable[[dict[str, StatisticValue]], list[str]] | None = None
         self.attachments: dict[str, Attachment] = {}
         self.options: dict[str, str] = {}  # option name -> what it does (``--option NAME=VALUE``)
         self.origin = ""
@@ -248,6 +253,28 @@ class AttachmentPackage:
         It returns one line per thing written, which the command line prints.
         """
         self.plan_output_hook = function
+        return function
+
+    def statistics(self, function: Callable[[Any], dict[str, StatisticValue]]
+                   ) -> Callable[[Any], dict[str, StatisticValue]]:
+        """Register a hook reporting the package's own figures for a run (what its geometry cost).
+
+        ``statistics(state) -> {name: int | float | str}`` gets the run's initial geometric
+        state (what ``initial_state`` built; None without one) whenever the planner reports
+        its statistics: at the end of the run, solved or not, and at a time limit.  The
+        package keeps its counters where that state leads it -- in the state itself, or
+        in something the state refers to -- so that two runs in one process never mix.  The
+        figures go into ``--json`` under ``statistics.packages.<package name>``; the
+        statistics block prints them as ``statistics_text`` says, else one ``name: value``
+        line each.  It must be cheap and must not change anything the search reads.
+        """
+        self.statistics_hook = function
+        return function
+
+    def statistics_text(self, function: Callable[[dict[str, StatisticValue]], list[str]]
+                        ) -> Callable[[dict[str, StatisticValue]], list[str]]:
+        """Register how the package's figures read in the statistics block: ``text(figures) -> [lines]``."""
+        self.statistics_text_hook = function
         return function
 
     def _add(self, attachment: Attachment) -> None:

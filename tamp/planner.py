@@ -32,6 +32,8 @@ class PlanResult:
     statistics: dict[str, Any] = field(default_factory=dict)
     search_result: SearchResult | None = None
     details: list[dict[str, Any]] = field(default_factory=list)  # per step: cursor index and witness (hybrid)
+    # Per attachment package with statistics: its figures (statistics["packages"]) as lines to print.
+    package_text: dict[str, list[str]] = field(default_factory=dict)
 
     def plan_lines(self) -> list[str]:
         return ["(" + " ".join(step) + ")" for step in self.plan]
@@ -92,12 +94,13 @@ class SolveMonitor:
         found = self.result
         if found is not None:
             statistics = {**found.statistics, "total_time": round(now - self.start, 6)}
-            plan, cost, details = found.plan, found.cost, found.details
+            plan, cost, details, text = found.plan, found.cost, found.details, found.package_text
         else:
             statistics = _statistics(self, now, None, None)
             plan, cost, details = [], None, []
+            text = _package_text(self.space, statistics)
         statistics["timeout_phase"] = self.phase
-        return PlanResult(TIMEOUT, plan, cost, statistics, None, details)
+        return PlanResult(TIMEOUT, plan, cost, statistics, None, details, text)
 
 
 def solve(domain: str | Path, problem: str | Path, search: str | None = None,
@@ -210,7 +213,8 @@ def solve(domain: str | Path, problem: str | Path, search: str | None = None,
                                 "witness": to_jsonable(state.witness)})
         if trace:
             statistics["trace"] = [asdict(event) for event in space.trace or []]
-    planned = PlanResult(result.status, steps, result.cost if solved else None, statistics, result, details)
+    planned = PlanResult(result.status, steps, result.cost if solved else None, statistics, result, details,
+                         _package_text(space if hybrid else None, statistics))
     if hybrid and solved:
         monitor.result = planned  # known from now on, even if writing the outputs never ends
         monitor.phase = "outputs"
@@ -248,7 +252,67 @@ def _statistics(monitor: SolveMonitor, end: float, result: SearchResult | None, 
         geometry["setup_time"] = round(monitor.setup_end - monitor.search_start, 6)
         geometry["planning_time"] = round(end - monitor.setup_end, 6)
         statistics["geometry"] = geometry
+        figures = _package_statistics(space)
+        if figures:
+            statistics["packages"] = figures
     return statistics
+
+
+def _package_statistics(space) -> dict[str, dict[str, Any]]:
+    """Each attachment package's own figures for this run (``AttachmentPackage.statistics``).
+
+    A hook that fails or answers something other than a mapping of names to numbers and
+    texts gives ``{"error": why}`` instead: the statistics are a report, and a broken report
+    must not lose the plan the search found.
+    """
+    from tamp.geometric import PASSED_THROUGH, raised_text
+
+    figures: dict[str, dict[str, Any]] = {}
+    for package in space.bindings.packages:
+        if package.statistics_hook is None:
+            continue
+        try:
+            answer = package.statistics_hook(space.initial_state.geometry)
+            figures[package.name] = _checked_figures(answer)
+        except PASSED_THROUGH:
+            raise
+        except BaseException as error:  # SystemExit too: a package may not end the run
+            figures[package.name] = {"error": f"the statistics hook of attachment package {package.name} "
+                                              f"{raised_text(error)}"}
+    return figures
+
+
+def _checked_figures(answer: Any) -> dict[str, Any]:
+    """``answer`` if it maps names to numbers or texts; a TypeError saying what is wrong if not."""
+    if not isinstance(answer, dict):
+        raise TypeError(f"returned a {type(answer).__name__}, not a dict of figures")
+    for name, value in answer.items():
+        if not isinstance(name, str) or not isinstance(value, int | float | str):
+            raise TypeError(f"returned {name!r}: {value!r}; figures are int, float or str under str names")
+    return dict(answer)
+
+
+def _package_text(space, statistics: dict[str, Any]) -> dict[str, list[str]]:
+    """The lines the statistics block prints for each package's figures: its ``statistics_text``
+    hook's, else one ``name: value`` line per figure (also when that hook fails)."""
+    from tamp.geometric import PASSED_THROUGH
+
+    text: dict[str, list[str]] = {}
+    packages = {package.name: package for package in space.bindings.packages} if space is not None and hasattr(
+        space, "bindings") else {}
+    for name, figures in statistics.get("packages", {}).items():
+        plain = [f"{key}: {value}" for key, value in figures.items()]
+        hook = packages[name].statistics_text_hook if name in packages else None
+        if hook is None or "error" in figures:
+            text[name] = plain
+            continue
+        try:
+            text[name] = [str(line) for line in hook(figures)]
+        except PASSED_THROUGH:
+            raise
+        except BaseException:
+            text[name] = plain
+    return text
 
 
 def _check_plan_output_options(bindings, options: dict[str, str]) -> None:
