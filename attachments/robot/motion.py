@@ -206,6 +206,17 @@ class _CountingMotionValidator(ob.MotionValidator):
         return ok
 
 
+# How a path query ended (`RrtOutcome.ended`): statistics tell the direct answers from
+# the grown trees, and a tree that found nothing by which of its limits stopped it.
+ENDS_INVALID = "invalid-ends"  # an end in collision or outside the joint limits: no tree grown
+DIRECT = "direct"  # the straight joint-space segment was free: no tree grown
+SOLVED = "solved"  # RRT-Connect found a path
+NODE_LIMIT = "node-limit"  # the trees reached `MotionSettings.max_nodes`
+EXTENSION_LIMIT = "extension-limit"  # `MotionSettings.max_extensions` attempts made
+TIME_LIMIT = "time-limit"  # `MotionSettings.time_limit` passed
+STOPPED = "stopped"  # OMPL gave up with no limit reached (not expected; kept apart so it shows)
+
+
 @dataclass(frozen=True)
 class RrtOutcome:
     """One RRT-Connect query: the path if found, and its cost either way."""
@@ -214,6 +225,8 @@ class RrtOutcome:
     tree_nodes: int
     seconds: float
     raw_waypoints: int = 0  # before simplification
+    ended: str = SOLVED  # one of the names above
+    extensions: int = 0  # motions RRT-Connect checked (valid or not)
 
 
 def plan_arm_path(
@@ -246,10 +259,10 @@ def run_rrt_connect(
     started = time.perf_counter()
     hand = segments.context.hand
     if not (world.within_limits(hand, q_goal) and segments.state_free(q_start) and segments.state_free(q_goal)):
-        return RrtOutcome(None, 0, time.perf_counter() - started)
+        return RrtOutcome(None, 0, time.perf_counter() - started, ended=ENDS_INVALID)
     if segments.segment_free(q_start, q_goal):
         seconds = time.perf_counter() - started
-        return RrtOutcome(ArmPath((tuple(q_start), tuple(q_goal)), 2, seconds), 2, seconds, 2)
+        return RrtOutcome(ArmPath((tuple(q_start), tuple(q_goal)), 2, seconds), 2, seconds, 2, ended=DIRECT)
 
     lower, upper = world.joint_limits(hand)
     space = ob.RealVectorStateSpace(ARM_DOF)
@@ -288,8 +301,17 @@ def run_rrt_connect(
 
     planner.solve(ob.PlannerTerminationCondition(out_of_budget))
     tree_nodes = validator.valid_motions + 2
+    extensions = validator.checked_motions
     if not problem.hasExactSolution():
-        return RrtOutcome(None, tree_nodes, time.perf_counter() - started)
+        if validator.valid_motions >= validator.max_valid_motions:
+            ended = NODE_LIMIT
+        elif extensions >= settings.max_extensions:
+            ended = EXTENSION_LIMIT
+        elif time.perf_counter() > deadline:
+            ended = TIME_LIMIT
+        else:
+            ended = STOPPED
+        return RrtOutcome(None, tree_nodes, time.perf_counter() - started, ended=ended, extensions=extensions)
     path = problem.getSolutionPath()
     raw_waypoints = path.getStateCount()
     if settings.simplify:
@@ -299,7 +321,9 @@ def run_rrt_connect(
         simplifier.ropeShortcutPath(path)
         simplifier.reduceVertices(path)
     waypoints = tuple(tuple(path.getState(k)[i] for i in range(ARM_DOF)) for k in range(path.getStateCount()))
-    return RrtOutcome(ArmPath(waypoints, tree_nodes, time.perf_counter() - started), tree_nodes, time.perf_counter() - started, raw_waypoints)
+    seconds = time.perf_counter() - started
+    return RrtOutcome(ArmPath(waypoints, tree_nodes, seconds), tree_nodes, seconds, raw_waypoints, ended=SOLVED,
+                      extensions=extensions)
 
 
 def interpolate_cartesian(
