@@ -36,6 +36,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from attachments.robot.robot_state import RobotState
+from attachments.robot.witnesses import PrimitiveStats
 from tamp.attachment import AttachmentPackage, Deferred, Failure, ProblemContext, SolvedPlan
 from tamp.sampling import Cursor
 from tamp.sexpr import InputError
@@ -43,7 +44,7 @@ from tamp.sexpr import InputError
 if TYPE_CHECKING:  # PyBullet, FCL and OMPL load only when a robot problem is solved
     from attachments.robot.scene import Scene
     from attachments.robot.support_moves import PutWitness
-    from attachments.robot.witnesses import MoveAwayWitness, PickWitness, PlaceWitness, PrimitiveStats
+    from attachments.robot.witnesses import MoveAwayWitness, PickWitness, PlaceWitness
     from attachments.robot.workcell import Workcell
 
 robot = AttachmentPackage("robot", description="two-arm pick, place and hand-over (PyBullet, FCL, OMPL)")
@@ -89,7 +90,7 @@ def initial_state(context: ProblemContext) -> RobotState:
             check_problem_against_scene(context, scene)
     except SceneError as error:
         raise InputError(f"robot: {error}") from None
-    return RobotState(workcell(scene, seed, placement), _initial_geometry(scene))
+    return RobotState(workcell(scene, seed, placement), _initial_geometry(scene), PrimitiveStats())
 
 
 def scene_path(context: ProblemContext) -> Path:
@@ -145,8 +146,8 @@ def workcell(scene: "Scene", seed: int, placement: str = "uniform") -> "Workcell
 
 
 def tally(state: RobotState) -> "PrimitiveStats":
-    """What the predicates cost so far on this state's workcell: calls, failures by reason."""
-    return state.cell.tally
+    """What the predicates cost so far in this state's run: calls, failures by reason, IK, paths."""
+    return state.tally
 
 
 def _initial_geometry(scene: "Scene"):

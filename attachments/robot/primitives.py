@@ -48,8 +48,8 @@ from attachments.robot.motion import ArmPath, SegmentChecker, interpolate_cartes
 from attachments.robot.placement import overlapping_object, pose_in_region, pose_on_border
 from attachments.robot.pose import Pose, UprightPose
 from attachments.robot.state import Configuration, GeometricState, HeldPlacement
-from attachments.robot.witnesses import (MoveAwayWitness, PickGrip, PickWitness, PlaceSpot, PlaceWitness,
-                                         PrimitiveStats, QueryCounters)
+from attachments.robot.witnesses import (MotionStats, MoveAwayWitness, PickGrip, PickWitness, PlaceSpot,
+                                         PlaceWitness, PrimitiveStats, QueryCounters)
 from attachments.robot.workcell import Workcell
 from attachments.robot.world import IkCounter
 from tamp.attachment import Deferred, Failure
@@ -78,6 +78,7 @@ class _Tally:
         self.started = time.perf_counter()
         self.ik = IkCounter()
         self.rrt_nodes = 0
+        self.motion = MotionStats()  # how this query's paths and lines were answered
         self.segment_checkers: list[SegmentChecker] = []
 
     def segments(self, cell: Workcell, state: GeometricState, hand: str) -> SegmentChecker:
@@ -91,7 +92,16 @@ class _Tally:
         """RRT-Connect, counting its tree whether it succeeds or not."""
         outcome = run_rrt_connect(cell.world, segments, q_start, q_goal, cell.settings.motion)
         self.rrt_nodes += outcome.tree_nodes
+        self.motion.add_path(outcome.ended, outcome.tree_nodes)
         return outcome.path
+
+    def line(self, cell: Workcell, hand: str, q_start: Configuration, start: Pose, goal: Pose,
+             segments: SegmentChecker) -> tuple[Configuration, ...] | None:
+        """A straight TCP line from `start` (the TCP at q_start) to `goal`, counted."""
+        found = interpolate_cartesian(cell.world, hand, q_start, goal, _line_steps(cell, start, goal), segments,
+                                      self.ik)
+        self.motion.add_line(found is not None)
+        return found
 
     def freeze(self) -> QueryCounters:
         return QueryCounters(
@@ -154,6 +164,7 @@ def _record(stats: PrimitiveStats | None, tally: _Tally, outcome: object, counte
     stats.ik_queries += counters.ik_queries
     stats.rrt_nodes += counters.rrt_nodes
     stats.collision_checks += counters.collision_checks
+    stats.motion.merge(tally.motion)
     if isinstance(outcome, Failure):
         stats.failures[outcome.reason] += 1
         if not counted_call:
@@ -283,9 +294,7 @@ def _finish_pick(
     q_above = world.solve_ik(hand, above, q_grasp, restarts, rng, accept=accept, counter=tally.ik)
     if q_above is None:
         return _blame(cell, segments, "approach-ik", involved, accept.rejected)
-    approach_line = interpolate_cartesian(
-        world, hand, q_above, grasp_pose, _line_steps(cell, above, grasp_pose), segments, tally.ik
-    )
+    approach_line = tally.line(cell, hand, q_above, above, grasp_pose, segments)
     if approach_line is None:
         return _blame(cell, segments, "approach-line", involved)
     # Closing the fingers makes the object part of the hand; the closed hand
@@ -473,9 +482,7 @@ def _finish_place(
     q_above = world.solve_ik(hand, above, q_place, restarts, rng, accept=accept, counter=tally.ik)
     if q_above is None:
         return _blame(cell, carrying, "approach-ik", involved, accept.rejected)
-    descend = interpolate_cartesian(
-        world, hand, q_above, place_pose, _line_steps(cell, above, place_pose), carrying, tally.ik
-    )
+    descend = tally.line(cell, hand, q_above, above, place_pose, carrying)
     if descend is None:
         return _blame(cell, carrying, "descend-line", involved)
     # After release the fingers open and the object is an obstacle: back off
@@ -483,11 +490,13 @@ def _finish_place(
     released = state.with_arm(hand, descend[-1]).with_object(obj, target)
     free_hand = tally.segments(cell, released, hand)
     retreat = tuple(reversed(descend))
-    if not all(free_hand.segment_free(a, b, check_ends=True) for a, b in zip(retreat, retreat[1:])):
+    retreat_free = all(free_hand.segment_free(a, b, check_ends=True) for a, b in zip(retreat, retreat[1:]))
+    tally.motion.add_line(retreat_free)  # the descent's line again, with the object released
+    if not retreat_free:
         return _blame(cell, free_hand, "retreat", involved)
     here = world.tcp_pose(hand, q_now)
     lift_pose = approach_pose(here, approach_distance)
-    lift = interpolate_cartesian(world, hand, q_now, lift_pose, _line_steps(cell, here, lift_pose), carrying, tally.ik)
+    lift = tally.line(cell, hand, q_now, here, lift_pose, carrying)
     if lift is None:
         return _blame(cell, carrying, "lift-line", involved)
     witness = PlaceWitness(

@@ -6,6 +6,11 @@ scene) is neither immutable nor cheap to compare, and there is one per scene per
 so it is carried along but compared and hashed by identity only (`cell_id`); the part that
 changes from state to state is the `GeometricState`.
 
+A workcell serves every run in a process that uses its scene and settings, so what one run
+costs (`tally`: calls, failures, IK, paths, trees) is not kept there but in the run's
+states: the initial-state builder makes a new tally, and every state derived from that
+state shares it.  It is an accumulator, not part of the state's value (never compared).
+
 Plan outputs read `state.cell.scene` and `state.geometry`; keep those names.
 """
 
@@ -15,6 +20,7 @@ from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
 from attachments.robot.state import GeometricState
+from attachments.robot.witnesses import PrimitiveStats
 
 if TYPE_CHECKING:  # the workcell module pulls in PyBullet, FCL and OMPL
     from attachments.robot.workcell import Workcell
@@ -26,6 +32,7 @@ class RobotState:
 
     cell: "Workcell" = field(compare=False, repr=False)
     geometry: GeometricState
+    tally: PrimitiveStats = field(default_factory=PrimitiveStats, compare=False, repr=False)  # this run's
     cell_id: int = field(init=False)  # id(cell): equal states are states of one workcell
 
     def __post_init__(self) -> None:
@@ -43,4 +50,4 @@ class RobotState:
 
     def with_geometry(self, geometry: GeometricState) -> RobotState:
         """The same workcell with a new geometric component (what every effect returns)."""
-        return RobotState(self.cell, geometry)
+        return RobotState(self.cell, geometry, self.tally)

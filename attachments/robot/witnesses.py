@@ -124,9 +124,74 @@ class MoveAwayWitness:
 
 
 @dataclass
+class MotionStats:
+    """How the arm motions of some queries were answered (mutable: an accumulator).
+
+    With the scenes of the RA-L 2018 benchmarks the RRT-Connect node limit matters, so a
+    run reports how many path queries (transit and carry paths) the direct joint-space
+    segment answered, how many needed trees and how large those grew, and which limit
+    stopped the trees that found nothing.  Every path query ends in exactly one way:
+    ``path_queries == direct_paths + rrt_queries + invalid_ends`` and
+    ``rrt_queries == rrt_solved + failed_node_limit + failed_extension_limit +
+    failed_time_limit + failed_other``.
+    """
+
+    path_queries: int = 0
+    direct_paths: int = 0
+    invalid_ends: int = 0  # an end in collision or out of the joint limits: no tree grown
+    rrt_solved: int = 0
+    failed_node_limit: int = 0
+    failed_extension_limit: int = 0
+    failed_time_limit: int = 0
+    failed_other: int = 0
+    tree_sizes: list[int] = field(default_factory=list)  # both trees' vertices, per RRT-Connect query
+    line_queries: int = 0  # straight TCP lines: approach, descent, retreat, lift
+    line_failures: int = 0
+
+    @property
+    def rrt_queries(self) -> int:
+        return len(self.tree_sizes)
+
+    def add_path(self, ended: str, tree_nodes: int) -> None:
+        """Count one path query by how it ended (`attachments.robot.motion`'s names)."""
+        from attachments.robot import motion
+
+        self.path_queries += 1
+        if ended == motion.DIRECT:
+            self.direct_paths += 1
+            return
+        if ended == motion.ENDS_INVALID:
+            self.invalid_ends += 1
+            return
+        self.tree_sizes.append(tree_nodes)
+        if ended == motion.SOLVED:
+            self.rrt_solved += 1
+        elif ended == motion.NODE_LIMIT:
+            self.failed_node_limit += 1
+        elif ended == motion.EXTENSION_LIMIT:
+            self.failed_extension_limit += 1
+        elif ended == motion.TIME_LIMIT:
+            self.failed_time_limit += 1
+        else:
+            self.failed_other += 1
+
+    def add_line(self, found: bool) -> None:
+        self.line_queries += 1
+        self.line_failures += not found
+
+    def merge(self, other: "MotionStats") -> None:
+        """Add another tally's counts (one query's, into a run's)."""
+        for name in ("path_queries", "direct_paths", "invalid_ends", "rrt_solved", "failed_node_limit",
+                     "failed_extension_limit", "failed_time_limit", "failed_other", "line_queries",
+                     "line_failures"):
+            setattr(self, name, getattr(self, name) + getattr(other, name))
+        self.tree_sizes.extend(other.tree_sizes)
+
+
+@dataclass
 class PrimitiveStats:
     """Optional running tally a caller passes to the predicates (mutable on
-    purpose: it is the caller's accumulator, never part of a state)."""
+    purpose: it is the caller's accumulator, never part of a state's value)."""
 
     calls: int = 0
     successes: int = 0
@@ -136,6 +201,7 @@ class PrimitiveStats:
     ik_queries: int = 0
     rrt_nodes: int = 0
     collision_checks: int = 0
+    motion: MotionStats = field(default_factory=MotionStats)
 
     @property
     def failed(self) -> int:

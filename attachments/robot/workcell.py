@@ -15,7 +15,6 @@ from pathlib import Path
 from attachments.robot.collision import CollisionChecker
 from attachments.robot.finger_screen import FingerScreen
 from attachments.robot.mesh_collision import MeshCollisionChecker
-from attachments.robot.witnesses import PrimitiveStats
 from attachments.robot.motion import MotionSettings, seed_ompl
 from attachments.robot.scene import Scene, load_scene_file
 from attachments.robot.state import GeometricState, initial_state
@@ -28,7 +27,7 @@ class PrimitiveSettings:
 
     ik_restarts: int = 6  # random restarts per IK query (the first is seeded)
     placement: str = "uniform"  # "border": a place's first samples go round the region's border
-    cartesian_step: float = 0.02  # metres of TCP travel per interpolation step
+    cartesian_step: float = 0.02  # metres of TCP travel per straight-line (IK) step
     motion: MotionSettings = field(default_factory=MotionSettings)
 
 
@@ -45,8 +44,6 @@ class Workcell:
         meshes = scene.fixed_meshes or any(obj.mesh_path is not None for obj in scene.objects)
         self.checker = MeshCollisionChecker(self.world) if meshes else CollisionChecker(self.world)
         self.finger_screen = FingerScreen(self.checker)
-        # What the predicates cost on this workcell so far (calls, failures by reason): diagnostics.
-        self.tally = PrimitiveStats()
 
     @classmethod
     def from_scene_file(cls, path: str | Path, seed: int = 1, settings: PrimitiveSettings | None = None,
