@@ -25,12 +25,22 @@ Options (``tamp solve --option NAME=VALUE``): ``seed`` (else the environment var
 ``TAMP_ROBOT_SEED``, else 1) seeds IK restarts and OMPL; ``placement=border`` makes a
 place try the region's border first.  A run is deterministic for a given seed: the same command gives the same plan and
 the same counters.  OMPL is seeded once per process, so one process uses one seed.
+The motion planner's limits and resolutions are options too (``MOTION_OPTIONS``:
+``rrt-nodes``, ``rrt-extensions``, ``rrt-time``, ``rrt-range``, ``check-resolution``,
+``line-step``), so that a benchmark can say which node limit its figures were made with.
+
+Statistics (``@robot.statistics``): what this run's predicates cost -- path queries, how
+many the direct segment answered, RRT-Connect's tree sizes and which limit stopped the
+trees that found nothing, straight lines, IK -- in the statistics block and ``--json``.
 """
 
 from __future__ import annotations
 
+import math
 import os
 import re
+import statistics as statistics_module
+from dataclasses import dataclass, replace
 from importlib.resources import files
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -45,13 +55,50 @@ if TYPE_CHECKING:  # PyBullet, FCL and OMPL load only when a robot problem is so
     from attachments.robot.scene import Scene
     from attachments.robot.support_moves import PutWitness
     from attachments.robot.witnesses import MoveAwayWitness, PickWitness, PlaceWitness
-    from attachments.robot.workcell import Workcell
+    from attachments.robot.workcell import PrimitiveSettings, Workcell
 
 robot = AttachmentPackage("robot", description="two-arm pick, place and hand-over (PyBullet, FCL, OMPL)")
 robot.option("placement", "where a place samples first: 'uniform' (default: the Halton points over the region) "
                           "or 'border' (its first 8 samples go round the region's border, then uniform)")
 robot.option("seed", "seed of the IK restarts and of OMPL (default: TAMP_ROBOT_SEED, else 1); one seed per process")
 PLACEMENTS = ("uniform", "border")
+
+
+@dataclass(frozen=True)
+class MotionOption:
+    """An option of the motion planner: which `MotionSettings` or `PrimitiveSettings` field it
+    sets, the kind and range of its values, and what it does (for ``tamp attachments``)."""
+
+    field: str
+    kind: type  # int or float
+    low: float  # smallest allowed value
+    high: float  # largest allowed value
+    unit: str  # of a float's value, in words
+    what: str  # what it limits, in a few words (for error messages)
+    description: str
+
+
+MOTION_OPTIONS: dict[str, MotionOption] = {
+    "rrt-nodes": MotionOption("max_nodes", int, 2, 10_000_000, "vertices", "RRT-Connect's node limit per path query",
+                              "RRT-Connect's tree size limit per path query, both trees together (default 500, "
+                              "as in the paper; at least 2, the start and the goal)"),
+    "rrt-extensions": MotionOption("max_extensions", int, 1, 100_000_000, "attempts",
+                                   "RRT-Connect's extension limit per path query",
+                                   "RRT-Connect's extension attempts per path query, valid or not (default 1500)"),
+    "rrt-time": MotionOption("time_limit", float, 0.001, 86_400.0, "seconds", "RRT-Connect's time limit per path query",
+                             "seconds per RRT-Connect path query, a safety net behind the limits above (default 10)"),
+    "rrt-range": MotionOption("rrt_range", float, 1e-4, 100.0, "radians", "RRT-Connect's longest tree edge",
+                              "RRT-Connect's longest tree edge in joint space, radians (default 0.6)"),
+    "check-resolution": MotionOption("check_resolution", float, 1e-4, 1.0, "metres",
+                                     "the collision-check resolution of motions",
+                                     "metres: no point of the arm or held object moves farther between two "
+                                     "collision-checked configurations of a motion (default 0.02)"),
+    "line-step": MotionOption("cartesian_step", float, 1e-4, 1.0, "metres", "the step of straight TCP lines",
+                              "metres of TCP travel per IK step of a straight line (approach, descent, lift; "
+                              "default 0.02)"),
+}
+for _name, _spec in MOTION_OPTIONS.items():
+    robot.option(_name, _spec.description)
 
 SEED_VARIABLE = "TAMP_ROBOT_SEED"
 DEFAULT_SEED = 1
@@ -65,9 +112,12 @@ SCENE_COMMENT = re.compile(r"^\s*;+\s*scene\s*:\s*(\S+)\s*$", re.IGNORECASE | re
 # PDDL types of the domain and the scene entries they must name.
 HAND, GRASP, REGION, MOVABLE = "hand", "grasp", "region", "movable"
 
-# One workcell per (scene file, seed, placement) and process: loading it costs a fraction of a second,
-# and OMPL's generator can be seeded only once per process anyway.
-_workcells: dict[tuple[Path, int, str], "Workcell"] = {}
+# One workcell per (scene file, seed, settings) and process: loading it costs a fraction of a second,
+# and OMPL's generator can be seeded only once per process anyway.  The settings (placement, the motion
+# options) are part of the key: a workcell answers with its own settings, and states of two workcells
+# never compare equal (`RobotState.cell_id`), so no memoised answer crosses from one setting to another.
+# It holds no run's counters (those are in the run's states), only what is fixed for its key.
+_workcells: dict[tuple[Path, int, "PrimitiveSettings"], "Workcell"] = {}
 
 
 # --- the initial state ---------------------------------------------------------------------
@@ -79,9 +129,7 @@ def initial_state(context: ProblemContext) -> RobotState:
 
     path = scene_path(context)
     seed = seed_from_option(context.options["seed"]) if "seed" in context.options else seed_from_environment()
-    placement = context.options.get("placement", "uniform")
-    if placement not in PLACEMENTS:
-        raise InputError(f"robot: --option placement={placement}: choose one of {', '.join(PLACEMENTS)}")
+    settings = settings_from_options(context.options)
     try:
         scene = load_scene_file(path)
         if scene.supports:  # an imported benchmark scene: its names are matched, not typed
@@ -90,7 +138,7 @@ def initial_state(context: ProblemContext) -> RobotState:
             check_problem_against_scene(context, scene)
     except SceneError as error:
         raise InputError(f"robot: {error}") from None
-    return RobotState(workcell(scene, seed, placement), _initial_geometry(scene), PrimitiveStats())
+    return RobotState(workcell(scene, seed, settings), _initial_geometry(scene), PrimitiveStats())
 
 
 def scene_path(context: ProblemContext) -> Path:
@@ -130,15 +178,49 @@ def seed_from_environment() -> int:
     return int(text)
 
 
-def workcell(scene: "Scene", seed: int, placement: str = "uniform") -> "Workcell":
-    """The process's workcell for this scene file, seed and placement (built on first use)."""
+def settings_from_options(options: dict[str, str]) -> "PrimitiveSettings":
+    """The predicates' settings: the defaults, changed by ``placement`` and the motion options."""
+    from attachments.robot.workcell import PrimitiveSettings
+
+    placement = options.get("placement", "uniform")
+    if placement not in PLACEMENTS:
+        raise InputError(f"robot: --option placement={placement}: choose one of {', '.join(PLACEMENTS)}")
+    settings = PrimitiveSettings(placement=placement)
+    motion = {}
+    for name, spec in MOTION_OPTIONS.items():
+        if name in options:
+            value = motion_option_value(name, options[name])
+            if spec.field == "cartesian_step":
+                settings = replace(settings, cartesian_step=value)
+            else:
+                motion[spec.field] = value
+    return replace(settings, motion=replace(settings.motion, **motion)) if motion else settings
+
+
+def motion_option_value(name: str, text: str) -> int | float:
+    """The value of motion option ``name``; an InputError saying what is allowed if ``text`` is not one."""
+    spec = MOTION_OPTIONS[name]
+    allowed = (f"an integer from {int(spec.low)} to {int(spec.high)}" if spec.kind is int
+               else f"a number of {spec.unit} from {spec.low:g} to {spec.high:g}")
+    try:
+        value = int(text) if spec.kind is int else float(text)
+    except ValueError:
+        value = None
+    if value is None or not math.isfinite(value) or not spec.low <= value <= spec.high:
+        raise InputError(f"robot: --option {name}={text}: {spec.what} must be {allowed}")
+    return value
+
+
+def workcell(scene: "Scene", seed: int, settings: "PrimitiveSettings | None" = None) -> "Workcell":
+    """The process's workcell for this scene file, seed and settings (built on first use)."""
     from attachments.robot.workcell import PrimitiveSettings, Workcell
 
-    key = (scene.path.resolve(), seed, placement)
+    settings = settings if settings is not None else PrimitiveSettings()
+    key = (scene.path.resolve(), seed, settings)
     cell = _workcells.get(key)
     if cell is None or cell.scene != scene:  # a scene file edited since: build it again
         try:
-            cell = Workcell(scene, seed=seed, settings=PrimitiveSettings(placement=placement))
+            cell = Workcell(scene, seed=seed, settings=settings)
         except RuntimeError as error:  # OMPL already seeded differently in this process
             raise InputError(f"robot: {error}") from None
         _workcells[key] = cell
@@ -406,3 +488,74 @@ def write_plan_outputs(plan: SolvedPlan) -> list[str]:
     from attachments.robot.outputs import plan_outputs
 
     return plan_outputs(plan)
+
+
+# --- statistics ------------------------------------------------------------------------------
+
+@robot.statistics
+def run_statistics(state: RobotState | None) -> dict[str, int | float | str]:
+    """This run's motion figures, read from the tally its initial state carries.
+
+    The RA-L 2018 scenes are where RRT-Connect's node limit matters, so beside what the
+    predicates cost (calls, IK, collision checks) the figures say how the path queries were
+    answered -- by the direct segment or by trees, how large the trees grew, and which limit
+    stopped those that found nothing -- and the limits they were made with.
+    """
+    if not isinstance(state, RobotState):
+        return {}
+    stats, settings = state.tally, state.cell.settings
+    motion, limits = stats.motion, settings.motion
+    sizes = motion.tree_sizes
+    return {
+        "calls": stats.calls,
+        "failed_calls": stats.failed,
+        "path_queries": motion.path_queries,
+        "direct_paths": motion.direct_paths,
+        "rrt_queries": motion.rrt_queries,
+        "rrt_solved": motion.rrt_solved,
+        "invalid_ends": motion.invalid_ends,
+        "tree_nodes_median": statistics_module.median(sizes) if sizes else 0,
+        "tree_nodes_max": max(sizes, default=0),
+        "tree_nodes_total": sum(sizes),
+        "failed_node_limit": motion.failed_node_limit,
+        "failed_extension_limit": motion.failed_extension_limit,
+        "failed_time_limit": motion.failed_time_limit,
+        "failed_other": motion.failed_other,
+        "line_queries": motion.line_queries,
+        "line_failures": motion.line_failures,
+        "ik_queries": stats.ik_queries,
+        "collision_checks": stats.collision_checks,
+        "rrt_nodes": limits.max_nodes,
+        "rrt_extensions": limits.max_extensions,
+        "rrt_time": limits.time_limit,
+        "rrt_range": limits.rrt_range,
+        "check_resolution": limits.check_resolution,
+        "line_step": settings.cartesian_step,
+    }
+
+
+@robot.statistics_text
+def run_statistics_text(figures: dict[str, int | float | str]) -> list[str]:
+    """The figures as a reader wants them: one line for paths, one for lines and IK, one for the limits."""
+    if not figures:
+        return []
+    f = figures
+    trees = (f"{f['rrt_queries']} RRT-Connect (tree nodes median {f['tree_nodes_median']:g}, max "
+             f"{f['tree_nodes_max']}, total {f['tree_nodes_total']})" if f["rrt_queries"] else "0 RRT-Connect")
+    failed = [f"{f['failed_node_limit']} failed at the {f['rrt_nodes']}-node limit"]
+    if f["failed_extension_limit"]:
+        failed.append(f"{f['failed_extension_limit']} at the {f['rrt_extensions']}-extension limit")
+    if f["failed_time_limit"]:
+        failed.append(f"{f['failed_time_limit']} at the {f['rrt_time']:g} s limit")
+    if f["failed_other"]:
+        failed.append(f"{f['failed_other']} stopped otherwise")
+    if f["invalid_ends"]:
+        failed.append(f"{f['invalid_ends']} with an end in collision or out of the joint limits")
+    return [
+        f"paths: {f['path_queries']} queries, {f['direct_paths']} direct, {trees}, " + ", ".join(failed),
+        f"straight lines: {f['line_queries']} queries, {f['line_failures']} failed; IK: {f['ik_queries']} queries; "
+        f"collision checks: {f['collision_checks']}",
+        f"limits: rrt-nodes {f['rrt_nodes']}, rrt-extensions {f['rrt_extensions']}, rrt-time {f['rrt_time']:g} s, "
+        f"rrt-range {f['rrt_range']:g} rad, check-resolution {f['check_resolution']:g} m, "
+        f"line-step {f['line_step']:g} m",
+    ]
