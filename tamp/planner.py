@@ -271,25 +271,27 @@ def _package_statistics(space) -> dict[str, dict[str, Any]]:
     for package in space.bindings.packages:
         if package.statistics_hook is None:
             continue
+        hook = f"the statistics hook of attachment package {package.name}"
         try:
             answer = package.statistics_hook(space.initial_state.geometry)
-            figures[package.name] = _checked_figures(answer)
         except PASSED_THROUGH:
             raise
         except BaseException as error:  # SystemExit too: a package may not end the run
-            figures[package.name] = {"error": f"the statistics hook of attachment package {package.name} "
-                                              f"{raised_text(error)}"}
+            figures[package.name] = {"error": f"{hook} {raised_text(error)}"}
+            continue
+        wrong = _wrong_figures(answer)
+        figures[package.name] = {"error": f"{hook} {wrong}"} if wrong else dict(answer)
     return figures
 
 
-def _checked_figures(answer: Any) -> dict[str, Any]:
-    """``answer`` if it maps names to numbers or texts; a TypeError saying what is wrong if not."""
+def _wrong_figures(answer: Any) -> str | None:
+    """What is wrong with a statistics hook's answer (None: it maps names to numbers or texts)."""
     if not isinstance(answer, dict):
-        raise TypeError(f"returned a {type(answer).__name__}, not a dict of figures")
+        return f"returned a {type(answer).__name__}, not a dict of figures"
     for name, value in answer.items():
         if not isinstance(name, str) or not isinstance(value, int | float | str):
-            raise TypeError(f"returned {name!r}: {value!r}; figures are int, float or str under str names")
-    return dict(answer)
+            return f"returned {name!r}: {value!r}; figures are int, float or str under str names"
+    return None
 
 
 def _package_text(space, statistics: dict[str, Any]) -> dict[str, list[str]]:

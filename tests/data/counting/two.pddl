@@ -1,0 +1,5 @@
+(define (problem two)
+  (:domain counting)
+  (:objects a b - thing)
+  (:init (here a) (here b))
+  (:goal (and (gone a) (gone b))))
