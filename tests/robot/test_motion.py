@@ -12,6 +12,12 @@ import numpy as np
 import pytest
 
 from attachments.robot.motion import (
+    DIRECT,
+    ENDS_INVALID,
+    EXTENSION_LIMIT,
+    NODE_LIMIT,
+    SOLVED,
+    TIME_LIMIT,
     MotionSettings,
     SegmentChecker,
     interpolate_cartesian,
@@ -48,6 +54,7 @@ def test_rrt_connect_finds_a_collision_free_path(box_cell: Workcell) -> None:
     waypoints = outcome.path.waypoints
     assert waypoints[0] == pytest.approx(start) and waypoints[-1] == pytest.approx(goal)
     assert 2 < outcome.tree_nodes <= 500
+    assert outcome.ended == SOLVED and outcome.extensions >= outcome.tree_nodes - 2
     assert len(waypoints) <= outcome.raw_waypoints  # simplified
     # Every segment is free at the planner's resolution, and at a 4x finer one.
     assert path_is_collision_free(segments, waypoints)
@@ -130,6 +137,7 @@ def test_direct_segment_needs_no_tree(demo_cell: Workcell) -> None:
     nearby = tuple(v + 0.1 for v in home)
     outcome = run_rrt_connect(world, segments, home, nearby, MotionSettings())
     assert outcome.path is not None and outcome.path.waypoints == (home, nearby) and outcome.tree_nodes == 2
+    assert outcome.ended == DIRECT
 
 
 def test_goal_in_collision_fails_at_once(demo_cell: Workcell) -> None:
@@ -137,7 +145,21 @@ def test_goal_in_collision_fails_at_once(demo_cell: Workcell) -> None:
     segments = SegmentChecker(world, demo_cell.checker.context(demo_cell.initial_state(), "left"), 0.02)
     into_table = (0.0, 1.7, 0.0, -0.2, 0.0, 1.6, 0.0)
     outcome = run_rrt_connect(world, segments, world.home("left"), into_table, MotionSettings())
-    assert outcome.path is None and outcome.tree_nodes == 0
+    assert outcome.path is None and outcome.tree_nodes == 0 and outcome.ended == ENDS_INVALID
+
+
+@pytest.mark.parametrize("settings, ended", [
+    (MotionSettings(max_nodes=3), NODE_LIMIT),
+    (MotionSettings(max_extensions=1), EXTENSION_LIMIT),
+    (MotionSettings(time_limit=0.0), TIME_LIMIT),
+])
+def test_a_query_that_finds_nothing_says_which_limit_stopped_it(box_cell: Workcell, settings: MotionSettings,
+                                                                ended: str) -> None:
+    """What the statistics count as failures at the node, extension or time limit."""
+    segments, start, goal = either_side_of_the_box(box_cell)
+    outcome = run_rrt_connect(box_cell.world, segments, start, goal, settings)
+    assert outcome.path is None and outcome.ended == ended
+    assert outcome.tree_nodes <= settings.max_nodes and outcome.extensions <= settings.max_extensions
 
 
 def test_resolution_bounds_the_displacement_of_every_hull_point(demo_cell: Workcell) -> None:
