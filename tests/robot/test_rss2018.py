@@ -242,3 +242,72 @@ def test_a_block_is_picked_only_free_on_top_and_put_on_a_block_or_a_tray() -> No
         assert after.arm(pick.hand) == cell.world.home(pick.hand)  # the arm is back home
         free = check_pick_up(cell, after, "block_b", (0.0, 0.0))
         assert not (isinstance(free, Failure) and free.reason == "not-clear")
+
+
+BLOCKS_DOMAIN = ROOT / "pddl" / "rss2018" / "blocksworld" / "domain.pddl"
+THREE_ON_THE_TABLE = """; Three blocks to stack on the table, no tray declared.
+(define (problem three-on-the-table)
+  (:domain blocksworld)
+  (:objects table - surface a b c - objs)
+  (:init (arm-empty))
+  (:goal (and (on-surface a table) (on b a) (on c b))))
+"""
+
+
+def _table_only_scene(folder: Path, ceiling: bool) -> Path:
+    """Blocksworld C's scene with every block on the table (the trays stay, undeclared),
+    with or without its ceiling; the meshes beside the XML's folder, as distributed."""
+    import re
+
+    source = helpers.rss2018_file("problem2/blocksworld_xml/blocksworldC.xml").read_text()
+    moves = {"0.300 0.000 1.000 0.000 0.600 0.000 0.000 1.000 -0.200": "0.400 0.000 1.000 0.000 -0.150 0.000 0.000 1.000 -0.195",
+             "0.300 0.000 1.000 0.000 -0.600 0.000 0.000 1.000 -0.650": "0.450 0.000 1.000 0.000 0.200 0.000 0.000 1.000 -0.195"}
+    for old, new in moves.items():
+        assert old in source
+        source = source.replace(old, new)
+    if not ceiling:
+        source = re.sub(r"\s*<obj>\s*<name>table_ceiling</name>.*?</obj>", "", source, flags=re.S)
+    (folder / "xml").mkdir(exist_ok=True)
+    meshes = folder / "blocksworld_meshes"
+    if not meshes.exists():
+        meshes.symlink_to(helpers.rss2018_file("problem2/blocksworld_meshes"), target_is_directory=True)
+    path = folder / "xml" / ("ceiling.xml" if ceiling else "open.xml")
+    path.write_text(source)
+    return path
+
+
+@pytest.mark.rss2018
+@pytest.mark.slow
+def test_a_stack_too_tall_for_the_ceiling_has_no_plan_and_without_the_ceiling_it_has(tmp_path: Path) -> None:
+    problem = tmp_path / "three.pddl"
+    problem.write_text(THREE_ON_THE_TABLE)
+    command = [sys.executable, "-m", "cli.main", "solve", str(BLOCKS_DOMAIN), str(problem), "--json", "--scene"]
+    free = subprocess.run(command + [str(_table_only_scene(tmp_path, ceiling=False))], cwd=ROOT,
+                          capture_output=True, text=True, timeout=600)
+    assert free.returncode == 0, free.stderr
+    assert len(json.loads(free.stdout)["plan"]) == 4
+    capped = subprocess.run(command + [str(_table_only_scene(tmp_path, ceiling=True))], cwd=ROOT,
+                            capture_output=True, text=True, timeout=900)
+    assert capped.returncode == 3, capped.stderr  # the search space exhausted: no plan exists
+    assert json.loads(capped.stdout)["status"] == "unsolvable"
+
+
+@pytest.mark.rss2018
+@pytest.mark.slow
+def test_blocksworld_c_solves_validates_and_replays_with_the_goal_true(tmp_path: Path) -> None:
+    problem = helpers.rss2018_file("problem2/blocksworld_pb_C.pddl")
+    program = tmp_path / "c.py"
+    done = subprocess.run([sys.executable, "-m", "cli.main", "solve", str(BLOCKS_DOMAIN), str(problem), "--scene",
+                           str(helpers.rss2018_file(BLOCKS_C)), "--program", str(program), "--validate", "--json"],
+                          cwd=ROOT, capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr
+    result = json.loads(done.stdout)
+    assert result["statistics"]["valid"] is True
+    assert "(on-surface a blue-tray): the problem says it holds but robot.rests-on does not see it" in done.stderr
+    plan = [tuple(step.strip("()").split()) for step in result["plan"]]
+    assert plan[-1][0] == "stack"
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    replay = subprocess.run([sys.executable, str(program)], cwd=tmp_path, env=env, capture_output=True, text=True,
+                            timeout=900)
+    assert replay.returncode == 0, replay.stdout
+    assert "collisions: none" in replay.stdout and "goal: holds (3 atoms)" in replay.stdout, replay.stdout
