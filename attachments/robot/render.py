@@ -12,6 +12,7 @@ with the key frames held a little longer.
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -37,6 +38,8 @@ _PALETTE = ((0.95, 0.55, 0.10, 1.0), (0.15, 0.55, 0.85, 1.0), (0.60, 0.30, 0.75,
 _TABLE_COLOUR = (0.72, 0.56, 0.38, 1.0)
 _OBSTACLE_COLOUR = (0.40, 0.42, 0.46, 1.0)
 _FLOOR_COLOUR = (0.86, 0.87, 0.89, 1.0)
+# From the front, a little to the right and low: a ceiling (blocksworld's) is seen edge on.
+SIDE_VIEW = (1.55, -0.9, 0.55)
 
 
 @dataclass(frozen=True)
@@ -58,14 +61,13 @@ def render_plan(plan: SolvedPlan, out_dir: str | Path, frames_per_action: int = 
     from PIL import Image  # optional dependency, needed only for pictures
 
     program = robot_program(plan)
-    camera = camera or Camera()
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     labels = ["initial state"] + [f"{s.number} {s.action}({', '.join(s.args)})" for s in program.segments]
     with SimRobot(program.scene_path, check_collisions=False, record=True) as robot:
         run_program(program, robot)
-        _decorate(robot)
-        painter = _Painter(robot, camera)
+        camera = camera or framing_camera(robot)  # before the floor is laid
+        painter = _Painter(robot, camera, _decorate(robot))
         by_action = _group(robot.snapshots, len(program.segments))
         written: list[Path] = []
         gif_frames: list[Image.Image] = []
@@ -108,16 +110,37 @@ def _spread(group: list[Snapshot], count: int) -> list[Snapshot]:
     return [group[round(k * (len(group) - 1) / (count - 1))] for k in range(count)] if count > 1 else [group[-1]]
 
 
-def _decorate(robot: SimRobot) -> None:
+def _decorate(robot: SimRobot) -> dict[int, int]:
     """Colours, coloured region patches and a floor (visual only: the
     robot's collision checks are FCL's and never see these)."""
     world, c = robot.world, robot.world.client
     tables = {box.name for box in robot.scene.tables}
+    meshes = {spec.name for spec in robot.scene.fixed_meshes}
     for name, body in world.box_bodies.items():
-        pybullet.changeVisualShape(body, -1, rgbaColor=_TABLE_COLOUR if name in tables else _OBSTACLE_COLOUR,
-                                   physicsClientId=c)
+        named = next((rgba for word, rgba in _NAMED_COLOURS.items() if word in re.split(r"[-_\d]+", name)), None)
+        colour = named or (_TABLE_COLOUR if name in tables or robot.scene.supports_of(name) else _OBSTACLE_COLOUR)
+        if name in meshes:  # a collision-only body: drawn by a visual twin of its mesh
+            spec = robot.scene.fixed_mesh(name)
+            shape = pybullet.createVisualShape(pybullet.GEOM_MESH, fileName=str(spec.mesh_path), rgbaColor=colour,
+                                               physicsClientId=c)
+            pybullet.createMultiBody(0.0, -1, shape, basePosition=spec.pose.position,
+                                     baseOrientation=spec.pose.orientation, physicsClientId=c)
+            pybullet.changeVisualShape(body, -1, rgbaColor=(0.0, 0.0, 0.0, 0.0), physicsClientId=c)
+        else:
+            pybullet.changeVisualShape(body, -1, rgbaColor=colour, physicsClientId=c)
+    twins = {}
     for index, (name, body) in enumerate(sorted(world.object_bodies.items())):
-        pybullet.changeVisualShape(body, -1, rgbaColor=_PALETTE[index % len(_PALETTE)], physicsClientId=c)
+        colour = _PALETTE[index % len(_PALETTE)]
+        spec = robot.scene.object(name)
+        if spec.mesh_path is None:
+            pybullet.changeVisualShape(body, -1, rgbaColor=colour, physicsClientId=c)
+            continue
+        # A mesh object's collision shape (a hull, a decomposition) has no file the renderer
+        # can draw: a visual twin of its mesh follows it (`_Painter.image`).
+        shape = pybullet.createVisualShape(pybullet.GEOM_MESH, fileName=str(spec.mesh_path), rgbaColor=colour,
+                                           physicsClientId=c)
+        twins[body] = pybullet.createMultiBody(0.0, -1, shape, physicsClientId=c)
+        pybullet.changeVisualShape(body, -1, rgbaColor=(0.0, 0.0, 0.0, 0.0), physicsClientId=c)
     for index, region in enumerate(robot.scene.regions):
         colour = next((rgba for word, rgba in _NAMED_COLOURS.items() if word in region.name.split("-")),
                       _PALETTE[(index + 3) % len(_PALETTE)])
@@ -125,7 +148,29 @@ def _decorate(robot: SimRobot) -> None:
         centre = ((region.x_range[0] + region.x_range[1]) / 2, (region.y_range[0] + region.y_range[1]) / 2,
                   region.z + 0.0008)
         _visual_box(c, centre, (size[0] / 2, size[1] / 2, 0.0007), colour)
-    _visual_box(c, (0.4, 0.0, -0.005), (3.0, 3.0, 0.005), _FLOOR_COLOUR)
+    floor = min((pybullet.getAABB(body, physicsClientId=c)[0][2] for name, body in world.box_bodies.items()
+                 if name in meshes), default=0.0)
+    _visual_box(c, (0.4, 0.0, min(floor, 0.0) - 0.005), (3.0, 3.0, 0.005), _FLOOR_COLOUR)
+    return twins
+
+
+def framing_camera(robot: SimRobot) -> Camera:
+    """The default view for the shipped scenes; for an imported benchmark scene, a lower
+    one (SIDE_VIEW) aimed at the middle of the robot and the objects it moves, as far back
+    as their extent needs."""
+    if not robot.scene.fixed_meshes:
+        return Camera()
+    c = robot.world.client
+    fixed = set(robot.world.box_bodies.values())
+    bodies = [pybullet.getBodyUniqueId(k, physicsClientId=c) for k in range(pybullet.getNumBodies(physicsClientId=c))]
+    boxes = np.array([pybullet.getAABB(body, link, physicsClientId=c) for body in bodies if body not in fixed
+                      for link in range(-1, pybullet.getNumJoints(body, physicsClientId=c))])
+    low, high = boxes[:, 0, :].min(axis=0), boxes[:, 1, :].max(axis=0)
+    target = (low + high) / 2.0
+    direction = np.array(SIDE_VIEW)
+    scale = max(0.8, float(np.linalg.norm(high - low)) / 1.4)
+    return Camera(eye=tuple(float(v) for v in target + direction * scale),
+                  target=tuple(float(v) for v in target))
 
 
 def _visual_box(client: int, centre: tuple[float, float, float], half: tuple[float, float, float],
@@ -137,9 +182,10 @@ def _visual_box(client: int, centre: tuple[float, float, float], half: tuple[flo
 class _Painter:
     """Renders snapshots with the fixed camera, with a caption."""
 
-    def __init__(self, robot: SimRobot, camera: Camera) -> None:
+    def __init__(self, robot: SimRobot, camera: Camera, twins: dict[int, int]) -> None:
         c = robot.world.client
         self.robot = robot
+        self.twins = twins  # body -> the visual-only body that follows it
         self.camera = camera
         self.view = pybullet.computeViewMatrix(camera.eye, camera.target, (0.0, 0.0, 1.0), physicsClientId=c)
         self.projection = pybullet.computeProjectionMatrixFOV(
@@ -150,6 +196,10 @@ class _Painter:
         from PIL import Image, ImageDraw
 
         self.robot.show(snapshot)
+        c = self.robot.world.client
+        for body, twin in self.twins.items():
+            position, orientation = pybullet.getBasePositionAndOrientation(body, physicsClientId=c)
+            pybullet.resetBasePositionAndOrientation(twin, position, orientation, physicsClientId=c)
         width, height, rgba, _, _ = pybullet.getCameraImage(
             self.camera.width, self.camera.height, self.view, self.projection,
             renderer=pybullet.ER_TINY_RENDERER, physicsClientId=self.robot.world.client,
