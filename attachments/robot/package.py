@@ -106,7 +106,7 @@ PICK_RESOLUTION = 6  # the paper's Table 1: "6 x 60"
 PLACE_RESOLUTION = 60
 MOVE_RESOLUTION = 48  # samples of (arm, grasp angle, placement angle[, x, y]) per move
 PICK_UP_RESOLUTION = 24  # samples of (arm, grasp angle) per pick-up: 12 angles per arm
-PUT_ON_RESOLUTION = 36  # samples of (placement angle[, x, y]) per put-on
+PUT_ON_RESOLUTION = 12  # samples of (placement angle[, x, y]) per put-on
 SCENE_COMMENT = re.compile(r"^\s*;+\s*scene\s*:\s*(\S+)\s*$", re.IGNORECASE | re.MULTILINE)
 
 # PDDL types of the domain and the scene entries they must name.

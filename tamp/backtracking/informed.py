@@ -43,6 +43,10 @@ FIRST_BUDGET = 2  # costly failures per geometric action of the sequence, in the
 # unit of its budget: cheap failures cost little each, but a long sequence whose failures
 # blame early choices can enumerate the product of its samples through them.
 ATTEMPTS_PER_BUDGET = 250
+# An episode's budget grows with its sequence up to this many geometric actions: a deep
+# depth-first path (the RA-L blocksworld's, 90 actions) would otherwise give each failing
+# new action a budget for the whole path, though its culprits are mostly the last few.
+BUDGETED_ACTIONS = 12
 
 
 class InformedBacktracker:
@@ -52,7 +56,8 @@ class InformedBacktracker:
     arm that cannot reach) may have to try every combination of samples before it gives up,
     while another action would have worked at once.  So an episode stops after ``budget``
     costly failures (failed calls of checkers that do not defer, and failed deferred parts)
-    per geometric action of its sequence, or after ATTEMPTS_PER_BUDGET times that many attempts
+    per geometric action of its sequence (at most BUDGETED_ACTIONS of them), or after
+    ATTEMPTS_PER_BUDGET times that many attempts
     of any kind, and the search goes on with other actions.  If the
     search then ends without a plan and some episode was cut, it runs again with twice the
     budget, reusing every memoised answer; a search in which no episode was cut has the exact
@@ -84,7 +89,7 @@ class InformedBacktracker:
         return True
 
     def _run(self, space, chain: Chain) -> HybridState | None:
-        budget = None if self.budget is None else self.budget * len(chain.geometric())
+        budget = None if self.budget is None else self.budget * min(len(chain.geometric()), BUDGETED_ACTIONS)
         episode = Episode(space.calls, chain, budget)
         result = episode.run()
         if episode.cut:
