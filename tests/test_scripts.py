@@ -130,3 +130,36 @@ def test_both_hands_table_and_options() -> None:
     assert [name for name, _ in both_hands.problem_files(args)] == ["p5_tray4"]
     assert args.runs == 3 and args.time_limit == 300 and args.backtracking == "informed"
     assert "unknown" in both_hands.problem_files(both_hands.build_parser().parse_args(["--problems", "P9"]))
+
+
+rss2018 = _script("rss2018")
+
+
+def test_rss2018_finds_the_instances_as_distributed(tmp_path: Path) -> None:
+    for relative in ("problem1/hanoi_pb_3.pddl", "problem1/hanoi_xml/hanoi3.xml", "problem2/blocksworld_pb_C.pddl",
+                     "problem2/blocksworld_xml/blocksworldC.xml", "problem2/blocksworld_pb_D.pddl",
+                     "problem3/clutter_pb7.pddl", "problem3/clutter.xml"):
+        (tmp_path / relative).parent.mkdir(parents=True, exist_ok=True)
+        (tmp_path / relative).write_text("")
+    found = {(i.name, i.family, i.target) for i in rss2018.instances(tmp_path)}
+    # D has no scene here, so it is left out
+    assert found == {("hanoi3", "hanoi", 10.0), ("C", "blocksworld", 60.0), ("clutter7", "clutter", 120.0)}
+
+
+def test_rss2018_row_says_miss_for_a_timeout_and_ok_within_the_target() -> None:
+    instance = rss2018.Instance("C", "blocksworld", Path("p.pddl"), Path("s.xml"))
+    fast = rss2018.Outcome("C", ["solved"] * 3, [5.0, 4.0, 6.0], [2.0, 2.0, 2.0], 16, True, "collisions: none")
+    assert "| 3/3 | 5.0 | 2.0 | 16 | yes |" in rss2018.row(instance, fast) and rss2018.row(instance, fast).endswith(
+        "ok (<= 60 s) |")
+    slow = rss2018.Outcome("C", ["timeout"], [121.0], [120.0])
+    assert "| 0/1 | >121 |" in rss2018.row(instance, slow) and "MISS" in rss2018.row(instance, slow)
+
+
+@pytest.mark.rss2018
+def test_rss2018_runs_hanoi3_end_to_end(capsys) -> None:
+    import helpers
+
+    folder = helpers.rss2018_file("problem1/hanoi_pb_3.pddl").parent.parent
+    assert rss2018.main(["--benchmarks", str(folder), "--only", "hanoi3", "--runs", "1"]) == 0
+    line = next(line for line in capsys.readouterr().out.splitlines() if line.startswith("| hanoi hanoi3"))
+    assert "| 1/1 |" in line and "| yes |" in line and "collisions: none" in line and "goal: holds" in line
