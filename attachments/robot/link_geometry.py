@@ -12,6 +12,7 @@ from __future__ import annotations
 import functools
 import hashlib
 import os
+import tempfile
 import xml.etree.ElementTree as ElementTree
 from dataclasses import dataclass
 from pathlib import Path
@@ -19,7 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from attachments.robot.pose import Pose
-from attachments.robot.scene import resolve_urdf_mesh
+from attachments.robot.scene import SceneError, resolve_urdf_mesh
 
 
 @dataclass(frozen=True)
@@ -159,6 +160,23 @@ def convex_hull(points: np.ndarray) -> ConvexHullMesh:
         except OSError:
             pass
     return mesh
+
+
+def writable_cache_folder(name: str, what: str) -> Path:
+    """``name`` in the cache folder of the arm's hulls ($TAMP_CACHE_DIR, else
+    $XDG_CACHE_HOME, else ~/.cache/tamp-planner); if that cannot be written, a folder in the
+    system's temporary folder, so that an unusable cache costs time, not the run.  `what`
+    names the contents for the error when neither can be written."""
+    root = os.environ.get(CACHE_VARIABLE) or os.environ.get("XDG_CACHE_HOME")
+    cache = Path(root) if root else Path.home() / ".cache" / "tamp-planner"
+    for folder in (cache / name, Path(tempfile.gettempdir()) / f"tamp-planner-{name}-{os.getuid()}"):
+        try:
+            folder.mkdir(parents=True, exist_ok=True)
+        except OSError:
+            continue
+        if os.access(folder, os.W_OK):
+            return folder
+    raise SceneError(f"no writable folder for {what} (set {CACHE_VARIABLE})")
 
 
 def _hull_cache_file(points: np.ndarray) -> Path | None:

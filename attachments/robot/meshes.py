@@ -27,14 +27,13 @@ from __future__ import annotations
 import functools
 import hashlib
 import os
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
 import fcl
 import numpy as np
 
-from attachments.robot.link_geometry import CACHE_VARIABLE, ConvexHullMesh, convex_hull
+from attachments.robot.link_geometry import ConvexHullMesh, convex_hull, writable_cache_folder
 from attachments.robot.pose import Vector3
 from attachments.robot.quiet import c_output_captured, pybullet
 from attachments.robot.scene import SceneError
@@ -290,17 +289,5 @@ def write_obj(mesh: TriangleMesh, path: Path) -> None:
 
 
 def _decomposition_folder() -> Path:
-    """Where decompositions are kept: ``vhacd`` in the cache folder of the arm's hulls
-    (link_geometry: $TAMP_CACHE_DIR, else $XDG_CACHE_HOME, else ~/.cache/tamp-planner);
-    if that cannot be written, a folder in the system's temporary folder, so that an
-    unusable cache costs time, not the run."""
-    root = os.environ.get(CACHE_VARIABLE) or os.environ.get("XDG_CACHE_HOME")
-    cache = Path(root) if root else Path.home() / ".cache" / "tamp-planner"
-    for folder in (cache / "vhacd", Path(tempfile.gettempdir()) / f"tamp-planner-vhacd-{os.getuid()}"):
-        try:
-            folder.mkdir(parents=True, exist_ok=True)
-        except OSError:
-            continue
-        if os.access(folder, os.W_OK):
-            return folder
-    raise SceneError(f"no writable folder for convex decompositions (set {CACHE_VARIABLE})")
+    """Where decompositions are kept: ``vhacd`` in the cache folder (`writable_cache_folder`)."""
+    return writable_cache_folder("vhacd", "convex decompositions")

@@ -13,7 +13,12 @@ checker (precondition)                 effect                                   
 ``can-move-away(h, o)``                ``is-moved-away(h, o)``                  (none)
 =====================================  =======================================  ==========
 
-The default resolutions are the paper's 6 grasps and 60 poses ("6 x 60").
+The default resolutions are the paper's 6 grasps and 60 poses ("6 x 60").  For the RA-L
+2018 benchmark domains (``pddl/rss2018/``, scenes read by ``benchmark_import``):
+``can-move-disc(o, s)`` / ``is-moved`` (Hanoi's move: arm, grasp angle, placement angle,
+spot), ``can-pick-up(o)`` / ``is-picked-up`` (arm, grasp angle) and ``can-put-on(o, s)`` /
+``is-put-on`` (angle, spot; the arm then goes home), and the observers ``rests-on(o, s)``
+and ``free-on-top(o)`` for the initial ``on``, ``on-surface`` and ``clear`` atoms.
 
 Which scene: ``--scene FILE``; else a line ``; scene: NAME.toml`` in the problem file
 (NAME relative to the problem's folder, else one of the shipped scenes); else the shipped

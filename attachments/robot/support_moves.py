@@ -17,6 +17,7 @@ on is not moved (`resting_on`): the stack would have to move with it.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 from attachments.robot.grasping import grasp_width, tcp_in_object, yaw_from_unit
 from attachments.robot.meshes import scene_mesh
@@ -136,17 +137,24 @@ def _finish(state: GeometricState, pick: Deferred, place: Deferred) -> Failure |
     placed = place.finish(apply_pick(state, picked.witness))
     if not isinstance(placed, Deferred):
         return placed
+    return _both_last_stages(picked, placed, apply_pick)
 
-    def transits(real: GeometricState) -> Failure | MoveWitness:
-        pick_done = picked.finish(real)
-        if isinstance(pick_done, Failure):
-            return pick_done
-        place_done = placed.finish(apply_pick(real, pick_done))
-        if isinstance(place_done, Failure):
-            return place_done
-        return (pick_done, place_done)
 
-    return Deferred((picked.witness, placed.witness), transits)
+def _both_last_stages(first: Deferred, second: Deferred,
+                      after_first: Callable[[GeometricState, object], GeometricState]) -> Deferred:
+    """One more stage: `first`'s last part in the state it really happens in, then
+    `second`'s in the state after it (`after_first`); the pair of witnesses."""
+
+    def finish(real: GeometricState) -> Failure | tuple[object, object]:
+        first_done = first.finish(real)
+        if isinstance(first_done, Failure):
+            return first_done
+        second_done = second.finish(after_first(real, first_done))
+        if isinstance(second_done, Failure):
+            return second_done
+        return (first_done, second_done)
+
+    return Deferred((first.witness, second.witness), finish)
 
 
 def apply_move(state: GeometricState, witness: MoveWitness | MoveSpot) -> GeometricState:
@@ -231,17 +239,7 @@ def _finish_put(state: GeometricState, place: Deferred, away: Deferred) -> Failu
     placed = place.finish(state)
     if not isinstance(placed, Deferred):
         return placed
-
-    def transits(real: GeometricState) -> Failure | PutWitness:
-        place_done = placed.finish(real)
-        if isinstance(place_done, Failure):
-            return place_done
-        away_done = away.finish(apply_place(real, place_done))
-        if isinstance(away_done, Failure):
-            return away_done
-        return (place_done, away_done)
-
-    return Deferred((placed.witness, away.witness), transits)
+    return _both_last_stages(placed, away, apply_place)
 
 
 def apply_put(state: GeometricState, witness: PutWitness | tuple[PlaceSpot, MoveAwayWitness]) -> GeometricState:

@@ -16,11 +16,10 @@ A finger joint value q then leaves a gap of 2 * (q + offset) between the fingert
 from __future__ import annotations
 
 import os
-import tempfile
 from pathlib import Path
 from xml.etree import ElementTree
 
-from attachments.robot.link_geometry import CACHE_VARIABLE
+from attachments.robot.link_geometry import writable_cache_folder
 from attachments.robot.scene import SceneError, resolve_urdf_mesh
 
 FINGER_JOINTS = ("panda_finger_joint1", "panda_finger_joint2")
@@ -54,15 +53,5 @@ def wide_hand_urdf(stock: Path, offset: float) -> Path:
 
 
 def _folder() -> Path:
-    """``hands`` in the cache folder ($TAMP_CACHE_DIR, else $XDG_CACHE_HOME, else
-    ~/.cache/tamp-planner), else one in the system's temporary folder."""
-    root = os.environ.get(CACHE_VARIABLE) or os.environ.get("XDG_CACHE_HOME")
-    cache = Path(root) if root else Path.home() / ".cache" / "tamp-planner"
-    for folder in (cache / "hands", Path(tempfile.gettempdir()) / f"tamp-planner-hands-{os.getuid()}"):
-        try:
-            folder.mkdir(parents=True, exist_ok=True)
-        except OSError:
-            continue
-        if os.access(folder, os.W_OK):
-            return folder
-    raise SceneError(f"no writable folder for the wide hand's URDF (set {CACHE_VARIABLE})")
+    """``hands`` in the cache folder (`link_geometry.writable_cache_folder`)."""
+    return writable_cache_folder("hands", "the wide hand's URDF")
