@@ -311,3 +311,55 @@ def test_blocksworld_c_solves_validates_and_replays_with_the_goal_true(tmp_path:
                             timeout=900)
     assert replay.returncode == 0, replay.stdout
     assert "collisions: none" in replay.stdout and "goal: holds (3 atoms)" in replay.stdout, replay.stdout
+
+
+# Near contact the two models may differ: the replay's moving meshes are V-HACD parts up to
+# 3 mm off the exact surface, and its judge forgives 1 mm of depth.
+MESH_NEAR_CONTACT = 0.004
+
+
+@pytest.mark.rss2018
+@pytest.mark.parametrize("relative", [HANOI3, BLOCKS_C])
+def test_fcl_agrees_with_the_replay_on_random_configurations_of_an_imported_scene(
+        relative: str, monkeypatch: pytest.MonkeyPatch) -> None:
+    """The planner's FCL model (exact meshes) and the replay's PyBullet judge (trimeshes,
+    decompositions, margins taken off) give the same verdict away from contact: where they
+    differ, FCL measures the arm within MESH_NEAR_CONTACT of contact (the planner saw it
+    free), or the judge does when it may count contacts that close (the planner saw a
+    collision; FCL's meshes give no depth)."""
+    from test_collision import fcl_min_distance
+
+    from attachments.robot import sim_contacts
+    from attachments.robot.sim_robot import SimRobot
+    from attachments.robot.workcell import Workcell
+
+    path = helpers.rss2018_file(relative)
+    rng = np.random.default_rng(2018)
+    total = colliding = disagreements = near = 0
+    with Workcell(load_benchmark_as_scene(path)) as cell, SimRobot(path) as robot:
+        state = cell.initial_state()
+        robot.checker.record.place_all()
+        holding = robot.checker.record.holding()
+        for hand in cell.scene.robot.hands:
+            context = cell.checker.context(state, hand)
+            for _ in range(120):
+                q = cell.world.random_configuration(hand, rng)
+                planner = context.in_collision(q)
+                replay = bool(robot.checker.at(hand, q, holding))
+                robot.checker.record.place_arm(hand, robot.checker.record.arms[hand])
+                total += 1
+                colliding += replay
+                if planner != replay:
+                    if planner:
+                        with monkeypatch.context() as patch:
+                            patch.setattr(sim_contacts, "PENETRATION_TOLERANCE", -MESH_NEAR_CONTACT)
+                            close = bool(robot.checker.at(hand, q, holding))
+                    else:
+                        close = fcl_min_distance(context, q) < MESH_NEAR_CONTACT
+                    robot.checker.record.place_arm(hand, robot.checker.record.arms[hand])
+                    near += close
+                    disagreements += not close
+    print(f"\n{relative}: {total} configurations, {colliding} colliding in the replay, {near} near-contact "
+          f"differences, {disagreements} others")
+    assert 0.1 * total < colliding < 0.9 * total  # both verdicts well represented
+    assert disagreements <= 0.01 * total
