@@ -286,8 +286,12 @@ def place_robot(bench: BenchmarkScene) -> RobotSpec:
         dy = min(abs(y - s) for s in shoulders_y)
         room = WRIST_REACH**2 - dy**2 - (z + WRIST_ABOVE_SUPPORT - z_s) ** 2
         if room < 0.0:
+            width = max(p[1] for p in local) - min(p[1] for p in local)
+            depth = max(p[0] for p in local) - min(p[0] for p in local)
             raise SceneError(f"{bench.path}: the support point ({x:.3f}, {y:.3f}, {z:.3f}) is farther than "
-                             f"{WRIST_REACH:.3f} m (to the wrist above it) from both shoulders wherever the robot stands")
+                             f"{WRIST_REACH:.3f} m (to the wrist above it) from both shoulders wherever the robot "
+                             f"stands: the supports span {depth:.1f} m x {width:.1f} m, and the robot's base does "
+                             f"not move")
         x_0 = max(x_0, x - math.sqrt(room))
     x_0 = min(x_0, _clear_of_supports(bench, yaw, shoulders_y, z_s))
     for x, y, z in local:

@@ -363,3 +363,43 @@ def test_fcl_agrees_with_the_replay_on_random_configurations_of_an_imported_scen
           f"differences, {disagreements} others")
     assert 0.1 * total < colliding < 0.9 * total  # both verdicts well represented
     assert disagreements <= 0.01 * total
+
+
+CLUTTER_DOMAIN = ROOT / "pddl" / "rss2018" / "clutter" / "domain.pddl"
+TIDY = """(define (problem tidy)
+  (:domain clutter)
+  (:objects table blue-tray red-tray - surface a b c - objs)
+  (:init (arm-empty))
+  (:goal (and (on-surface a table) (on-surface c blue-tray) (on-surface b red-tray))))
+"""
+
+
+@pytest.mark.rss2018
+@pytest.mark.slow
+def test_the_clutter_domain_solves_a_tidying_problem_and_it_replays(tmp_path: Path) -> None:
+    """The benchmark's clutter actions with the robot's predicates, on blocksworld C's
+    scene with every block on the table: a stays (it is at its goal), b and c go to the
+    trays, each reached by one arm only."""
+    problem = tmp_path / "tidy.pddl"
+    problem.write_text(TIDY)
+    program = tmp_path / "tidy.py"
+    done = subprocess.run([sys.executable, "-m", "cli.main", "solve", str(CLUTTER_DOMAIN), str(problem), "--scene",
+                           str(_table_only_scene(tmp_path, ceiling=True)), "--program", str(program), "--validate",
+                           "--json"], cwd=ROOT, capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr
+    assert json.loads(done.stdout)["statistics"]["valid"] is True
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    replay = subprocess.run([sys.executable, str(program)], cwd=tmp_path, env=env, capture_output=True, text=True,
+                            timeout=900)
+    assert replay.returncode == 0, replay.stdout
+    assert "collisions: none" in replay.stdout and "goal: holds (3 atoms)" in replay.stdout
+
+
+@pytest.mark.rss2018
+def test_the_clutter_scene_is_refused_because_its_tables_are_beyond_a_fixed_base() -> None:
+    problem = helpers.rss2018_file("problem3/clutter_pb7.pddl")
+    done = subprocess.run([sys.executable, "-m", "cli.main", "solve", str(CLUTTER_DOMAIN), str(problem), "--scene",
+                           str(helpers.rss2018_file("problem3/clutter.xml"))], cwd=ROOT, capture_output=True,
+                          text=True, timeout=300)
+    assert done.returncode == 2, done.stderr
+    assert "clutter.xml: the support point" in done.stderr and "the robot's base does not move" in done.stderr
