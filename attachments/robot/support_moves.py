@@ -6,8 +6,10 @@ The benchmark domains have one action per move, not pick and place apart, so the
 predicate chains the two primitives of `primitives`: the pick's cheap tests, then the
 place's in the state with the object in hand; the deferred part runs the pick's IK and
 lines, then the place's in the state after the pick, and last both transits.  The sample
-u chooses everything: u[0] the arm, u[1] the grasp angle, u[2] the placement angle about
-the support's z, u[3], u[4] the spot on a rectangle (unused on a point).
+u chooses everything: u[0] the arm, u[1] the grasp template and angle, u[2] the support
+region and the placement angle about its z, u[3], u[4] the spot on a rectangle (unused on
+a point).  With several templates or regions one sample dimension picks one and the
+angle within it (`choose`).
 
 Supports (`scene.SupportSpec`) are given in their owner's frame: a movable owner carries
 its supports along (a disc on a disc), a static one stays put.  An object something rests
@@ -17,7 +19,8 @@ on is not moved (`resting_on`): the stack would have to move with it.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
+from typing import TypeVar
 
 from attachments.robot.grasping import grasp_width, tcp_in_object, yaw_from_unit
 from attachments.robot.meshes import scene_mesh
@@ -30,6 +33,8 @@ from attachments.robot.witnesses import (MoveAwayWitness, PickGrip, PickWitness,
                                          PrimitiveStats)
 from attachments.robot.workcell import Workcell
 from tamp.attachment import Deferred, Failure
+
+T = TypeVar("T")
 
 MOVE_SAMPLE_DIMENSIONS = 5
 # An object rests on a support when its frame is this close to the support's plane: the
@@ -76,6 +81,16 @@ def target_on_support(support: SupportSpec, owner_pose: Pose, u: tuple[float, ..
     return UprightPose(*pose.position, math.atan2(rotation[1, 0], rotation[0, 0]))
 
 
+def choose(options: Sequence[T], u: float) -> tuple[T, float]:
+    """One of `options` by a sample u in [0, 1), and what is left of u to sample within it:
+    u picks option floor(u * n), and u * n - floor(u * n) is again in [0, 1).  With one
+    option, (that option, u): several grasp templates or support regions share a sample
+    dimension with the angle or spot they leave free."""
+    count = len(options)
+    index = min(int(u * count), count - 1)
+    return options[index], u * count - index
+
+
 def hand_for(cell: Workcell, u: float, points: tuple[tuple[float, float, float], ...],
              among: list[str] | None = None) -> str:
     """The arm u picks (of `among`, else all): the arms ordered by their shoulders' summed
@@ -112,12 +127,13 @@ def check_move(cell: Workcell, state: GeometricState, obj: str, owner: str, u: t
     resting = state.placement(obj)
     if not isinstance(resting, UprightPose):
         return Failure("object-held", frozenset({obj}))
-    grasp = grasps[0]
-    spot = target_on_support(supports[0], owner_pose, (0.0, 0.0, 0.0) + tuple(u[3:]))
+    grasp, grasp_angle = choose(grasps, u[1])
+    support, place_angle = choose(supports, u[2])
+    spot = target_on_support(support, owner_pose, (0.0, 0.0, 0.0) + tuple(u[3:]))
     here, there = (resting.x, resting.y, resting.z), (spot.x, spot.y, spot.z)
     hand = hand_for(cell, u[0], (here, there))
-    target = target_on_support(supports[0], owner_pose, u)
-    pick = check_pick(cell, state, hand, grasp.name, obj, (u[1],), stats)
+    target = target_on_support(support, owner_pose, (u[0], u[1], place_angle) + tuple(u[3:]))
+    pick = check_pick(cell, state, hand, grasp.name, obj, (grasp_angle,), stats)
     if isinstance(pick, Failure):
         return pick
     assert isinstance(pick, Deferred)
@@ -189,7 +205,8 @@ def check_pick_up(cell: Workcell, state: GeometricState, obj: str, u: tuple[floa
         return Failure("hands-full", frozenset(scene.robot.hands))
     here = (resting.x, resting.y, resting.z)
     hand = hand_for(cell, u[0], (here,), empty)
-    return check_pick(cell, state, hand, grasps[0].name, obj, (u[1],), stats)
+    grasp, angle = choose(grasps, u[1])
+    return check_pick(cell, state, hand, grasp.name, obj, (angle,), stats)
 
 
 def pick_up_ratings(cell: Workcell, state: GeometricState, obj: str, samples: list[tuple[float, ...]]) -> list[float]:
@@ -201,7 +218,11 @@ def pick_up_ratings(cell: Workcell, state: GeometricState, obj: str, samples: li
     if spec.mesh_path is None or not grasps:
         return [0.0] * len(samples)
     mesh = scene_mesh(spec.mesh_path)
-    return [round(grasp_width(mesh, tcp_in_object(grasps[0], yaw_from_unit(u[1]))), 3) for u in samples]
+    ratings = []
+    for u in samples:
+        grasp, angle = choose(grasps, u[1])
+        ratings.append(round(grasp_width(mesh, tcp_in_object(grasp, yaw_from_unit(angle))), 3))
+    return ratings
 
 
 def check_put_on(cell: Workcell, state: GeometricState, obj: str, owner: str, u: tuple[float, ...],
@@ -220,7 +241,8 @@ def check_put_on(cell: Workcell, state: GeometricState, obj: str, owner: str, u:
     owner_pose = support_pose(scene, state, owner)
     if owner_pose is None:
         return Failure("support-held", frozenset({owner}))
-    target = target_on_support(supports[0], owner_pose, (0.0, 0.0) + tuple(u))
+    support, angle = choose(supports, u[0])
+    target = target_on_support(support, owner_pose, (0.0, 0.0, angle) + tuple(u[1:]))
     place = check_place_at(cell, state, hand, owner, obj, target, (0.0, 0.0) + tuple(u), stats)
     if isinstance(place, Failure):
         return place

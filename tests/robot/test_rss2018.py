@@ -403,3 +403,17 @@ def test_the_clutter_scene_is_refused_because_its_tables_are_beyond_a_fixed_base
                           text=True, timeout=300)
     assert done.returncode == 2, done.stderr
     assert "clutter.xml: the support point" in done.stderr and "the robot's base does not move" in done.stderr
+
+
+def test_choose_splits_a_sample_into_an_option_and_what_is_left() -> None:
+    from attachments.robot.support_moves import choose
+
+    assert choose(["only"], 0.37) == ("only", 0.37)  # one option: the sample unchanged
+    assert choose(["top", "side"], 0.25) == ("top", 0.5)
+    option, rest = choose(["top", "side"], 0.75)
+    assert option == "side" and rest == pytest.approx(0.5)
+    assert choose(["a", "b", "c"], 0.999999)[0] == "c"
+    # every option gets an equal share of a uniform sequence, each its full range of angles
+    picks = [choose(["top", "side"], halton(n, 1)[0]) for n in range(1, 65)]
+    assert sum(option == "top" for option, _ in picks) == 32
+    assert min(rest for _, rest in picks) < 0.05 and max(rest for _, rest in picks) > 0.95
