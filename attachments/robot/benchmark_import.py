@@ -43,6 +43,10 @@ The rules (also in attachments/robot/README.md):
     less than OPEN_CLEARANCE (20 mm) in it, both fingertips are set out just enough, in
     whole millimetres (`fingertip_offset`, `wide_hand`: the blocksworld's 80 mm cubes get
     10 mm, a 20-100 mm hand).  Every grasp must then be at least twice that wide.
+(viii) Overlaps.  An object printed where an earlier one stands (bounding circles that
+    overlap at the same height: two pairs of clutter's sticks share a pose) is moved, with
+    a warning, to the nearest 1 cm grid spot of the fixed support region under it that is
+    1 cm clear of every other object (`separated`).
 (vii) Home.  Each arm starts (and rests) at the first configuration of HOMES that is free
     of collision in the scene as given: the Panda's "ready" pose, else one folded lower
     (blocksworld's ceiling is in the way of the first).
@@ -52,6 +56,7 @@ from __future__ import annotations
 
 import math
 import re
+import sys
 from collections.abc import Iterable
 from dataclasses import replace
 from pathlib import Path
@@ -93,6 +98,8 @@ OPEN_CLEARANCE = 0.02  # metres: the open hand is at least this much wider than 
 MAX_FINGER_OFFSET = 0.02  # metres: the longest fingertip offset (`wide_hand`) the importer fits
 MAX_GRASP_WIDTH = 2.0 * (FINGER_OPEN + MAX_FINGER_OFFSET) - OPEN_CLEARANCE
 UPRIGHT_TOLERANCE = 1e-3
+SEPARATION_GRID = 0.01  # metres: rule (viii)'s grid of spots
+SEPARATION_GAP = 0.01  # metres: rule (viii)'s room between the moved object and the others
 
 # Panda TCP axes in the PR2 gripper frame: columns x, y, z (see rule iii).
 PR2_TO_PANDA = np.array([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]])
@@ -124,10 +131,66 @@ def import_benchmark(bench: BenchmarkScene) -> Scene:
             raise SceneError(f"{where}: a movable object needs a grasp")
         grasps.extend(_grasp(obj, index, mesh, where) for index in range(len(obj.grasps)))
     robot = with_fingertips(place_robot(bench), grasps, shown)
+    objects = separated(objects, supports, fixed, shown)
     scene = Scene(name=bench.name, path=bench.path, robot=robot, tables=(), obstacles=(),
                   objects=tuple(objects), regions=(), grasps=tuple(grasps), fixed_meshes=tuple(fixed),
                   supports=tuple(supports))
     return with_free_homes(scene)
+
+
+def separated(objects: list[ObjectSpec], supports: list[SupportSpec], fixed: list[MeshBodySpec],
+              where: str) -> list[ObjectSpec]:
+    """Rule (viii): an object printed where an earlier one stands (their bounding circles
+    overlap on the same level; the clutter scene has two such pairs) is moved, with a
+    warning, to the nearest spot of the fixed support region under it, on a SEPARATION_GRID
+    grid, whose circle is SEPARATION_GAP clear of every other object; none is a SceneError."""
+    placed: list[ObjectSpec] = []
+    for obj in objects:
+        pose = obj.initial_pose
+        if not any(_overlap(obj, pose, other) for other in placed):
+            placed.append(obj)
+            continue
+        moved = _free_spot(obj, placed, supports, fixed)
+        if moved is None:
+            raise SceneError(f"{where}: obj {obj.name!r}: it stands where another object does, and no free spot "
+                             f"of its support is left to move it to")
+        sys.stderr.write(f"warning: {where}: obj {obj.name!r} stands where another object does (at "
+                         f"{pose.x:.3f}, {pose.y:.3f}); it is moved to ({moved.x:.3f}, {moved.y:.3f})\n")
+        placed.append(replace(obj, initial_pose=moved))
+    return placed
+
+
+def _overlap(obj: ObjectSpec, pose: UprightPose, other: ObjectSpec, gap: float = 0.0) -> bool:
+    near = math.hypot(pose.x - other.initial_pose.x, pose.y - other.initial_pose.y) < obj.radius + other.radius + gap
+    level = pose.z < other.initial_pose.z + other.height and other.initial_pose.z < pose.z + obj.height
+    return near and level
+
+
+def _free_spot(obj: ObjectSpec, placed: list[ObjectSpec], supports: list[SupportSpec],
+               fixed: list[MeshBodySpec]) -> UprightPose | None:
+    """The nearest clear grid spot of the fixed rectangle the object's frame lies on."""
+    pose = obj.initial_pose
+    owners = {spec.name: spec.pose for spec in fixed}
+    best: tuple[float, UprightPose] | None = None
+    for support in supports:
+        owner = owners.get(support.owner)
+        if owner is None or support.is_point:
+            continue
+        local = owner.inverse().transform_point((pose.x, pose.y, pose.z))
+        if not support.holds(local, 0.01):
+            continue
+        xs = np.arange(support.x_range[0], support.x_range[1] + 1e-9, SEPARATION_GRID)
+        ys = np.arange(support.y_range[0], support.y_range[1] + 1e-9, SEPARATION_GRID)
+        for x in xs:
+            for y in ys:
+                world = owner.transform_point((float(x), float(y), local[2]))
+                spot = UprightPose(world[0], world[1], pose.z, pose.yaw)
+                if any(_overlap(obj, spot, other, SEPARATION_GAP) for other in placed):
+                    continue
+                distance = math.hypot(spot.x - pose.x, spot.y - pose.y)
+                if best is None or distance < best[0]:
+                    best = (distance, spot)
+    return None if best is None else best[1]
 
 
 def with_free_homes(scene: Scene) -> Scene:

@@ -417,3 +417,33 @@ def test_choose_splits_a_sample_into_an_option_and_what_is_left() -> None:
     picks = [choose(["top", "side"], halton(n, 1)[0]) for n in range(1, 65)]
     assert sum(option == "top" for option, _ in picks) == 32
     assert min(rest for _, rest in picks) < 0.05 and max(rest for _, rest in picks) > 0.95
+
+
+SMALL_CUBE_OBJ = "".join(f"v {x} {y} {z}\n" for x in (-0.02, 0.02) for y in (-0.02, 0.02) for z in (0.0, 0.04)) + \
+    "f 1 2 4 3\nf 5 7 8 6\nf 1 5 6 2\nf 3 4 8 7\nf 1 3 7 5\nf 2 6 8 4\n"
+
+
+def test_an_object_printed_where_another_stands_is_moved_to_the_nearest_free_spot(tmp_path: Path, capsys) -> None:
+    """Rule (viii), on a hand-written scene: two cubes printed at one pose."""
+    from test_scene_xml import obj_xml, write_scene
+
+    from attachments.robot.benchmark_import import SEPARATION_GAP
+
+    cube = ("<grasps><gc type='top'><template>0 0 -1 0  0 -1 0 0  -1 0 0 0.03</template><axis>0 0 1</axis></gc>"
+            "</grasps><sop><template>1 0 0 0 1 0 0 0 1</template><axis>0 0 1</axis><distance>0</distance></sop>")
+    objects = "\n".join([
+        obj_xml("table", extra="<sssp><xmin>0.3</xmin><xmax>0.6</xmax><ymin>-0.2</ymin><ymax>0.2</ymax>"
+                               "<zmin>0.5</zmin><zmax>0.5</zmax></sssp>"),
+        obj_xml("cube1", pose="1 0 0 0.45  0 1 0 0  0 0 1 0.5", geom="cube.obj", moveable="true", extra=cube),
+        obj_xml("cube2", pose="1 0 0 0.45  0 1 0 0  0 0 1 0.5", geom="cube.obj", moveable="true", extra=cube),
+    ])
+    path = write_scene(tmp_path, objects)
+    (tmp_path / "problem" / "meshes" / "cube.obj").write_text(SMALL_CUBE_OBJ)
+    scene = load_benchmark_as_scene(path)
+    first, second = (scene.object(name) for name in ("cube1", "cube2"))
+    assert (first.initial_pose.x, first.initial_pose.y) == pytest.approx((0.45, 0.0))  # the first stays
+    apart = math.hypot(second.initial_pose.x - 0.45, second.initial_pose.y)
+    assert first.radius + second.radius + SEPARATION_GAP <= apart <= first.radius + second.radius + SEPARATION_GAP + 0.015
+    assert 0.3 <= second.initial_pose.x <= 0.6 and -0.2 <= second.initial_pose.y <= 0.2
+    assert second.initial_pose.z == pytest.approx(0.5)
+    assert "obj 'cube2' stands where another object does (at 0.450, 0.000); it is moved to" in capsys.readouterr().err
