@@ -44,7 +44,7 @@ The rules (also in attachments/robot/README.md):
     whole millimetres (`fingertip_offset`, `wide_hand`: the blocksworld's 80 mm cubes get
     10 mm, a 20-100 mm hand).  Every grasp must then be at least twice that wide.
 (viii) Overlaps.  An object printed where an earlier one stands (bounding circles that
-    overlap at the same height: two pairs of clutter's sticks share a pose) is moved, with
+    overlap, bases at one height: two pairs of clutter's sticks share a pose) is moved, with
     a warning, to the nearest 1 cm grid spot of the fixed support region under it that is
     1 cm clear of every other object (`separated`).
 (vii) Home.  Each arm starts (and rests) at the first configuration of HOMES that is free
@@ -100,6 +100,7 @@ MAX_GRASP_WIDTH = 2.0 * (FINGER_OPEN + MAX_FINGER_OFFSET) - OPEN_CLEARANCE
 UPRIGHT_TOLERANCE = 1e-3
 SEPARATION_GRID = 0.01  # metres: rule (viii)'s grid of spots
 SEPARATION_GAP = 0.01  # metres: rule (viii)'s room between the moved object and the others
+SAME_LEVEL = 0.01  # metres: objects whose bases are this close in height stand side by side
 
 # Panda TCP axes in the PR2 gripper frame: columns x, y, z (see rule iii).
 PR2_TO_PANDA = np.array([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]])
@@ -141,7 +142,8 @@ def import_benchmark(bench: BenchmarkScene) -> Scene:
 def separated(objects: list[ObjectSpec], supports: list[SupportSpec], fixed: list[MeshBodySpec],
               where: str) -> list[ObjectSpec]:
     """Rule (viii): an object printed where an earlier one stands (their bounding circles
-    overlap on the same level; the clutter scene has two such pairs) is moved, with a
+    overlap and their bases are within SAME_LEVEL in height, so neither rests on the other;
+    the clutter scene has two such pairs) is moved, with a
     warning, to the nearest spot of the fixed support region under it, on a SEPARATION_GRID
     grid, whose circle is SEPARATION_GAP clear of every other object; none is a SceneError."""
     placed: list[ObjectSpec] = []
@@ -162,8 +164,7 @@ def separated(objects: list[ObjectSpec], supports: list[SupportSpec], fixed: lis
 
 def _overlap(obj: ObjectSpec, pose: UprightPose, other: ObjectSpec, gap: float = 0.0) -> bool:
     near = math.hypot(pose.x - other.initial_pose.x, pose.y - other.initial_pose.y) < obj.radius + other.radius + gap
-    level = pose.z < other.initial_pose.z + other.height and other.initial_pose.z < pose.z + obj.height
-    return near and level
+    return near and abs(pose.z - other.initial_pose.z) < SAME_LEVEL  # not stacked: side by side
 
 
 def _free_spot(obj: ObjectSpec, placed: list[ObjectSpec], supports: list[SupportSpec],
