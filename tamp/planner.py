@@ -342,7 +342,6 @@ def _check_plan_output_options(bindings, options: dict[str, str]) -> None:
 
 def _hybrid_space(loaded, domain: Path, problem: Path, resolutions: dict[str, int], backtracking: str,
                   options: dict[str, str], trace: bool, deepen_resolution: bool, prepared: dict[str, Any]):
-    from tamp.attachment import ProblemContext
     from tamp.backtracking import make_backtracker
     from tamp.hybrid import HybridSpace
 
@@ -351,8 +350,7 @@ def _hybrid_space(loaded, domain: Path, problem: Path, resolutions: dict[str, in
         geometry, context = prepared["geometry"], prepared["context"]
     else:
         _check_options(bindings, resolutions, options)
-        context = ProblemContext(domain, problem, loaded.objects, loaded.init_atoms, loaded.goal_atoms, options,
-                                 loaded.goal_alternatives)
+        context = _problem_context(loaded, domain, problem, options)
         geometry = _initial_geometry(bindings, context)
     return HybridSpace(loaded.task, bindings, geometry, resolutions, make_backtracker(backtracking), trace, context,
                        deepen_resolution)
@@ -363,14 +361,12 @@ def _observed_init(front, domain: Path, problem: Path, resolutions: dict[str, in
     decided in it (``tamp.observation``), each change reported on stderr."""
     import sys
 
-    from tamp.attachment import ProblemContext
     from tamp.geometric import PASSED_THROUGH, AttachmentFailure, raised_text
     from tamp.observation import observe_init
     from tamp.sexpr import InputError
 
     _check_options(front.bindings, resolutions, options)
-    context = ProblemContext(domain, problem, front.objects, front.init_atoms, front.goal_atoms, options,
-                             front.goal_alternatives)
+    context = _problem_context(front, domain, problem, options)
     geometry = _initial_geometry(front.bindings, context)
 
     def call(attachment, args: tuple[str, ...]) -> bool:
@@ -388,6 +384,14 @@ def _observed_init(front, domain: Path, problem: Path, resolutions: dict[str, in
     observed = {predicate: frozenset(atom[1:] for atom in front.init_atoms if atom[0] == predicate)
                 for predicate in front.bindings.observers}
     return geometry, replace(context, init=front.init_atoms), observed
+
+
+def _problem_context(read, domain: Path, problem: Path, options: dict[str, str]):
+    """What packages see of the problem ``read`` (parsed, or loaded: both carry the atoms)."""
+    from tamp.attachment import ProblemContext
+
+    return ProblemContext(domain, problem, read.objects, read.init_atoms, read.goal_atoms, options,
+                          read.goal_alternatives)
 
 
 def _check_options(bindings, resolutions: dict[str, int], options: dict[str, str]) -> None:

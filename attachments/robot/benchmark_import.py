@@ -66,7 +66,7 @@ import pybullet_data
 from scipy.spatial.transform import Rotation
 
 from attachments.robot.grasping import grasp_width
-from attachments.robot.meshes import TriangleMesh, read_obj
+from attachments.robot.meshes import TriangleMesh, scene_mesh
 from attachments.robot.pose import Pose, UprightPose
 from attachments.robot.scene import (RESTING_CLEARANCE, ArmSpec, GraspSpec, MeshBodySpec, ObjectSpec, RobotSpec,
                                      Scene, SceneError, SupportSpec)
@@ -121,7 +121,7 @@ def import_benchmark(bench: BenchmarkScene) -> Scene:
         if not obj.moveable:
             fixed.append(MeshBodySpec(obj.name, obj.mesh_path, obj.pose))
             continue
-        mesh = read_obj(obj.mesh_path)
+        mesh = scene_mesh(obj.mesh_path)
         (x_lo, y_lo, z_lo), (_, _, z_hi) = mesh.bounds
         if z_lo < -1e-6:
             raise SceneError(f"{where}: the mesh reaches below its origin (z {z_lo:g}); objects rest on their origin")
@@ -382,7 +382,7 @@ def _clear_of_supports(bench: BenchmarkScene, yaw: float, shoulders_y: tuple[flo
     for obj in bench.fixed_objects:
         if not obj.supports:
             continue
-        world = np.array([obj.pose.transform_point(tuple(v)) for v in read_obj(obj.mesh_path).vertices.tolist()])
+        world = np.array([obj.pose.transform_point(tuple(v)) for v in scene_mesh(obj.mesh_path).vertices.tolist()])
         x = cos * world[:, 0] + sin * world[:, 1]
         y = -sin * world[:, 0] + cos * world[:, 1]
         if world[:, 2].max() < z_s - SHOULDER_HEIGHT or world[:, 2].min() > z_s:

@@ -27,7 +27,7 @@ from attachments.robot.meshes import scene_mesh
 from attachments.robot.pose import Pose, UprightPose
 from attachments.robot.primitives import (apply_move_hand_away, apply_pick, apply_place, check_move_hand_away,
                                           check_pick, check_place_at)
-from attachments.robot.scene import RESTING_CLEARANCE, Scene, SupportSpec
+from attachments.robot.scene import RESTING_CLEARANCE, GraspSpec, Scene, SupportSpec
 from attachments.robot.state import GeometricState
 from attachments.robot.witnesses import (MoveAwayWitness, PickGrip, PickWitness, PlaceSpot, PlaceWitness,
                                          PrimitiveStats)
@@ -106,27 +106,45 @@ def _shoulder(cell: Workcell, hand: str) -> tuple[float, float, float]:
     return reach.shoulder if reach is not None else cell.world.arms[hand].base.position
 
 
-def check_move(cell: Workcell, state: GeometricState, obj: str, owner: str, u: tuple[float, ...],
-               stats: PrimitiveStats | None = None) -> Failure | Deferred:
-    """Pick `obj` and put it on a support region of `owner` (the module docstring)."""
-    scene = cell.scene
-    if obj == owner:
-        return Failure("onto-itself", frozenset())
+def _pickable(scene: Scene, state: GeometricState, obj: str) -> Failure | tuple[UprightPose, tuple[GraspSpec, ...]]:
+    """Where `obj` rests and its grasps, if it can be picked: nothing resting on it."""
     above = resting_on(scene, state, obj)
     if above:
         return Failure("not-clear", frozenset(above))
+    resting = state.placement(obj)
+    if not isinstance(resting, UprightPose):
+        return Failure("object-held", frozenset({obj}))
+    grasps = scene.grasps_for(scene.object(obj).kind)
+    if not grasps:
+        return Failure("no-grasp", frozenset())
+    return resting, tuple(grasps)
+
+
+def _destination(scene: Scene, state: GeometricState, obj: str,
+                 owner: str) -> Failure | tuple[tuple[SupportSpec, ...], Pose]:
+    """`owner`'s support regions and where it is, if `obj` can be put there."""
+    if obj == owner:
+        return Failure("onto-itself", frozenset())
     supports = scene.supports_of(owner)
     if not supports:
         return Failure("no-support", frozenset())
     owner_pose = support_pose(scene, state, owner)
     if owner_pose is None:
         return Failure("support-held", frozenset({owner}))
-    grasps = scene.grasps_for(scene.object(obj).kind)
-    if not grasps:
-        return Failure("no-grasp", frozenset())
-    resting = state.placement(obj)
-    if not isinstance(resting, UprightPose):
-        return Failure("object-held", frozenset({obj}))
+    return tuple(supports), owner_pose
+
+
+def check_move(cell: Workcell, state: GeometricState, obj: str, owner: str, u: tuple[float, ...],
+               stats: PrimitiveStats | None = None) -> Failure | Deferred:
+    """Pick `obj` and put it on a support region of `owner` (the module docstring)."""
+    destination = _destination(cell.scene, state, obj, owner)
+    if isinstance(destination, Failure):
+        return destination
+    supports, owner_pose = destination
+    source = _pickable(cell.scene, state, obj)
+    if isinstance(source, Failure):
+        return source
+    resting, grasps = source
     grasp, grasp_angle = choose(grasps, u[1])
     support, place_angle = choose(supports, u[2])
     spot = target_on_support(support, owner_pose, (0.0, 0.0, 0.0) + tuple(u[3:]))
@@ -191,15 +209,10 @@ def check_pick_up(cell: Workcell, state: GeometricState, obj: str, u: tuple[floa
     """Some empty arm (u[0]) can pick `obj` from wherever it rests (grasp angle u[1]),
     nothing resting on it: "free on top" is decided by the geometry, not by a fact."""
     scene = cell.scene
-    above = resting_on(scene, state, obj)
-    if above:
-        return Failure("not-clear", frozenset(above))
-    resting = state.placement(obj)
-    if not isinstance(resting, UprightPose):
-        return Failure("object-held", frozenset({obj}))
-    grasps = scene.grasps_for(scene.object(obj).kind)
-    if not grasps:
-        return Failure("no-grasp", frozenset())
+    source = _pickable(scene, state, obj)
+    if isinstance(source, Failure):
+        return source
+    resting, grasps = source
     empty = [hand for hand in scene.robot.hands if state.held_object(hand) is None]
     if not empty:
         return Failure("hands-full", frozenset(scene.robot.hands))
@@ -230,17 +243,13 @@ def check_put_on(cell: Workcell, state: GeometricState, obj: str, owner: str, u:
     """The arm holding `obj` can put it on a support region of `owner` (a fixed surface or
     a movable object's top): angle u[0], spot u[1], u[2] of a rectangle."""
     scene = cell.scene
-    if obj == owner:
-        return Failure("onto-itself", frozenset())
+    destination = _destination(scene, state, obj, owner)
+    if isinstance(destination, Failure):
+        return destination
+    supports, owner_pose = destination
     hand = next((hand for hand in scene.robot.hands if state.held_object(hand) == obj), None)
     if hand is None:
         return Failure("not-held", frozenset({obj}))
-    supports = scene.supports_of(owner)
-    if not supports:
-        return Failure("no-support", frozenset())
-    owner_pose = support_pose(scene, state, owner)
-    if owner_pose is None:
-        return Failure("support-held", frozenset({owner}))
     support, angle = choose(supports, u[0])
     target = target_on_support(support, owner_pose, (0.0, 0.0, angle) + tuple(u[1:]))
     place = check_place_at(cell, state, hand, owner, obj, target, (0.0, 0.0) + tuple(u), stats)
