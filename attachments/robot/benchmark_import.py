@@ -26,8 +26,9 @@ The rules (also in attachments/robot/README.md):
     0.78 m) of the nearer shoulder.  A point that is not is a SceneError.
 (ii) Names.  PDDL objects name XML objects (`match_names`): the same name; else the same
     name ignoring case, '-' and '_'; else the XML name whose alphabetic initials (of its
-    words, split at '_' and digits) and number match (d1 -> disc1, bs1 -> stick_blue1);
-    else the XML name whose last word it is (a -> block_a).  Two candidates at one rule are an error naming both.
+    words, split at '_' and digits) and number match (d1 -> disc1, sb1 -> stick_blue1),
+    then in any order (bs1 -> stick_blue1, the clutter problem's names); else the XML name
+    whose last word it is (a -> block_a).  Two candidates at one rule are an error naming both.
 (iii) Grasps.  The XML's grasp templates are PR2 gripper frames (x the approach axis);
     the Panda's TCP approaches along its z: Panda z = PR2 x, Panda y = PR2 y, Panda x =
     -(PR2 z).  The free axis must be the object's z (the angle is the sample); the
@@ -54,6 +55,7 @@ The rules (also in attachments/robot/README.md):
 
 from __future__ import annotations
 
+import functools
 import math
 import re
 import sys
@@ -69,7 +71,7 @@ from attachments.robot.grasping import grasp_width
 from attachments.robot.meshes import TriangleMesh, scene_mesh
 from attachments.robot.pose import Pose, UprightPose
 from attachments.robot.scene import (RESTING_CLEARANCE, ArmSpec, GraspSpec, MeshBodySpec, ObjectSpec, RobotSpec,
-                                     Scene, SceneError, SupportSpec)
+                                     Scene, SceneError, StationSpec, SupportSpec)
 from attachments.robot.scene_xml import (BenchmarkObject, BenchmarkScene, load_benchmark_scene, pose_on_support,
                                          support_tree, world_poses)
 from attachments.robot.wide_hand import wide_hand_urdf
@@ -92,6 +94,7 @@ WRIST_REACH = math.sqrt(0.65**2 - SHOULDER_ABOVE_SUPPORTS**2 + (SHOULDER_ABOVE_S
 # limit allows 0.809 m shoulder to wrist: world._elbow_reach).
 MAX_WRIST_REACH = 0.8
 BASE_RADIUS = 0.12  # metres: an arm's base column (link 0, link 1) round its axis
+DRIVE_GAP = 0.05  # metres between a driving robot's base columns and the supports it stands at
 SHOULDER_HEIGHT = 0.333  # Panda: joint 2's origin above the base
 APPROACH_DISTANCE = 0.10  # metres: the hand comes down this far onto a grasp
 OPEN_CLEARANCE = 0.02  # metres: the open hand is at least this much wider than what it grasps
@@ -131,11 +134,12 @@ def import_benchmark(bench: BenchmarkScene) -> Scene:
         if not obj.grasps:
             raise SceneError(f"{where}: a movable object needs a grasp")
         grasps.extend(_grasp(obj, index, mesh, where) for index in range(len(obj.grasps)))
-    robot = with_fingertips(place_robot(bench), grasps, shown)
+    robot, stations = place_robot(bench)
+    robot = with_fingertips(robot, grasps, shown)
     objects = separated(objects, supports, fixed, shown)
     scene = Scene(name=bench.name, path=bench.path, robot=robot, tables=(), obstacles=(),
                   objects=tuple(objects), regions=(), grasps=tuple(grasps), fixed_meshes=tuple(fixed),
-                  supports=tuple(supports))
+                  supports=tuple(supports), stations=stations)
     return with_free_homes(scene)
 
 
@@ -199,6 +203,10 @@ def with_free_homes(scene: Scene) -> Scene:
     given; none free is a SceneError."""
     from attachments.robot.workcell import Workcell  # builds the collision model; imported on call
 
+    if scene.stations:
+        stations = tuple(replace(station, arms=with_free_homes(replace(scene.at_station(index), stations=())).robot.arms)
+                         for index, station in enumerate(scene.stations))
+        return replace(scene, stations=stations, robot=replace(scene.robot, arms=stations[0].arms))
     homes = {}
     with Workcell(scene) as cell:
         state = cell.initial_state()
@@ -311,10 +319,10 @@ def _grasp(obj: BenchmarkObject, index: int, mesh: TriangleMesh, where: str) -> 
 # -- rule (i): where the robot stands -------------------------------------------------------
 
 
-def support_points(bench: BenchmarkScene) -> list[tuple[float, float, float]]:
-    """The world corners of every fixed object's support regions."""
+def support_points(owners: Iterable[BenchmarkObject]) -> list[tuple[float, float, float]]:
+    """The world corners of the support regions of `owners` (fixed objects)."""
     points = []
-    for obj in bench.fixed_objects:
+    for obj in owners:
         for region in obj.supports:
             xs, ys = {region.low[0], region.high[0]}, {region.low[1], region.high[1]}
             points.extend(obj.pose.transform_point((x, y, region.low[2])) for x in xs for y in ys)
@@ -331,11 +339,47 @@ def robot_side(bench: BenchmarkScene, centre: tuple[float, float]) -> float:
     return math.pi / 2.0 if dy >= 0.0 else -math.pi / 2.0
 
 
-def place_robot(bench: BenchmarkScene) -> RobotSpec:
-    """Two Panda arms placed by rule (i) of the module docstring."""
-    world = support_points(bench)
-    if not world:
+def place_robot(bench: BenchmarkScene) -> tuple[RobotSpec, tuple[StationSpec, ...]]:
+    """Two Panda arms placed by rule (i) of the module docstring, for all the supports at
+    once; when no one placement reaches them all, one station per group of them (rule ix)."""
+    owners = [obj for obj in bench.fixed_objects if obj.supports]
+    if not owners:
         raise SceneError(f"{bench.path}: no fixed object has a support region (sssp): nowhere to place the robot")
+    try:
+        return _robot(place_arms(bench, owners)), ()
+    except SceneError as alone:
+        if len(owners) < 2:
+            raise
+        first_error = alone
+    groups: list[tuple[list[BenchmarkObject], tuple[ArmSpec, ...]]] = []
+    for obj in owners:
+        for index, (members, _) in enumerate(groups):
+            try:
+                groups[index] = (members + [obj], place_arms(bench, members + [obj], driving=True))
+                break
+            except SceneError:
+                continue
+        else:
+            try:
+                groups.append(([obj], place_arms(bench, [obj], driving=True, check_reach=False)))
+            except SceneError as error:
+                raise SceneError(f"{error} (and no one placement reaches every support: {first_error})") from None
+    stations = tuple(StationSpec(f"station{index + 1}", arms, tuple(member.name for member in members))
+                     for index, (members, arms) in enumerate(groups))
+    return _robot(stations[0].arms), stations
+
+
+def _robot(arms: tuple[ArmSpec, ...]) -> RobotSpec:
+    urdf = Path(pybullet_data.getDataPath()) / URDF
+    return RobotSpec(urdf_path=urdf, tcp_link=TCP_LINK, finger_open=FINGER_OPEN, arms=arms)
+
+
+def place_arms(bench: BenchmarkScene, owners: list[BenchmarkObject], driving: bool = False,
+               check_reach: bool = True) -> tuple[ArmSpec, ...]:
+    """Rule (i) for the supports of `owners`: the left and right arms' bases (rule ix for a
+    `driving` robot: the base column reaches the floor; without `check_reach` a support
+    point beyond MAX_WRIST_REACH is no error)."""
+    world = support_points(owners)
     array = np.array(world)
     centre = ((array[:, 0].min() + array[:, 0].max()) / 2.0, (array[:, 1].min() + array[:, 1].max()) / 2.0)
     yaw = robot_side(bench, centre)
@@ -354,41 +398,40 @@ def place_robot(bench: BenchmarkScene) -> RobotSpec:
             depth = max(p[0] for p in local) - min(p[0] for p in local)
             raise SceneError(f"{bench.path}: the support point ({x:.3f}, {y:.3f}, {z:.3f}) is farther than "
                              f"{WRIST_REACH:.3f} m (to the wrist above it) from both shoulders wherever the robot "
-                             f"stands: the supports span {depth:.1f} m x {width:.1f} m, and the robot's base does "
-                             f"not move")
+                             f"stands: the supports span {depth:.1f} m x {width:.1f} m")
         x_0 = max(x_0, x - math.sqrt(room))
-    x_0 = min(x_0, _clear_of_supports(bench, yaw, shoulders_y, z_s))
-    for x, y, z in local:
+    x_0 = min(x_0, _clear_of_supports(owners, yaw, shoulders_y, z_s, driving))
+    for x, y, z in local if check_reach else ():
         reach = min(math.dist((x_0, s, z_s), (x, y, z + WRIST_ABOVE_SUPPORT)) for s in shoulders_y)
         if reach > MAX_WRIST_REACH:
             raise SceneError(f"{bench.path}: the support point ({x:.3f}, {y:.3f}, {z:.3f}) is {reach:.3f} m (to the "
                              f"wrist above it) from the nearer shoulder, beyond the arm's {MAX_WRIST_REACH} m, where "
                              f"the robot stands clear of the supports")
-    urdf = Path(pybullet_data.getDataPath()) / URDF
     arms = []
     for hand, y in zip(("left", "right"), shoulders_y):
         x, y_world = cos * x_0 - sin * y, sin * x_0 + cos * y
         base = Pose.from_xyz_rpy((x, y_world, z_s - SHOULDER_HEIGHT), (0.0, 0.0, yaw))
         arms.append(ArmSpec(hand, base, HOMES[0]))
-    return RobotSpec(urdf_path=urdf, tcp_link=TCP_LINK, finger_open=FINGER_OPEN, arms=tuple(arms))
+    return tuple(arms)
 
 
-def _clear_of_supports(bench: BenchmarkScene, yaw: float, shoulders_y: tuple[float, ...], z_s: float) -> float:
+def _clear_of_supports(owners: list[BenchmarkObject], yaw: float, shoulders_y: tuple[float, ...], z_s: float,
+                       driving: bool = False) -> float:
     """The largest shoulder x (robot frame) that keeps each arm's base column (BASE_RADIUS
     round the arm's axis, from its base up to the shoulder) BASE_RADIUS in front of every
-    fixed object with a support region, by their bounding boxes."""
+    fixed object of `owners` (those with the support regions served), by their bounding boxes.
+    A `driving` robot's column reaches down to the floor (its base drives on it) and stands
+    DRIVE_GAP further back."""
     cos, sin = math.cos(yaw), math.sin(yaw)
     limit = math.inf
-    for obj in bench.fixed_objects:
-        if not obj.supports:
-            continue
+    for obj in owners:
         world = np.array([obj.pose.transform_point(tuple(v)) for v in scene_mesh(obj.mesh_path).vertices.tolist()])
         x = cos * world[:, 0] + sin * world[:, 1]
         y = -sin * world[:, 0] + cos * world[:, 1]
-        if world[:, 2].max() < z_s - SHOULDER_HEIGHT or world[:, 2].min() > z_s:
+        if world[:, 2].min() > z_s or (not driving and world[:, 2].max() < z_s - SHOULDER_HEIGHT):
             continue
         if any(y.min() < s + BASE_RADIUS and y.max() > s - BASE_RADIUS for s in shoulders_y):
-            limit = min(limit, float(x.min()) - BASE_RADIUS)
+            limit = min(limit, float(x.min()) - BASE_RADIUS - (DRIVE_GAP if driving else 0.0))
     return limit
 
 
@@ -406,6 +449,14 @@ def _initials(name: str) -> str:
     return "".join(word[0] for word in words) + (number.group(0) if number else "")
 
 
+def _any_order(name: str) -> tuple[str, str]:
+    """A name's letters in any order, and its trailing number: bs1 and sb1 alike."""
+    folded = _folded(name)
+    number = re.search(r"\d+$", folded)
+    digits = number.group(0) if number else ""
+    return "".join(sorted(folded[:len(folded) - len(digits)])), digits
+
+
 def _last_word(name: str) -> str:
     """The name's last word (split at '_' and '-'): block_a -> a."""
     return _folded(re.split(r"[_\-]", name)[-1])
@@ -414,9 +465,14 @@ def _last_word(name: str) -> str:
 def match_name(pddl: str, xml_names: Iterable[str], where: str = "") -> str | None:
     """The XML name a PDDL object stands for (rule ii), or None; two candidates at one
     rule are a SceneError naming both."""
-    names = list(xml_names)
+    return _match_name(pddl, tuple(xml_names), where)
+
+
+@functools.lru_cache(maxsize=4096)  # asked for every argument of every check: a pure function of strings
+def _match_name(pddl: str, names: tuple[str, ...], where: str) -> str | None:
     for rule in (lambda n: n == pddl, lambda n: _folded(n) == _folded(pddl),
-                 lambda n: _initials(n) == _folded(pddl), lambda n: _last_word(n) == _folded(pddl)):
+                 lambda n: _initials(n) == _folded(pddl), lambda n: _any_order(_initials(n)) == _any_order(pddl),
+                 lambda n: _last_word(n) == _folded(pddl)):
         found = [name for name in names if rule(name)]
         if len(found) > 1:
             raise SceneError(f"{where}the PDDL object {pddl!r} may be {found[0]!r} or {found[1]!r}")

@@ -451,7 +451,7 @@ def can_pick_up(state: RobotState, args: tuple[str, ...], cursor: Cursor) -> "Fa
     from attachments.robot.support_moves import check_pick_up
 
     (obj,) = (scene_name(state.cell.scene, arg) for arg in args)
-    return _in_robot_states(check_pick_up(state.cell, state.geometry, obj, cursor.sample(), tally(state)))
+    return _in_robot_states(check_pick_up(state.here, state.geometry, obj, cursor.sample(), tally(state)))
 
 
 @robot.preference("can-pick-up")
@@ -467,10 +467,11 @@ def pick_up_preference(state: RobotState, args: tuple[str, ...], cursors: "list[
 # The hand is not an argument: the planner compares entities instead.
 @robot.effect("is-picked-up", arity=1)
 def is_picked_up(state: RobotState, args: tuple[str, ...], witness: "PickWitness") -> RobotState:
-    """The arm that picked ?ob holds it above where it rested."""
-    from attachments.robot.primitives import apply_pick
+    """The arm that picked ?ob holds it above where it rested (the base at the station
+    it drove to first, if it drove)."""
+    from attachments.robot.support_moves import apply_pick_up
 
-    return state.with_geometry(apply_pick(state.geometry, witness))
+    return state.with_geometry(apply_pick_up(state.cell, state.geometry, witness))
 
 
 @robot.checker("can-put-on", arity=2, dimensions=3, resolution=PUT_ON_RESOLUTION)
@@ -481,15 +482,16 @@ def can_put_on(state: RobotState, args: tuple[str, ...], cursor: Cursor) -> "Fai
 
     scene = state.cell.scene
     obj, owner = (scene_name(scene, arg) for arg in args)
-    return _in_robot_states(check_put_on(state.cell, state.geometry, obj, owner, cursor.sample(), tally(state)))
+    return _in_robot_states(check_put_on(state.here, state.geometry, obj, owner, cursor.sample(), tally(state)))
 
 
 @robot.effect("is-put-on", arity=2)
 def is_put_on(state: RobotState, args: tuple[str, ...], witness: "PutWitness") -> RobotState:
-    """?ob rests on ?support; the empty arm is back home."""
-    from attachments.robot.support_moves import apply_put
+    """?ob rests on ?support; the empty arm is back home (the base at the station it drove
+    to first, if it drove)."""
+    from attachments.robot.support_moves import apply_put_on
 
-    return state.with_geometry(apply_put(state.geometry, witness))
+    return state.with_geometry(apply_put_on(state.cell, state.geometry, witness))
 
 
 # --- what the scene shows at the start (observed fluents) -----------------------------------

@@ -558,6 +558,22 @@ def _plan_move_hand_away(
         return Failure("hand-not-empty", frozenset({holding}))
     if not isinstance(state.placement(obj), UprightPose):
         return Failure("object-held", frozenset({obj}))
+    return _plan_home(cell, hand, obj, tally)
+
+
+def check_go_home(
+    cell: Workcell,
+    state: GeometricState,
+    hand: str,
+    stats: PrimitiveStats | None = None,
+) -> Failure | Deferred:
+    """A collision-free path of `hand`, and of whatever it holds, from where it is to its
+    home configuration: the arms are home before the base drives (`driving`).  The
+    witness's `obj` is the object held, or ""."""
+    return _evaluate(stats, lambda tally: _plan_home(cell, hand, state.held_object(hand) or "", tally))
+
+
+def _plan_home(cell: Workcell, hand: str, obj: str, tally: _Tally) -> _Later:
     home = cell.world.home(hand)
     partial = MoveAwayWitness(hand=hand, obj=obj, path=(home,), counters=QueryCounters())
 

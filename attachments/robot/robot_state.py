@@ -26,6 +26,9 @@ if TYPE_CHECKING:  # the workcell module pulls in PyBullet, FCL and OMPL
     from attachments.robot.workcell import Workcell
 
 
+BASE_ENTITY = "@base"  # the entity of the base's station ('@' is in no PDDL or scene name)
+
+
 @dataclass(frozen=True)
 class RobotState:
     """A workcell (by identity) and the arms' configurations and objects' placements."""
@@ -41,12 +44,22 @@ class RobotState:
     def __hash__(self) -> int:  # the geometry keeps its hash: states are hashed for every memoised check
         return hash(self.geometry) ^ self.cell_id
 
+    @property
+    def here(self) -> "Workcell":
+        """The workcell of the station the base stands at (the workcell itself for a base
+        that never moves)."""
+        return self.cell.at_station(self.geometry.station)
+
     def entities(self) -> dict[str, object]:
-        """Each hand's configuration and each movable object's placement, by name.
+        """Each hand's configuration and each movable object's placement, by name, and
+        where the base stands (BASE_ENTITY) if it can drive.
 
         Failures name these entities as culprits; the planner compares their values.
         """
-        return {**dict(self.geometry.arms), **dict(self.geometry.objects)}
+        found: dict[str, object] = {**dict(self.geometry.arms), **dict(self.geometry.objects)}
+        if self.cell.scene.stations:
+            found[BASE_ENTITY] = self.geometry.station
+        return found
 
     def with_geometry(self, geometry: GeometricState) -> RobotState:
         """The same workcell with a new geometric component (what every effect returns)."""

@@ -59,7 +59,7 @@ from __future__ import annotations
 import math
 import re
 import tomllib
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any, NoReturn
 
@@ -182,6 +182,23 @@ class SupportSpec:
 
 
 @dataclass(frozen=True)
+class StationSpec:
+    """One place the robot's base may stand: the arms' bases and homes there, and the
+    fixed bodies whose supports it works on from there."""
+
+    name: str
+    arms: tuple[ArmSpec, ...]
+    serves: tuple[str, ...]
+
+    @property
+    def centre(self) -> tuple[float, float]:
+        """The middle of the arms' bases: the point the base drives through."""
+        xs = [arm.base.position[0] for arm in self.arms]
+        ys = [arm.base.position[1] for arm in self.arms]
+        return (sum(xs) / len(xs), sum(ys) / len(ys))
+
+
+@dataclass(frozen=True)
 class RegionSpec:
     """An axis-aligned rectangle on a horizontal surface at height z."""
 
@@ -230,6 +247,22 @@ class Scene:
     # support regions of objects.
     fixed_meshes: tuple[MeshBodySpec, ...] = ()
     supports: tuple[SupportSpec, ...] = ()
+    # Where the robot's base may stand (`benchmark_import` rule (ix)): () for a base that
+    # never moves; else station 0 is where it starts, and `robot.arms` are station 0's.
+    stations: tuple[StationSpec, ...] = ()
+
+    def at_station(self, index: int) -> Scene:
+        """The scene with the arms where station `index` puts them (itself without stations)."""
+        if not self.stations:
+            return self
+        return replace(self, robot=replace(self.robot, arms=self.stations[index].arms))
+
+    def station_serving(self, owner: str) -> int:
+        """The station from which the robot works on the fixed body `owner` (0 without stations)."""
+        for index, station in enumerate(self.stations):
+            if owner in station.serves:
+                return index
+        return 0
 
     @property
     def static_boxes(self) -> tuple[BoxSpec, ...]:

@@ -1,8 +1,8 @@
 """The geometric component of a planning state (the paper's gamma_s).
 
-It holds what changes as actions are applied: each arm's joint
-configuration, and for each movable object either where it rests or which
-hand holds it and how. It is an immutable, hashable value made of tuples, so
+It holds what changes as actions are applied: where the robot's base stands,
+each arm's joint configuration (relative to the base), and for each movable
+object either where it rests or which hand holds it and how. It is an immutable, hashable value made of tuples, so
 a search can keep thousands of states, share unchanged parts between them
 and use them as dictionary keys. The object shapes stay in the `Scene`.
 """
@@ -51,10 +51,11 @@ class GeometricState:
 
     arms: tuple[tuple[str, Configuration], ...]
     objects: tuple[tuple[str, ObjectPlacement], ...]
+    station: int = 0  # where the base stands (`Scene.stations`; always 0 for a base that never moves)
     _hash: int = field(init=False, compare=False, repr=False, default=0)
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "_hash", hash((self.arms, self.objects)))
+        object.__setattr__(self, "_hash", hash((self.arms, self.objects, self.station)))
 
     def __hash__(self) -> int:
         return self._hash

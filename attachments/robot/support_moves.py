@@ -22,6 +22,7 @@ import math
 from collections.abc import Callable, Sequence
 from typing import TypeVar
 
+from attachments.robot.driving import after_drive, drive_then, station_for
 from attachments.robot.grasping import grasp_width, tcp_in_object, yaw_from_unit
 from attachments.robot.meshes import scene_mesh
 from attachments.robot.pose import Pose, UprightPose
@@ -149,6 +150,8 @@ def check_move(cell: Workcell, state: GeometricState, obj: str, owner: str, u: t
     support, place_angle = choose(supports, u[2])
     spot = target_on_support(support, owner_pose, (0.0, 0.0, 0.0) + tuple(u[3:]))
     here, there = (resting.x, resting.y, resting.z), (spot.x, spot.y, spot.z)
+    if station_for(cell.scene, here) != state.station or station_for(cell.scene, there) != state.station:
+        return Failure("base-elsewhere", frozenset())  # a move has no drive: use pick and put apart
     hand = hand_for(cell, u[0], (here, there))
     target = target_on_support(support, owner_pose, (u[0], u[1], place_angle) + tuple(u[3:]))
     pick = check_pick(cell, state, hand, grasp.name, obj, (grasp_angle,), stats)
@@ -217,9 +220,18 @@ def check_pick_up(cell: Workcell, state: GeometricState, obj: str, u: tuple[floa
     if not empty:
         return Failure("hands-full", frozenset(scene.robot.hands))
     here = (resting.x, resting.y, resting.z)
-    hand = hand_for(cell, u[0], (here,), empty)
     grasp, angle = choose(grasps, u[1])
-    return check_pick(cell, state, hand, grasp.name, obj, (angle,), stats)
+
+    def pick_there(there: Workcell, arrived: GeometricState) -> Failure | Deferred:
+        hand = hand_for(there, u[0], (here,), empty)
+        return check_pick(there, arrived, hand, grasp.name, obj, (angle,), stats)
+
+    return drive_then(cell, state, station_for(scene, here), pick_there, stats)
+
+
+def apply_pick_up(cell: Workcell, state: GeometricState, witness: object) -> GeometricState:
+    """The pick's effect, after the drive if it drove (`driving.after_drive`)."""
+    return after_drive(cell, state, witness, apply_pick)
 
 
 def pick_up_ratings(cell: Workcell, state: GeometricState, obj: str, samples: list[tuple[float, ...]]) -> list[float]:
@@ -252,15 +264,19 @@ def check_put_on(cell: Workcell, state: GeometricState, obj: str, owner: str, u:
         return Failure("not-held", frozenset({obj}))
     support, angle = choose(supports, u[0])
     target = target_on_support(support, owner_pose, (0.0, 0.0, angle) + tuple(u[1:]))
-    place = check_place_at(cell, state, hand, owner, obj, target, (0.0, 0.0) + tuple(u), stats)
-    if isinstance(place, Failure):
-        return place
-    assert isinstance(place, Deferred)
-    away = check_move_hand_away(cell, apply_place(state, place.witness), hand, obj, stats)
-    if isinstance(away, Failure):
-        return away
-    assert isinstance(away, Deferred)
-    return Deferred((place.witness, away.witness), lambda real: _finish_put(real, place, away))
+
+    def put_there(there: Workcell, arrived: GeometricState) -> Failure | Deferred:
+        place = check_place_at(there, arrived, hand, owner, obj, target, (0.0, 0.0) + tuple(u), stats)
+        if isinstance(place, Failure):
+            return place
+        assert isinstance(place, Deferred)
+        away = check_move_hand_away(there, apply_place(arrived, place.witness), hand, obj, stats)
+        if isinstance(away, Failure):
+            return away
+        assert isinstance(away, Deferred)
+        return Deferred((place.witness, away.witness), lambda real: _finish_put(real, place, away))
+
+    return drive_then(cell, state, station_for(scene, (target.x, target.y, target.z)), put_there, stats)
 
 
 def _finish_put(state: GeometricState, place: Deferred, away: Deferred) -> Failure | Deferred:
@@ -278,3 +294,8 @@ def apply_put(state: GeometricState, witness: PutWitness | tuple[PlaceSpot, Move
     its provisional pose otherwise)."""
     place, away = witness
     return apply_move_hand_away(apply_place(state, place), away)
+
+
+def apply_put_on(cell: Workcell, state: GeometricState, witness: object) -> GeometricState:
+    """The put's effect, after the drive if it drove (`driving.after_drive`)."""
+    return after_drive(cell, state, witness, apply_put)

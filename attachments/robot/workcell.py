@@ -32,18 +32,41 @@ class PrimitiveSettings:
 
 
 class Workcell:
-    """Scene + RobotWorld + CollisionChecker + settings, and the seed."""
+    """Scene + RobotWorld + CollisionChecker + settings, and the seed.
+
+    A scene whose robot drives between stations (`Scene.stations`) has one workcell per
+    station, each with the arms' bases there; they share one table of each other
+    (`at_station`), and closing one closes all."""
 
     def __init__(self, scene: Scene, seed: int = 1, settings: PrimitiveSettings | None = None,
-                 contact_shapes: bool = False) -> None:
+                 contact_shapes: bool = False, station: int = 0,
+                 stations: dict[int, Workcell] | None = None) -> None:
         seed_ompl(seed)
-        self.scene = scene
+        self.scene = scene.at_station(station)  # the robot's arms where this station puts them
         self.seed = seed
         self.settings = settings or PrimitiveSettings()
-        self.world = RobotWorld(scene, contact_shapes)
+        self.contact_shapes = contact_shapes
+        self.station = station
+        self.world = RobotWorld(self.scene, contact_shapes)
         meshes = scene.fixed_meshes or any(obj.mesh_path is not None for obj in scene.objects)
         self.checker = MeshCollisionChecker(self.world) if meshes else CollisionChecker(self.world)
         self.finger_screen = FingerScreen(self.checker)
+        # The workcells of the scene's other stations (`Scene.stations`), shared by all of them.
+        self._stations = stations if stations is not None else {}
+        self._stations[station] = self
+        # Which body blocks the drive between two stations, by where the objects are
+        # (`driving`): asked for every sample of an action that drives, so kept, and shared.
+        first = self._stations[min(self._stations)]
+        self.drive_corridors: dict[tuple[int, int, tuple[object, ...]], str | None] = (
+            first.drive_corridors if first is not self else {})
+
+    def at_station(self, index: int) -> Workcell:
+        """The workcell with the robot's base at station `index` (built on first use):
+        the same scene, the arms where that station puts them."""
+        cell = self._stations.get(index)
+        if cell is None:
+            cell = Workcell(self.scene, self.seed, self.settings, self.contact_shapes, index, self._stations)
+        return cell
 
     @classmethod
     def from_scene_file(cls, path: str | Path, seed: int = 1, settings: PrimitiveSettings | None = None,
@@ -54,7 +77,9 @@ class Workcell:
         return initial_state(self.scene)
 
     def close(self) -> None:
-        self.world.close()
+        for cell in list(self._stations.values()):
+            cell.world.close()
+        self._stations.clear()
 
     def __enter__(self) -> Workcell:
         return self

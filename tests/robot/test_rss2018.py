@@ -65,7 +65,7 @@ def test_hanoi3_imports_by_the_rules() -> None:
     scene = load_benchmark_as_scene(path)
     # (i) the arms face +x from the PR2's side; every support point within reach of a
     # shoulder (its wrist point), the farthest exactly at it; shoulders above the supports' middle height.
-    points = support_points(bench)
+    points = support_points(bench.fixed_objects)
     shoulders = [arm.base * Pose((0.0, 0.0, SHOULDER_HEIGHT)) for arm in scene.robot.arms]
     assert [arm.hand for arm in scene.robot.arms] == ["left", "right"]
     for shoulder in shoulders:
@@ -209,7 +209,7 @@ def test_blocksworld_imports_with_wide_fingertips_a_folded_home_and_the_arms_cle
     table = bench.object("table")
     front = min(table.pose.transform_point(tuple(v))[0] for v in read_obj(table.mesh_path).vertices.tolist())
     assert all(s.position[0] <= front - BASE_RADIUS + 1e-9 for s in shoulders)
-    for x, y, z in support_points(bench):
+    for x, y, z in support_points(bench.fixed_objects):
         assert min(math.dist(s.position, (x, y, z + WRIST_ABOVE_SUPPORT)) for s in shoulders) <= MAX_WRIST_REACH
     # (vii) the ready pose hits the ceiling, so both arms rest folded lower, free.
     assert all(arm.home == HOMES[1] for arm in scene.robot.arms)

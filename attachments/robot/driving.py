@@ -1,0 +1,318 @@
+"""Driving the robot's base from one station to another (`benchmark_import` rule ix).
+
+A scene whose supports no one placement of the arms reaches (the RA-L clutter's four
+tables, 4.4 m apart) gives the robot stations, one per group of supports, and a base that
+drives between them.  A pick or put at a support another station serves drives there
+first, inside the same action: the benchmark's actions stay as they are.
+
+Before the base moves, every arm goes home with whatever it holds (an RRT path in the
+station it leaves, deferred like every path).  The base then drives straight back
+BACK_OFF metres, straight to the point BACK_OFF before the other station (its heading
+turning evenly on the way), and straight in.  The moving robot is checked every DRIVE_STEP
+metres and TURN_STEP radians: the convex hull of both arms at home and of what they hold
+(coarse, and cheap: the corridor between stations is wide) against every fixed body and
+resting object, and each arm's base column (the pedestal it stands on, BASE_RADIUS round
+its axis, down to the floor) against the bodies whose supports the stations serve, the
+tables; a floor slab below the arms is not in the way.  The drive's witness is what the
+robot program replays (`drive`), with the replay's own contact judge.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+import fcl
+import numpy as np
+
+from attachments.robot.collision import _convex_geometry, _fcl_transform
+from attachments.robot.link_geometry import convex_hull
+from attachments.robot.mesh_collision import fcl_shape
+from attachments.robot.meshes import scene_mesh
+from attachments.robot.pose import Pose, UprightPose, yaw_of_quaternion
+from attachments.robot.primitives import apply_move_hand_away, check_go_home
+from attachments.robot.robot_state import BASE_ENTITY
+from attachments.robot.scene import Scene, StationSpec
+from attachments.robot.state import GeometricState, HeldPlacement
+from attachments.robot.witnesses import MoveAwayWitness, PrimitiveStats
+from attachments.robot.workcell import Workcell
+from tamp.attachment import Deferred, Failure
+
+BACK_OFF = 0.4  # metres: straight back from a station's supports before turning
+DRIVE_STEP = 0.02  # metres of base travel between checked poses
+TURN_STEP = 0.05  # radians of base turn between checked poses
+BASE_RADIUS = 0.12  # metres: an arm's base column (as in benchmark_import's rule i)
+PEDESTAL_SIDES = 12
+CORRIDOR_MEMO_SIZE = 4096
+
+BasePose = tuple[float, float, float]  # x, y of the base centre, and its heading
+
+
+@dataclass(frozen=True)
+class DriveWitness:
+    """A drive from station `start` to station `end`: the arms' paths home first (in the
+    start station), then the base's waypoints."""
+
+    start: int
+    end: int
+    homes: tuple[MoveAwayWitness, ...]
+    base_path: tuple[BasePose, ...]
+
+
+def base_pose(station: StationSpec) -> BasePose:
+    """Where a station puts the base: the middle of the arms' bases, facing as they do."""
+    x, y = station.centre
+    return (x, y, yaw_of_quaternion(station.arms[0].base.orientation))
+
+
+def base_frame(pose: BasePose, z: float = 0.0) -> Pose:
+    return Pose.from_xyz_yaw(pose[0], pose[1], z, pose[2])
+
+
+def station_for(scene: Scene, point: tuple[float, float, float]) -> int:
+    """The station that serves the support region nearest to `point` (0 without stations)."""
+    if not scene.stations:
+        return 0
+    best, found = math.inf, 0
+    for index, station in enumerate(scene.stations):
+        for owner in station.serves:
+            pose = scene.fixed_mesh(owner).pose
+            local = pose.inverse().transform_point(point)
+            for support in scene.supports_of(owner):
+                dx = max(support.x_range[0] - local[0], 0.0, local[0] - support.x_range[1])
+                dy = max(support.y_range[0] - local[1], 0.0, local[1] - support.y_range[1])
+                distance = math.hypot(dx, dy) + abs(local[2] - support.z)
+                if distance < best:
+                    best, found = distance, index
+    return found
+
+
+def base_path(scene: Scene, start: int, end: int) -> tuple[BasePose, ...]:
+    """Back off, across, and in (module docstring), as checked poses."""
+    a, b = base_pose(scene.stations[start]), base_pose(scene.stations[end])
+    a_out = (a[0] - BACK_OFF * math.cos(a[2]), a[1] - BACK_OFF * math.sin(a[2]), a[2])
+    b_out = (b[0] - BACK_OFF * math.cos(b[2]), b[1] - BACK_OFF * math.sin(b[2]), b[2])
+    poses = [a]
+    for first, second in ((a, a_out), (a_out, b_out), (b_out, b)):
+        turn = math.remainder(second[2] - first[2], math.tau)
+        steps = max(1, math.ceil(math.dist(first[:2], second[:2]) / DRIVE_STEP), math.ceil(abs(turn) / TURN_STEP))
+        for k in range(1, steps + 1):
+            t = k / steps
+            poses.append((first[0] + t * (second[0] - first[0]), first[1] + t * (second[1] - first[1]),
+                          math.remainder(first[2] + t * turn, math.tau)))
+    return tuple(poses)
+
+
+def check_drive(cell: Workcell, state: GeometricState, end: int,
+                stats: PrimitiveStats | None = None) -> Failure | Deferred:
+    """The robot, now at `cell`'s station, can drive to station `end` (module docstring).
+    The base's corridor is checked now; the arms' paths home are deferred."""
+    scene = cell.scene
+    path = base_path(scene, state.station, end)
+    key = (state.station, end, state.objects)
+    if key not in cell.drive_corridors:
+        if len(cell.drive_corridors) >= CORRIDOR_MEMO_SIZE:
+            cell.drive_corridors.clear()
+        cell.drive_corridors[key] = _first_obstacle(cell, home_state(cell, state), path)
+    blocked = cell.drive_corridors[key]
+    if blocked is not None:
+        held = {name for name, placement in state.objects if isinstance(placement, HeldPlacement)}
+        culprits = {BASE_ENTITY} | held | ({blocked} if blocked in _movable(scene) else set())
+        return Failure("drive-blocked", frozenset(culprits))
+    homes = []
+    for hand in scene.robot.hands:
+        if state.arm(hand) == cell.world.home(hand):
+            continue
+        home = check_go_home(cell, state, hand, stats)
+        if isinstance(home, Failure):
+            return home
+        homes.append(home)
+    partial = DriveWitness(state.station, end, tuple(home.witness for home in homes), path)
+
+    def finish(real: GeometricState) -> Failure | DriveWitness:
+        done = []
+        for home in homes:
+            witness = home.finish(real)
+            while isinstance(witness, Deferred):
+                witness = witness.finish(real)
+            if isinstance(witness, Failure):
+                return witness
+            real = apply_move_hand_away(real, witness)
+            done.append(witness)
+        return replace(partial, homes=tuple(done))
+
+    return Deferred(partial, finish) if homes else partial_deferred(partial)
+
+
+def partial_deferred(witness: DriveWitness) -> Deferred:
+    """A drive with no arm to send home: nothing is left to compute."""
+    return Deferred(witness, lambda real: witness)
+
+
+def home_state(cell: Workcell, state: GeometricState) -> GeometricState:
+    """The state with every arm at home (what it holds goes with it)."""
+    for hand in cell.scene.robot.hands:
+        state = state.with_arm(hand, cell.world.home(hand))
+    return state
+
+
+def apply_drive(state: GeometricState, witness: DriveWitness, cell: Workcell) -> GeometricState:
+    """The arms home (their joint values, relative to the base) and the base at the end."""
+    return replace(home_state(cell.at_station(witness.start), state), station=witness.end)
+
+
+def drive_then(cell: Workcell, state: GeometricState, end: int,
+               check_there: Callable[[Workcell, GeometricState], Failure | Deferred],
+               stats: PrimitiveStats | None = None) -> Failure | Deferred:
+    """`check_there` in station `end`'s workcell, after a drive there if the base is
+    elsewhere: the witness is then (the drive, what `check_there` gave)."""
+    if state.station == end:
+        return check_there(cell, state)
+    drive = check_drive(cell, state, end, stats)
+    if isinstance(drive, Failure):
+        return drive
+    there = cell.at_station(end)
+    action = check_there(there, apply_drive(state, drive.witness, cell))
+    if isinstance(action, Failure):
+        return _after_homing(action, cell)
+
+    def finish(real: GeometricState) -> Failure | Deferred:
+        driven = drive.finish(real)
+        if isinstance(driven, Failure):
+            return driven
+        return _then(cell, driven, action, real)
+
+    return Deferred(driven_witness(drive.witness, action.witness), finish)
+
+
+def _then(cell: Workcell, driven: DriveWitness, action: Deferred, real: GeometricState) -> object:
+    """The action's next stage in the state after the drive, with the drive in front."""
+    outcome = action.finish(apply_drive(real, driven, cell))
+    if isinstance(outcome, Failure):
+        return _after_homing(outcome, cell)
+    if outcome is None:
+        return outcome
+    if isinstance(outcome, Deferred):
+        return Deferred(driven_witness(driven, outcome.witness), lambda later: _then(cell, driven, outcome, later))
+    return driven_witness(driven, outcome)
+
+
+def _after_homing(failure: Failure, cell: Workcell) -> Failure:
+    """A failure of what follows a drive: the arms were home then, whatever they were
+    before, so they are no culprits of it (the informed backtracker would otherwise revise
+    the action that last moved them, to no avail)."""
+    if failure.culprits is None:
+        return failure
+    return Failure(failure.reason, failure.culprits - frozenset(cell.scene.robot.hands))
+
+
+def driven_witness(drive: DriveWitness, witness: object) -> tuple[object, ...]:
+    """The drive, then the action's witness (its parts, if it has several): one flat tuple,
+    as the robot program reads witnesses."""
+    return (drive, *witness) if isinstance(witness, tuple) else (drive, witness)
+
+
+def after_drive(cell: Workcell, state: GeometricState, witness: object,
+                apply: Callable[[GeometricState, object], GeometricState]) -> GeometricState:
+    """`apply` of the action's own witness, after the drive if the witness starts with one."""
+    if isinstance(witness, tuple) and witness and isinstance(witness[0], DriveWitness):
+        rest = witness[1:]
+        return apply(apply_drive(state, witness[0], cell), rest[0] if len(rest) == 1 else rest)
+    return apply(state, witness)
+
+
+def _movable(scene: Scene) -> set[str]:
+    return {obj.name for obj in scene.objects}
+
+
+def _first_obstacle(cell: Workcell, state: GeometricState, path: tuple[BasePose, ...]) -> str | None:
+    """The first body the moving robot meets along `path`, or None."""
+    scene = cell.scene
+    frame = base_frame(base_pose(scene.stations[state.station]))
+    upper = fcl.CollisionObject(_convex_geometry(convex_hull(_body_points(cell, state, frame))))
+    columns = [fcl.CollisionObject(_column(arm.base, frame)) for arm in scene.robot.arms]
+    fixed, tables = _obstacles(scene, state)
+    against = [(upper, fixed, _manager(fixed))] + [(column, tables, _manager(tables)) for column in columns]
+    for pose in path:
+        transform = _fcl_transform(base_frame(pose))
+        for moving, named, manager in against:
+            moving.setTransform(transform)
+            data = fcl.CollisionData(request=fcl.CollisionRequest())
+            manager.collide(moving, data, fcl.defaultCollisionCallback)
+            if data.result.is_collision:  # which one: only now, one by one
+                return next(name for name, obstacle in named if _collide(moving, obstacle))
+    return None
+
+
+def _manager(named: list[tuple[str, fcl.CollisionObject]]) -> fcl.DynamicAABBTreeCollisionManager:
+    manager = fcl.DynamicAABBTreeCollisionManager()
+    manager.registerObjects([obstacle for _, obstacle in named])
+    manager.setup()
+    return manager
+
+
+def _collide(a: fcl.CollisionObject, b: fcl.CollisionObject) -> bool:
+    return fcl.collide(a, b, fcl.CollisionRequest(), fcl.CollisionResult()) > 0
+
+
+def _body_points(cell: Workcell, state: GeometricState, frame: Pose) -> np.ndarray:
+    """Vertices of both arms at home and of what they hold, in the base's frame."""
+    points = []
+    for hand in cell.scene.robot.hands:
+        q = cell.world.home(hand)
+        frames = cell.checker.link_frames(hand, q, cell.checker.finger_opening(state, hand))
+        for shape in cell.checker.link_shapes:
+            link = frames[shape.link_index]
+            points.append(shape.hull.vertices @ link.rotation_matrix().T + np.array(link.position))
+        held = state.held_object(hand)
+        if held is not None:
+            placement = state.placement(held)
+            assert isinstance(placement, HeldPlacement)
+            pose = placement.object_pose(cell.world.tcp_pose(hand, q))
+            points.append(_object_vertices(cell.scene, held) @ pose.rotation_matrix().T + np.array(pose.position))
+    world = np.vstack(points)
+    inverse = frame.inverse()
+    return world @ inverse.rotation_matrix().T + np.array(inverse.position)
+
+
+def _object_vertices(scene: Scene, name: str) -> np.ndarray:
+    spec = scene.object(name)
+    if spec.mesh_path is None:
+        raise ValueError(f"{scene.path}: object {name!r} has no mesh; driving needs one")
+    return scene_mesh(spec.mesh_path).vertices
+
+
+def _column(arm_base: Pose, frame: Pose) -> fcl.Convex:
+    """An arm's base column, BASE_RADIUS round its axis from its base down to far below
+    the floor, in the base's frame."""
+    local = frame.inverse() * arm_base
+    x, y, top = local.position
+    ring = [(x + BASE_RADIUS * math.cos(a), y + BASE_RADIUS * math.sin(a))
+            for a in np.linspace(0.0, math.tau, PEDESTAL_SIDES, endpoint=False)]
+    points = np.array([(px, py, z) for px, py in ring for z in (top, top - 100.0)])
+    return _convex_geometry(convex_hull(points))
+
+
+def _obstacles(scene: Scene, state: GeometricState) -> tuple[list[tuple[str, fcl.CollisionObject]],
+                                                             list[tuple[str, fcl.CollisionObject]]]:
+    """Every fixed body and resting object; and the fixed bodies the stations serve."""
+    served = {owner for station in scene.stations for owner in station.serves}
+    fixed, tables = [], []
+    for body in scene.fixed_meshes:
+        obj = fcl.CollisionObject(_mesh_shape(body.mesh_path), _fcl_transform(body.pose))
+        fixed.append((body.name, obj))
+        if body.name in served:
+            tables.append((body.name, obj))
+    for name, placement in state.resting_objects():
+        assert isinstance(placement, UprightPose)
+        shape = _mesh_shape(scene.object(name).mesh_path)
+        fixed.append((name, fcl.CollisionObject(shape, _fcl_transform(placement.to_pose()))))
+    return fixed, tables
+
+
+@functools.lru_cache(maxsize=256)  # FCL shapes in their own frames: shared by every drive check
+def _mesh_shape(path: Path) -> fcl.CollisionGeometry:
+    return fcl_shape(scene_mesh(path))
