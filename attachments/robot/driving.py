@@ -22,7 +22,7 @@ from __future__ import annotations
 import functools
 import math
 from collections.abc import Callable
-from dataclasses import dataclass, replace
+from dataclasses import replace
 from pathlib import Path
 
 import fcl
@@ -37,7 +37,7 @@ from attachments.robot.primitives import apply_move_hand_away, check_go_home
 from attachments.robot.robot_state import BASE_ENTITY
 from attachments.robot.scene import Scene, StationSpec
 from attachments.robot.state import GeometricState, HeldPlacement
-from attachments.robot.witnesses import MoveAwayWitness, PrimitiveStats
+from attachments.robot.witnesses import BasePose, DriveWitness, PrimitiveStats
 from attachments.robot.workcell import Workcell
 from tamp.attachment import Deferred, Failure
 
@@ -47,19 +47,6 @@ TURN_STEP = 0.05  # radians of base turn between checked poses
 BASE_RADIUS = 0.12  # metres: an arm's base column (as in benchmark_import's rule i)
 PEDESTAL_SIDES = 12
 CORRIDOR_MEMO_SIZE = 4096
-
-BasePose = tuple[float, float, float]  # x, y of the base centre, and its heading
-
-
-@dataclass(frozen=True)
-class DriveWitness:
-    """A drive from station `start` to station `end`: the arms' paths home first (in the
-    start station), then the base's waypoints."""
-
-    start: int
-    end: int
-    homes: tuple[MoveAwayWitness, ...]
-    base_path: tuple[BasePose, ...]
 
 
 def base_pose(station: StationSpec) -> BasePose:
@@ -91,12 +78,18 @@ def station_for(scene: Scene, point: tuple[float, float, float]) -> int:
 
 
 def base_path(scene: Scene, start: int, end: int) -> tuple[BasePose, ...]:
-    """Back off, across, and in (module docstring), as checked poses."""
+    """Back off, across, and in (module docstring): the corners of the base's path."""
     a, b = base_pose(scene.stations[start]), base_pose(scene.stations[end])
     a_out = (a[0] - BACK_OFF * math.cos(a[2]), a[1] - BACK_OFF * math.sin(a[2]), a[2])
     b_out = (b[0] - BACK_OFF * math.cos(b[2]), b[1] - BACK_OFF * math.sin(b[2]), b[2])
-    poses = [a]
-    for first, second in ((a, a_out), (a_out, b_out), (b_out, b)):
+    return (a, a_out, b_out, b)
+
+
+def checked_poses(corners: tuple[BasePose, ...]) -> tuple[BasePose, ...]:
+    """The base poses a drive through `corners` is checked at: every DRIVE_STEP metres
+    and TURN_STEP radians of each straight leg (the heading turning evenly along it)."""
+    poses = [corners[0]]
+    for first, second in zip(corners, corners[1:]):
         turn = math.remainder(second[2] - first[2], math.tau)
         steps = max(1, math.ceil(math.dist(first[:2], second[:2]) / DRIVE_STEP), math.ceil(abs(turn) / TURN_STEP))
         for k in range(1, steps + 1):
@@ -236,7 +229,7 @@ def _first_obstacle(cell: Workcell, state: GeometricState, path: tuple[BasePose,
     columns = [fcl.CollisionObject(_column(arm.base, frame)) for arm in scene.robot.arms]
     fixed, tables = _obstacles(scene, state)
     against = [(upper, fixed, _manager(fixed))] + [(column, tables, _manager(tables)) for column in columns]
-    for pose in path:
+    for pose in checked_poses(path):
         transform = _fcl_transform(base_frame(pose))
         for moving, named, manager in against:
             moving.setTransform(transform)

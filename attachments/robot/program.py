@@ -30,14 +30,15 @@ from pathlib import Path
 from typing import Any, Union
 
 from attachments.robot.scene import Scene, load_scene_file
-from attachments.robot.witnesses import MoveAwayWitness, PickWitness, PlaceWitness
+from attachments.robot.witnesses import DriveWitness, MoveAwayWitness, PickWitness, PlaceWitness
 from tamp.attachment import SolvedPlan
 
 NAME = re.compile(r"[a-z0-9_-]+")
 
 # What the robot may be told, and the calls a generated script may contain.
 ROBOT_COMMANDS = frozenset(
-    {"begin_action", "move_hand", "execute_path", "move_cartesian", "grasp", "bind", "release", "expect_resting"}
+    {"begin_action", "move_hand", "execute_path", "move_cartesian", "grasp", "bind", "release", "expect_resting",
+     "drive"}
 )
 _ALLOWED_CALLS = {("robot", name) for name in ROBOT_COMMANDS | {"finish", "finish_any"}} | {
     ("", "SimRobot"), ("sys", "exit"), ("sys.path", "insert")
@@ -162,10 +163,19 @@ def _witnesses(witness: Any) -> list[Any]:
     """An action's robot witnesses: one, none, or several (a tuple, in the
     order of the action's preconditions)."""
     items = list(witness) if isinstance(witness, tuple) else [witness]
-    return [w for w in items if isinstance(w, (PickWitness, PlaceWitness, MoveAwayWitness))]
+    return [w for w in items if isinstance(w, (PickWitness, PlaceWitness, MoveAwayWitness, DriveWitness))]
 
 
-def _commands(scene: Scene, witness: PickWitness | PlaceWitness | MoveAwayWitness) -> tuple[str, list[Command]]:
+def _commands(scene: Scene, witness: PickWitness | PlaceWitness | MoveAwayWitness | DriveWitness
+              ) -> tuple[str, list[Command]]:
+    if isinstance(witness, DriveWitness):
+        station = check_name(scene.stations[witness.end].name, "station")
+        homes = [Command("execute_path", (_scene_name(scene, "hand", home.hand), _path(home.path)),
+                         (("shorten", True),), "RRT path home before the base drives (may be shortened)")
+                 for home in witness.homes]
+        return "the arms home, the base drives to the next station", [
+            *homes, Command("drive", (station, _path(witness.base_path)), note="back off, across, and in"),
+        ]
     hand = _scene_name(scene, "hand", witness.hand)
     obj = _scene_name(scene, "object", witness.obj)
     if isinstance(witness, PickWitness):

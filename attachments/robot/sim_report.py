@@ -48,6 +48,7 @@ class Snapshot:
     arms: tuple[tuple[str, Configuration], ...]
     fingers: tuple[tuple[str, float], ...]
     objects: tuple[tuple[str, Pose], ...]  # base-centre frames
+    bases: tuple[tuple[str, Pose], ...] = ()  # where each arm's base stands, if the robot drives
 
 
 @dataclass(frozen=True)

@@ -28,8 +28,8 @@ import math
 from collections.abc import Iterable, Sequence
 from pathlib import Path
 
-from attachments.robot.pose import UprightPose, rotate_vector, yaw_of_quaternion
-from attachments.robot.scene import Scene, load_scene_file
+from attachments.robot.pose import Pose, UprightPose, rotate_vector, yaw_of_quaternion
+from attachments.robot.scene import Scene, StationSpec, load_scene_file
 from attachments.robot.sim_contacts import ContactJudge
 from attachments.robot.sim_motion import CHECK_RESOLUTION, MotionChecker, lerp
 from attachments.robot.sim_report import Collision, MotionLog, SimReport, Snapshot
@@ -48,6 +48,7 @@ UPRIGHT_TOLERANCE = 0.05  # radians of tilt of a released object
 POSE_TOLERANCE = 0.005  # metres
 # Snapshots (for pictures) every this much joint motion (max over joints).
 SNAPSHOT_STEP = 0.05  # radians
+DRIVE_CHECK_STEP = 0.01  # metres of base travel, or radians of turn, between judged poses of a drive
 
 
 class SimRobot:
@@ -146,6 +147,61 @@ class SimRobot:
         if shorten and self.check_collisions:
             waypoints = self.checker.shortened(hand, waypoints)
         self._finish_motion(hand, waypoints)
+
+    def drive(self, station: str, path: Sequence[Sequence[float]]) -> None:
+        """Drive the base along `path` (x, y and heading of the middle of the arms' bases)
+        to `station`, both arms at home: the arms and what they hold are judged against the
+        world every DRIVE_CHECK_STEP metres or radians of the way."""
+        index = next((k for k, spec in enumerate(self.scene.stations) if spec.name == station), None)
+        if index is None:
+            self._fault(f"drive to {station!r}: the scene has no such station")
+            return
+        start, end = self.scene.stations[self.state.station], self.scene.stations[index]
+        for arm in start.arms:
+            away = max(abs(a - b) for a, b in zip(self.state.arms[arm.hand], arm.home))
+            if away > CONTINUITY_TOLERANCE:
+                self._fault(f"drive to {station}: the {arm.hand} arm is {away:.3f} rad from home")
+        poses = [tuple(float(v) for v in pose) for pose in path]
+        if len(poses) < 2 or any(len(pose) != 3 or not all(map(math.isfinite, pose)) for pose in poses):
+            self._fault(f"drive to {station}: a base path needs two or more (x, y, heading) waypoints")
+            return
+        for which, pose, spec in (("starts", poses[0], start), ("ends", poses[-1], end)):
+            if _base_gap(pose, spec) > POSE_TOLERANCE:
+                self._fault(f"drive to {station}: the path {which} {_base_gap(pose, spec):.3f} away from "
+                            f"{spec.name}")
+        frame = _base_frame(_station_pose(start))
+        offsets = {arm.hand: frame.inverse() * self.state.bases[arm.hand] for arm in start.arms}
+        log = MotionLog(self._action, "drive")
+        self.state.place_all()
+        holding = self.state.holding()
+        for number, (a, b) in enumerate(zip(poses, poses[1:])):
+            turn = math.remainder(b[2] - a[2], math.tau)
+            steps = max(1, math.ceil(max(math.dist(a[:2], b[:2]), abs(turn)) / DRIVE_CHECK_STEP))
+            for k in range(0 if number == 0 else 1, steps + 1):
+                t = k / steps
+                here = _base_frame((a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1]), a[2] + t * turn))
+                for hand, offset in offsets.items():
+                    self.state.bases[hand] = here * offset
+                self._place_bases()
+                if self.check_collisions:
+                    for hand in offsets:
+                        found = self.checker.at(hand, self.state.arms[hand], holding)
+                        if found:
+                            log.add(number - 1 + t, found)
+                self._snapshot()
+        self._record(log)
+        self._motions += 1
+        for arm in end.arms:
+            self.state.bases[arm.hand] = arm.base
+        self.state.station = index
+        self._place_bases()
+        self._snapshot()
+
+    def _place_bases(self) -> None:
+        for hand, base in self.state.bases.items():
+            self.world.set_base(hand, base)
+        for name in self.state.objects:
+            self.world.set_object_pose(name, self.state.object_pose(name))
 
     def move_cartesian(self, hand: str, path: Sequence[Sequence[float]]) -> None:
         """Follow joint waypoints of a straight TCP line, as given (no shortening: a
@@ -403,10 +459,27 @@ class SimRobot:
     def show(self, snapshot: Snapshot) -> None:
         """Put the PyBullet bodies where `snapshot` says (before a picture)."""
         fingers = dict(snapshot.fingers)
+        for hand, base in snapshot.bases:
+            self.world.set_base(hand, base)
         for hand, q in snapshot.arms:
             self.world.set_arm(hand, q, fingers[hand])
         for name, pose in snapshot.objects:
             self.world.set_object_pose(name, pose)
+
+
+def _station_pose(station: StationSpec) -> tuple[float, float, float]:
+    x, y = station.centre
+    return (x, y, yaw_of_quaternion(station.arms[0].base.orientation))
+
+
+def _base_frame(pose: Sequence[float]) -> Pose:
+    return Pose.from_xyz_yaw(pose[0], pose[1], 0.0, pose[2])
+
+
+def _base_gap(pose: Sequence[float], station: StationSpec) -> float:
+    """How far a base pose is from where a station puts the base (metres, or radians)."""
+    x, y, yaw = _station_pose(station)
+    return max(math.hypot(pose[0] - x, pose[1] - y), abs(math.remainder(pose[2] - yaw, math.tau)))
 
 
 def _distance_to_segment(p: Sequence[float], a: Sequence[float], b: Sequence[float]) -> float:

@@ -43,6 +43,8 @@ class RobotRecord:
         self.arms: dict[str, Configuration] = {arm.hand: tuple(arm.home) for arm in scene.robot.arms}
         self.fingers: dict[str, float] = {hand: scene.robot.finger_open for hand in self.arms}
         self.objects: dict[str, UprightPose | Grip] = {obj.name: obj.initial_pose for obj in scene.objects}
+        self.bases: dict[str, Pose] = {arm.hand: arm.base for arm in scene.robot.arms}
+        self.station = 0  # where the base stands (`Scene.stations`)
 
     def tcp(self, hand: str) -> Pose:
         return self.world.tcp_pose(hand, self.arms[hand])
@@ -110,6 +112,8 @@ class RobotRecord:
 
     def place_all(self) -> None:
         """Put every PyBullet body where the record says."""
+        for hand, base in self.bases.items():
+            self.world.set_base(hand, base)
         for hand, q in self.arms.items():
             self.world.set_arm(hand, q, self.fingers[hand])
         for name in self.objects:
@@ -126,4 +130,5 @@ class RobotRecord:
 
     def snapshot(self, action: int) -> Snapshot:
         objects = tuple((name, self.object_pose(name)) for name in sorted(self.objects))
-        return Snapshot(action, tuple(sorted(self.arms.items())), tuple(sorted(self.fingers.items())), objects)
+        return Snapshot(action, tuple(sorted(self.arms.items())), tuple(sorted(self.fingers.items())), objects,
+                        tuple(sorted(self.bases.items())) if self.scene.stations else ())

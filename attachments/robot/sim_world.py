@@ -204,6 +204,15 @@ class SimWorld:
             values.extend([float(fingers)] for _ in arm.finger_joints)
         pybullet.resetJointStatesMultiDof(arm.body, joints, values, physicsClientId=self.client)
 
+    def set_base(self, hand: str, base: Pose) -> None:
+        """Where an arm's base link stands (a robot that drives between stations).  PyBullet
+        places a body by its base's inertial frame, not by the link frame loadURDF takes."""
+        body = self.arms[hand].body
+        info = pybullet.getDynamicsInfo(body, BASE, physicsClientId=self.client)
+        centre = base * Pose(tuple(info[3]), tuple(info[4]))
+        pybullet.resetBasePositionAndOrientation(body, centre.position, centre.orientation,
+                                                 physicsClientId=self.client)
+
     def set_object_pose(self, name: str, pose: Pose) -> None:
         """Move an object's cylinder; `pose` is its base-centre frame (PyBullet's is the middle)."""
         spec = self.scene.object(name)

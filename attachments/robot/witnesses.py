@@ -123,6 +123,21 @@ class MoveAwayWitness:
         return self.path[-1]
 
 
+BasePose = tuple[float, float, float]  # x, y of the middle of the arms' bases, and its heading
+
+
+@dataclass(frozen=True)
+class DriveWitness:
+    """A drive of the base from station `start` to station `end` (`driving`): the arms'
+    paths home first (in the start station; `obj` is what the arm holds, or ""), then the
+    base's waypoints."""
+
+    start: int
+    end: int
+    homes: tuple[MoveAwayWitness, ...]
+    base_path: tuple[BasePose, ...]
+
+
 @dataclass
 class MotionStats:
     """How the arm motions of some queries were answered (mutable: an accumulator).
