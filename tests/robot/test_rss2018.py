@@ -38,8 +38,9 @@ def test_names_match_exactly_then_folded_then_by_initials() -> None:
     assert match_name("peg1", names) == "peg1"
     assert match_name("blue-tray", names) == "blue_tray"
     assert match_name("d1", names) == "disc1"
-    assert match_name("bs1", names) is None  # initials are in the XML name's word order
-    assert match_name("sb1", names) == "stick_blue1"
+    assert match_name("sb1", names) == "stick_blue1"  # initials in the XML name's word order
+    assert match_name("bs1", names) == "stick_blue1"  # then in any order (the clutter problem's names)
+    assert match_name("rs1", names) == "stick_red1"
     assert match_name("a", ["block_a", "table"]) == "block_a"  # the last word
     assert match_names(["d2", "peg1", "x"], names) == {"d2": "disc2", "peg1": "peg1"}
 
@@ -396,13 +397,39 @@ def test_the_clutter_domain_solves_a_tidying_problem_and_it_replays(tmp_path: Pa
 
 
 @pytest.mark.rss2018
-def test_the_clutter_scene_is_refused_because_its_tables_are_beyond_a_fixed_base() -> None:
+def test_the_clutter_scene_gets_a_station_before_each_table() -> None:
+    """Rule (ix): its tables stand 4.4 m apart, so the robot drives between four stations,
+    each facing its table from the middle of the arena, the arms' columns clear of it."""
+    from attachments.robot.benchmark_import import BASE_RADIUS, DRIVE_GAP
+
+    scene = load_benchmark_as_scene(helpers.rss2018_file("problem3/clutter.xml"))
+    assert [station.serves for station in scene.stations] == [("table1",), ("table2",), ("table3",), ("table4",)]
+    for station in scene.stations:
+        table = scene.fixed_mesh(station.serves[0]).pose.position
+        x, y = station.centre
+        # the table's near edge is 0.35 m from its middle; the arms' bases stand a column
+        # and the gap before it (their shoulders reach the far edge only in part)
+        assert math.hypot(x, y) < math.hypot(table[0], table[1])
+        assert math.hypot(table[0] - x, table[1] - y) == pytest.approx(0.35 + BASE_RADIUS + DRIVE_GAP, abs=1e-6)
+
+
+@pytest.mark.rss2018
+@pytest.mark.slow
+def test_clutter_solves_validates_and_replays_driving_between_the_tables(tmp_path: Path) -> None:
     problem = helpers.rss2018_file("problem3/clutter_pb7.pddl")
+    program = tmp_path / "clutter.py"
     done = subprocess.run([sys.executable, "-m", "cli.main", "solve", str(CLUTTER_DOMAIN), str(problem), "--scene",
-                           str(helpers.rss2018_file("problem3/clutter.xml"))], cwd=ROOT, capture_output=True,
-                          text=True, timeout=300)
-    assert done.returncode == 2, done.stderr
-    assert "clutter.xml: the support point" in done.stderr and "the robot's base does not move" in done.stderr
+                           str(helpers.rss2018_file("problem3/clutter.xml")), "--program", str(program),
+                           "--validate", "--json"], cwd=ROOT, capture_output=True, text=True, timeout=900)
+    assert done.returncode == 0, done.stderr
+    result = json.loads(done.stdout)
+    assert result["statistics"]["valid"] is True
+    assert "robot.drive(" in program.read_text()
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    replay = subprocess.run([sys.executable, str(program)], cwd=tmp_path, env=env, capture_output=True, text=True,
+                            timeout=900)
+    assert replay.returncode == 0, replay.stdout
+    assert "collisions: none" in replay.stdout and "goal: holds (14 atoms)" in replay.stdout
 
 
 def test_choose_splits_a_sample_into_an_option_and_what_is_left() -> None:

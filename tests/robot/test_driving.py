@@ -1,0 +1,147 @@
+"""A robot whose base drives between stations (benchmark_import rule ix, `driving`), on a
+hand-written benchmark scene: two tables 3 m apart, one cube, and optionally a pillar in
+the corridor between them.  Real PyBullet, FCL and OMPL throughout."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import pytest
+
+from attachments.robot.benchmark_import import BASE_RADIUS, DRIVE_GAP, load_benchmark_as_scene
+from attachments.robot.driving import apply_drive, base_path, check_drive, station_for
+from attachments.robot.primitives import eager
+from attachments.robot.robot_state import BASE_ENTITY
+from attachments.robot.scene import Scene
+from attachments.robot.sim_robot import SimRobot
+from attachments.robot.support_moves import apply_pick_up, check_pick_up
+from attachments.robot.witnesses import DriveWitness, PickWitness
+from attachments.robot.workcell import Workcell
+from tamp.attachment import Deferred, Failure
+
+TABLE_TOP = 0.5
+
+
+def box_obj(x: tuple[float, float], y: tuple[float, float], z: tuple[float, float]) -> str:
+    """An axis-aligned box as OBJ text (quads)."""
+    vertices = "".join(f"v {a} {b} {c}\n" for a in x for b in y for c in z)
+    return vertices + "f 1 2 4 3\nf 5 7 8 6\nf 1 5 6 2\nf 3 4 8 7\nf 1 3 7 5\nf 2 6 8 4\n"
+
+
+def _obj(name: str, x: float, y: float, z: float, geom: str, moveable: bool = False, extra: str = "") -> str:
+    return (f"<obj><name>{name}</name><geom>{geom}</geom><pose>1 0 0 {x}  0 1 0 {y}  0 0 1 {z}</pose>"
+            f"<moveable>{'true' if moveable else 'false'}</moveable>{extra}</obj>")
+
+
+TABLE_SUPPORT = (f"<sssp><xmin>-0.2</xmin><xmax>0.2</xmax><ymin>-0.3</ymin><ymax>0.3</ymax>"
+                 f"<zmin>{TABLE_TOP}</zmin><zmax>{TABLE_TOP}</zmax></sssp>")
+CUBE = ("<grasps><gc type='top'><template>0 0 -1 0  0 -1 0 0  -1 0 0 0.03</template><axis>0 0 1</axis></gc>"
+        "</grasps><sop><template>1 0 0 0 1 0 0 0 1</template><axis>0 0 1</axis><distance>0</distance></sop>")
+
+
+def write_two_tables(folder: Path, pillar: bool = False, second_y: float = 3.0) -> Path:
+    """Tables at (1.5, 0) and (1.5, second_y), a cube on the first; the robot looks along +x."""
+    meshes = folder / "meshes"
+    meshes.mkdir(parents=True, exist_ok=True)
+    (meshes / "table.obj").write_text(box_obj((-0.25, 0.25), (-0.35, 0.35), (0.0, TABLE_TOP)))
+    (meshes / "cube.obj").write_text(box_obj((-0.02, 0.02), (-0.02, 0.02), (0.0, 0.04)))
+    (meshes / "pillar.obj").write_text(box_obj((-0.1, 0.1), (-0.1, 0.1), (0.0, 1.5)))
+    objects = [_obj("table_a", 1.5, 0.0, 0.0, "table.obj", extra=TABLE_SUPPORT + "<attachments><name>cube</name>"
+                    "</attachments>"),
+               _obj("table_b", 1.5, second_y, 0.0, "table.obj", extra=TABLE_SUPPORT),
+               _obj("cube", 1.45, 0.1, TABLE_TOP, "cube.obj", moveable=True, extra=CUBE)]
+    if pillar:
+        objects.append(_obj("pillar", 0.9, 1.5, 0.0, "pillar.obj"))
+    scenes = folder / "scene_xml"
+    scenes.mkdir(parents=True, exist_ok=True)
+    path = scenes / f"{'pillar' if pillar else 'tables'}-{second_y}.xml"
+    path.write_text("<problem>\n<objects>\n" + "\n".join(objects) + "\n</objects>\n</problem>\n")
+    return path
+
+
+@pytest.fixture(scope="module")
+def scene_file(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    return write_two_tables(tmp_path_factory.mktemp("two_tables"))
+
+
+@pytest.fixture(scope="module")
+def cell(scene_file: Path):
+    with Workcell(load_benchmark_as_scene(scene_file)) as workcell:
+        yield workcell
+
+
+def test_supports_no_one_placement_reaches_get_a_station_each_clear_of_their_table(scene_file: Path) -> None:
+    scene = load_benchmark_as_scene(scene_file)
+    assert [station.serves for station in scene.stations] == [("table_a",), ("table_b",)]
+    assert scene.robot.arms == scene.stations[0].arms  # the robot starts at the first
+    for station, table_y in zip(scene.stations, (0.0, 3.0)):
+        for arm in station.arms:
+            x, y, _ = arm.base.position
+            assert x <= 1.25 - BASE_RADIUS - DRIVE_GAP + 1e-9  # the column stands before the table's front
+            assert abs(y - table_y) < 0.35
+    assert station_for(scene, (1.45, 0.1, TABLE_TOP)) == 0 and station_for(scene, (1.5, 3.1, TABLE_TOP)) == 1
+
+
+def test_a_scene_one_placement_reaches_has_no_stations(tmp_path: Path) -> None:
+    assert load_benchmark_as_scene(write_two_tables(tmp_path, second_y=0.75)).stations == ()
+
+
+def test_a_free_drive_is_a_witness_and_a_pillar_in_the_corridor_blocks_it(cell: Workcell, tmp_path: Path) -> None:
+    state = cell.initial_state()
+    drive = check_drive(cell, state, 1)
+    assert isinstance(drive, Deferred) and isinstance(drive.witness, DriveWitness)
+    assert drive.witness.homes == ()  # the arms are home already
+    corners = drive.witness.base_path
+    assert len(corners) == 4 and corners[0][:2] == pytest.approx(cell.scene.stations[0].centre)
+    assert corners[-1][:2] == pytest.approx(cell.scene.stations[1].centre)
+    arrived = apply_drive(state, drive.witness, cell)
+    assert arrived.station == 1 and arrived.objects == state.objects
+    with Workcell(load_benchmark_as_scene(write_two_tables(tmp_path, pillar=True))) as blocked_cell:
+        blocked = check_drive(blocked_cell, blocked_cell.initial_state(), 1)
+    assert isinstance(blocked, Failure) and blocked.reason == "drive-blocked"
+    assert blocked.culprits == frozenset({BASE_ENTITY})  # the pillar is fixed: only where the base was matters
+
+
+def test_a_pick_at_another_station_drives_there_first(cell: Workcell) -> None:
+    start = cell.initial_state()
+    away = apply_drive(start, eager(check_drive(cell, start, 1), start), cell)  # the base at table_b
+    outcome = check_pick_up(cell.at_station(1), away, "cube", (0.0, 0.5))
+    witness = eager(outcome, away)
+    assert isinstance(witness, tuple) and isinstance(witness[0], DriveWitness) and isinstance(witness[1], PickWitness)
+    assert (witness[0].start, witness[0].end) == (1, 0)
+    picked = apply_pick_up(cell, away, witness)
+    assert picked.station == 0 and picked.held_object(witness[1].hand) == "cube"
+
+
+def test_the_replay_drives_the_base_and_judges_the_way(scene_file: Path, tmp_path: Path) -> None:
+    scene: Scene = load_benchmark_as_scene(scene_file)
+    corners = base_path(scene, 0, 1)
+    with SimRobot(scene_file) as robot:
+        robot.drive("station2", corners)
+        report = robot.report()
+        assert not report.collisions and not report.faults, report.lines()
+        assert robot.state.station == 1
+        for arm, spec in zip(sorted(robot.state.bases), sorted(scene.stations[1].arms, key=lambda a: a.hand)):
+            assert robot.state.bases[arm].position == pytest.approx(spec.base.position)
+    pillar = write_two_tables(tmp_path, pillar=True)
+    straight = (corners[0], (0.9, 0.0, corners[0][2]), (0.9, 3.0, corners[0][2]), corners[-1])
+    with SimRobot(pillar) as robot:
+        robot.drive("station2", straight)  # through the pillar at (0.9, 1.5)
+        assert any("pillar" in line for line in robot.report().lines())
+        robot.drive("nowhere", corners)
+        assert any("no such station" in fault for fault in robot.report().faults)
+    with SimRobot(scene_file) as robot:
+        robot.drive("station2", ((0.0, 0.0, 0.0),) + corners[1:])
+        assert any("the path starts" in fault for fault in robot.report().faults)
+
+
+def test_a_drive_leaves_a_straight_corridor_of_checked_poses(scene_file: Path) -> None:
+    from attachments.robot.driving import DRIVE_STEP, TURN_STEP, checked_poses
+
+    corners = base_path(load_benchmark_as_scene(scene_file), 0, 1)
+    poses = checked_poses(corners)
+    assert poses[0] == corners[0] and poses[-1] == pytest.approx(corners[-1])
+    for a, b in zip(poses, poses[1:]):
+        assert math.dist(a[:2], b[:2]) <= DRIVE_STEP + 1e-9
+        assert abs(math.remainder(b[2] - a[2], math.tau)) <= TURN_STEP + 1e-9
