@@ -40,6 +40,8 @@ _OBSTACLE_COLOUR = (0.40, 0.42, 0.46, 1.0)
 _FLOOR_COLOUR = (0.86, 0.87, 0.89, 1.0)
 # From the front, a little to the right and low: a ceiling (blocksworld's) is seen edge on.
 SIDE_VIEW = (1.55, -0.9, 0.55)
+# A robot that drives between stations works all over its scene: seen from high above.
+OVERHEAD_VIEW = (0.45, -0.55, 1.0)
 
 
 @dataclass(frozen=True)
@@ -130,7 +132,8 @@ def _decorate(robot: SimRobot) -> dict[int, int]:
             pybullet.changeVisualShape(body, -1, rgbaColor=colour, physicsClientId=c)
     twins = {}
     for index, (name, body) in enumerate(sorted(world.object_bodies.items())):
-        colour = _PALETTE[index % len(_PALETTE)]
+        colour = next((rgba for word, rgba in _NAMED_COLOURS.items() if word in re.split(r"[-_\d]+", name)),
+                      _PALETTE[index % len(_PALETTE)])  # clutter's stick_blue1 is blue
         spec = robot.scene.object(name)
         if spec.mesh_path is None:
             pybullet.changeVisualShape(body, -1, rgbaColor=colour, physicsClientId=c)
@@ -157,7 +160,8 @@ def _decorate(robot: SimRobot) -> dict[int, int]:
 def framing_camera(robot: SimRobot) -> Camera:
     """The default view for the shipped scenes; for an imported benchmark scene, a lower
     one (SIDE_VIEW) aimed at the middle of the robot and the objects it moves, as far back
-    as their extent needs."""
+    as their extent needs; for one whose robot drives between stations, one from high
+    above (OVERHEAD_VIEW)."""
     if not robot.scene.fixed_meshes:
         return Camera()
     c = robot.world.client
@@ -167,8 +171,8 @@ def framing_camera(robot: SimRobot) -> Camera:
                       for link in range(-1, pybullet.getNumJoints(body, physicsClientId=c))])
     low, high = boxes[:, 0, :].min(axis=0), boxes[:, 1, :].max(axis=0)
     target = (low + high) / 2.0
-    direction = np.array(SIDE_VIEW)
-    scale = max(0.8, float(np.linalg.norm(high - low)) / 1.4)
+    direction = np.array(OVERHEAD_VIEW if robot.scene.stations else SIDE_VIEW)
+    scale = max(0.8, float(np.linalg.norm(high - low)) / (1.5 if robot.scene.stations else 1.4))
     return Camera(eye=tuple(float(v) for v in target + direction * scale),
                   target=tuple(float(v) for v in target))
 
@@ -189,7 +193,7 @@ class _Painter:
         self.camera = camera
         self.view = pybullet.computeViewMatrix(camera.eye, camera.target, (0.0, 0.0, 1.0), physicsClientId=c)
         self.projection = pybullet.computeProjectionMatrixFOV(
-            camera.fov, camera.width / camera.height, 0.05, 10.0, physicsClientId=c
+            camera.fov, camera.width / camera.height, 0.05, 30.0, physicsClientId=c
         )
 
     def image(self, snapshot: Snapshot, caption: str):  # -> PIL.Image.Image
