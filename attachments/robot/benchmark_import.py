@@ -51,6 +51,14 @@ The rules (also in attachments/robot/README.md):
 (vii) Home.  Each arm starts (and rests) at the first configuration of HOMES that is free
     of collision in the scene as given: the Panda's "ready" pose, else one folded lower
     (blocksworld's ceiling is in the way of the first).
+(ix) Stations.  When no one placement of rule (i) reaches every support (clutter's four
+    tables, 4.4 m apart), the robot's base drives between stations (`place_robot`,
+    `driving`): the fixed objects with supports are grouped, each joining the first group
+    whose supports rule (i) still reaches with it, else starting its own; each group's
+    station is rule (i) for its supports alone, with the arms' base columns reaching down
+    to the floor (a pedestal that drives) and DRIVE_GAP further back, and a support point
+    beyond MAX_WRIST_REACH is no error there, only out of reach.  Each station's homes are
+    rule (vii)'s.  The robot starts at the first station.
 """
 
 from __future__ import annotations

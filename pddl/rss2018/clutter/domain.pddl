@@ -6,8 +6,9 @@
 ;;                         (an object in the way of every grasp makes it fail, naming it);
 ;;   can-put-on ?ob ?s     the arm holding ?ob can set it on ?s's support region, then go home.
 ;; Where the objects start is observed in the scene (on-surface, on).
-;; Problem 3's four tables stand 4.4 m apart: two arms on a fixed base cannot reach them,
-;; and the scene import says so (exit 2) until the robot package can move its base.
+;; Problem 3's four tables stand 4.4 m apart, beyond two arms on a fixed base: the robot
+;; then drives between one station per table (attachments/robot/README.md, rule 9), inside
+;; the pick or put that needs it, so the actions stay the benchmark's own.
 ;;   tamp solve pddl/rss2018/clutter/domain.pddl <problem.pddl> --scene <scene.xml>
 (define (domain clutter)
   (:requirements :strips :typing :equality)
