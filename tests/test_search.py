@@ -285,3 +285,23 @@ def test_runs_in_separate_processes_agree_whatever_the_hash_seed(name: str) -> N
         report = json.loads(completed.stdout)
         reports.append((report["plan"], [report["statistics"][c] for c in COUNTERS]))
     assert reports[0] == reports[1] == reports[2]
+
+
+def test_the_alternating_open_list_takes_turns_and_a_boost_gives_the_preferred_queue_extra_turns() -> None:
+    from tamp.search.open_list import EAGER_BOOST, LAZY_BOOST, AlternatingOpenList
+
+    assert (EAGER_BOOST, LAZY_BOOST) == (0, 1000)  # Fast Downward's eager_greedy and lazy_greedy defaults
+    queue = AlternatingOpenList(boost=3)
+    for k in range(10):
+        queue.push((k, k, "regular"), False)
+        queue.push((10 + k, 10 + k, "preferred"), True)
+    taken = [queue.pop()[2] for _ in range(4)]
+    assert taken == ["regular", "preferred", "regular", "preferred"]  # turns, no boost yet
+    queue.boost()
+    queue.boost()  # boosts add up: six preferred turns in a row
+    assert [queue.pop()[2] for _ in range(7)] == ["preferred"] * 6 + ["regular"]
+    unboosted = AlternatingOpenList(boost=0)
+    unboosted.push((0, 0, "regular"), False)
+    unboosted.push((1, 1, "preferred"), True)
+    unboosted.boost()
+    assert unboosted.pop()[2] == "regular"  # a zero boost changes nothing

@@ -2,7 +2,8 @@
 
 States are evaluated when generated.  When the heuristic names preferred operators,
 successors reached by them also go into the preferred queue of an alternating open list
-(``tamp.search.open_list``), boosted whenever the best heuristic value improves.
+(``tamp.search.open_list``), which takes turns with the regular queue (no boost, as in
+Fast Downward's eager greedy search).
 """
 
 from __future__ import annotations
@@ -13,7 +14,7 @@ from itertools import count
 from tamp.heuristics.base import Heuristic
 from tamp.search.base import (SOLVED, UNSOLVABLE, Deadline, SearchResult, SearchStatistics, Space, realized,
                               trace_back)
-from tamp.search.open_list import AlternatingOpenList
+from tamp.search.open_list import EAGER_BOOST, AlternatingOpenList
 
 
 def search(space: Space, heuristic: Heuristic, deadline: Deadline, stats: SearchStatistics) -> SearchResult:
@@ -25,7 +26,7 @@ def search(space: Space, heuristic: Heuristic, deadline: Deadline, stats: Search
     if h == math.inf:
         return SearchResult(UNSOLVABLE, statistics=stats)
     tiebreak = count()
-    open_list = AlternatingOpenList()
+    open_list = AlternatingOpenList(EAGER_BOOST)
     # An entry: (h, tiebreak, key, the state's preferred operators).
     open_list.push((h, next(tiebreak), start_key, initial_preferred), False)
     best_h = h

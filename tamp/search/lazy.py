@@ -13,7 +13,7 @@ from itertools import count
 
 from tamp.heuristics.base import Heuristic
 from tamp.search.base import SOLVED, UNSOLVABLE, Deadline, SearchResult, SearchStatistics, Space, trace_back
-from tamp.search.open_list import AlternatingOpenList
+from tamp.search.open_list import LAZY_BOOST, AlternatingOpenList
 
 
 def search(space: Space, heuristic: Heuristic, deadline: Deadline, stats: SearchStatistics) -> SearchResult:
@@ -25,7 +25,7 @@ def search(space: Space, heuristic: Heuristic, deadline: Deadline, stats: Search
     tiebreak = count()
     # An entry: (parent's h, tiebreak, parent key, parent state, operator, symbolic successor).
     # The successor state is made only when the entry is taken.
-    open_list = AlternatingOpenList()
+    open_list = AlternatingOpenList(LAZY_BOOST)
     open_list.push((0.0, next(tiebreak), None, None, None, 0), False)
     best_h = math.inf
     while open_list:

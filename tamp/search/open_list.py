@@ -1,20 +1,26 @@
 """The open list of the greedy searches: all entries, plus those reached by preferred operators.
 
-Two priority queues take turns; a boost gives the preferred queue extra turns (Fast
-Downward's alternation open list, boosted by 1000 whenever the best heuristic value
-improves).  Entries are tuples whose second item is a unique counter, so ties break
-first-in first-out and runs are deterministic.
+Two priority queues take turns; a boost gives the preferred queue `boost` extra turns
+whenever the best heuristic value improves, and boosts add up (Fast Downward's alternation
+open list).  Fast Downward's defaults are kept: no boost in eager greedy search
+(`eager_greedy`), 1000 in lazy greedy search (`lazy_greedy`, LAMA).  A boost in eager
+search makes it take only preferred successors for thousands of expansions: on IPC
+driverlog p02 it expanded 2275 states with a boost of 1000 and 30 without (Fast Downward's
+eager_greedy with preferred operators: 31).  Entries are tuples whose second item is a
+unique counter, so ties break first-in first-out and runs are deterministic.
 """
 
 from __future__ import annotations
 
 import heapq
 
-BOOST = 1000
+EAGER_BOOST = 0
+LAZY_BOOST = 1000
 
 
 class AlternatingOpenList:
-    def __init__(self) -> None:
+    def __init__(self, boost: int) -> None:
+        self.boost_amount = boost
         self.regular: list[tuple] = []
         self.preferred: list[tuple] = []
         self.boost_left = 0
@@ -37,4 +43,4 @@ class AlternatingOpenList:
         return heapq.heappop(self.regular)
 
     def boost(self) -> None:
-        self.boost_left += BOOST
+        self.boost_left += self.boost_amount
