@@ -190,6 +190,9 @@ def solve(domain: str | Path, problem: str | Path, search: str | None = None,
     monitor.space, monitor.setup_end = space, setup_end
     monitor.phase = "search"
     estimator = make_heuristic(heuristic, task)
+    if search == "lama" and heuristic != "lmcount":  # LAMA alternates the heuristic with the landmark count
+        from tamp.heuristics.base import Alternated
+        estimator = Alternated([estimator, make_heuristic("lmcount", task)])
     remaining = None if time_limit is None else max(0.0, time_limit - (time.perf_counter() - limit_start))
     stats = monitor.stats = SearchStatistics()
 

@@ -32,6 +32,11 @@ def _goalcount(task: Task) -> Heuristic:
     return GoalCountHeuristic(task)
 
 
+def _lmcount(task: Task) -> Heuristic:
+    from tamp.heuristics.landmarks import LandmarkCountHeuristic
+    return LandmarkCountHeuristic(task)
+
+
 def _blind(task: Task) -> Heuristic:
     from tamp.heuristics.blind import BlindHeuristic
     return BlindHeuristic(task)
@@ -41,6 +46,8 @@ HEURISTICS: dict[str, tuple[Callable[[Task], Heuristic], str]] = {
     "hff": (_hff, "FF relaxed-plan cost, with preferred operators (inadmissible)"),
     "hadd": (_hadd, "additive heuristic: sum of relaxed fact costs (inadmissible)"),
     "hmax": (_hmax, "max heuristic: costliest relaxed goal fact (admissible)"),
+    "lmcount": (_lmcount, "landmark count (LAMA) over Zhu-Givan landmarks, with preferred operators; "
+                          "path-dependent (inadmissible)"),
     "goalcount": (_goalcount, "number of unsatisfied goal facts (inadmissible with action costs)"),
     "blind": (_blind, "0 at the goal, else the cheapest operator cost (admissible)"),
 }

@@ -62,14 +62,20 @@ class _Relaxation:
         self.infinite_costs = [INF] * self.num_facts
         self.no_supporters = [-1] * self.num_facts
 
-    def explore(self, state: int) -> tuple[list[float], list[int], list[int]]:
-        """Relaxed costs of facts, their best supporting relaxed operators, and the true facts."""
+    def explore(self, state: int, goal_facts: tuple[int, ...] | None = None) -> tuple[list[float], list[int], list[int]]:
+        """Relaxed costs of facts, their best supporting relaxed operators, and the true facts
+        (until the task's goal facts, or `goal_facts`, have their final costs)."""
+        if goal_facts is None:
+            goal_facts, is_goal_fact = self.goal_facts, self.is_goal_fact
+        else:
+            is_goal_fact = bytearray(self.num_facts)
+            for fact in goal_facts:
+                is_goal_fact[fact] = 1
         cost = self.infinite_costs[:]
         supporter = self.no_supporters[:]
         remaining = self.pre_counts[:]
         accumulated = self.base_costs[:]
         watchers, add_lists, op_costs = self.watchers, self.add_lists, self.op_costs
-        is_goal_fact = self.is_goal_fact
         true_facts = bits(state)
         # A bucket queue: costs are integers, and first-in first-out order within a cost
         # decides between supporters of equal cost (as in Fast Downward), which matters for
@@ -85,7 +91,7 @@ class _Relaxation:
                     cost[effect] = new_cost
                     supporter[effect] = relaxed
                     buckets.setdefault(new_cost, []).append(effect)
-        goals_left = len(self.goal_facts)
+        goals_left = len(set(goal_facts))
         combine_max = self.combine_max
         while buckets and goals_left:
             level = min(buckets)
@@ -123,7 +129,7 @@ class _Relaxation:
                                     buckets[new_cost] = [effect]
                                 else:
                                     target.append(effect)
-        for fact in self.goal_facts:
+        for fact in goal_facts:
             is_goal_fact[fact] = 1
         return cost, supporter, true_facts
 
@@ -156,8 +162,11 @@ class FFHeuristic(_Relaxation):
     name = "hff"
 
     def __call__(self, state: int) -> tuple[float, list[Operator] | None]:
-        cost, supporter, true_facts = self.explore(state)
-        goal_facts = self.goal_facts
+        return self.towards(state, self.goal_facts)
+
+    def towards(self, state: int, goal_facts: tuple[int, ...]) -> tuple[float, list[Operator] | None]:
+        """The relaxed plan's cost from `state` to `goal_facts`, and its applicable operators."""
+        cost, supporter, true_facts = self.explore(state, goal_facts if goal_facts is not self.goal_facts else None)
         for fact in goal_facts:
             if cost[fact] == INF:
                 return INF, None

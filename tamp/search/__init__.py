@@ -22,6 +22,12 @@ def _lazy(space: Space, heuristic: Heuristic, deadline: Deadline, stats: SearchS
     return lazy.search(space, heuristic, deadline, stats)
 
 
+def _lama(space: Space, heuristic: Heuristic, deadline: Deadline, stats: SearchStatistics,
+          weight: float) -> SearchResult:
+    from tamp.search import lama
+    return lama.search(space, list(getattr(heuristic, "members", [heuristic])), deadline, stats)
+
+
 def _astar(space: Space, heuristic: Heuristic, deadline: Deadline, stats: SearchStatistics,
           weight: float) -> SearchResult:
     from tamp.search import astar
@@ -41,8 +47,10 @@ def _dfs(space: Space, heuristic: Heuristic, deadline: Deadline, stats: SearchSt
 
 
 ENGINES: dict[str, tuple[Engine, str]] = {
+    "lama": (_lama, "LAMA's first iteration: lazy greedy best-first search alternating the heuristic (default hFF) "
+                    "and the landmark count, each with a preferred-operator queue, boosted on progress"),
     "lazy-gbfs": (_lazy, "lazy greedy best-first search with preferred operators (LAMA-style)"),
-    "gbfs": (_gbfs, "eager greedy best-first search, preferred operators in a boosted second queue"),
+    "gbfs": (_gbfs, "eager greedy best-first search, preferred operators in a second queue taking turns (no boost, as Fast Downward)"),
     "astar": (_astar, "A*: optimal with an admissible heuristic (hmax, blind)"),
     "wastar": (_wastar, "weighted A*: f = g + w*h (w from --weight)"),
     "dfs": (_dfs, "depth-first search, successors tried best heuristic value first"),

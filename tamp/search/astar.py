@@ -10,7 +10,7 @@ import heapq
 import math
 from itertools import count
 
-from tamp.heuristics.base import Heuristic
+from tamp.heuristics.base import Heuristic, notify
 from tamp.search.base import (SOLVED, UNSOLVABLE, Deadline, SearchResult, SearchStatistics, Space, realized,
                               trace_back)
 
@@ -51,6 +51,7 @@ def search(space: Space, heuristic: Heuristic, deadline: Deadline, stats: Search
                 continue
             child_h = h_values.get(child_key)
             if child_h is None:
+                notify(heuristic, space.symbolic(state), space.symbolic(child))
                 child_h, _ = heuristic(space.symbolic(child))
                 stats.evaluations += 1
                 h_values[child_key] = child_h

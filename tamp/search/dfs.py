@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 
-from tamp.heuristics.base import Heuristic
+from tamp.heuristics.base import Heuristic, notify
 from tamp.search.base import (SOLVED, UNSOLVABLE, Deadline, SearchResult, SearchStatistics, Space, realized,
                               trace_back)
 
@@ -61,6 +61,7 @@ def _ordered(space: Space, heuristic: Heuristic, state, stats: SearchStatistics)
     stats.expansions += 1
     ranked = []
     for position, (operator, symbolic) in enumerate(space.candidates(state)):
+        notify(heuristic, space.symbolic(state), symbolic)
         h, _ = heuristic(symbolic)
         stats.evaluations += 1
         if h == math.inf:

@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 from itertools import count
 
-from tamp.heuristics.base import Heuristic
+from tamp.heuristics.base import Heuristic, notify
 from tamp.search.base import (SOLVED, UNSOLVABLE, Deadline, SearchResult, SearchStatistics, Space, realized,
                               trace_back)
 from tamp.search.open_list import EAGER_BOOST, AlternatingOpenList
@@ -48,6 +48,7 @@ def search(space: Space, heuristic: Heuristic, deadline: Deadline, stats: Search
             if child_key in parents:
                 continue
             parents[child_key] = (key, operator, child)
+            notify(heuristic, space.symbolic(state), space.symbolic(child))
             child_h, child_preferred = heuristic(space.symbolic(child))
             stats.evaluations += 1
             if child_h == math.inf:

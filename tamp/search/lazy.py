@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 from itertools import count
 
-from tamp.heuristics.base import Heuristic
+from tamp.heuristics.base import Heuristic, notify
 from tamp.search.base import SOLVED, UNSOLVABLE, Deadline, SearchResult, SearchStatistics, Space, trace_back
 from tamp.search.open_list import LAZY_BOOST, AlternatingOpenList
 
@@ -50,6 +50,8 @@ def search(space: Space, heuristic: Heuristic, deadline: Deadline, stats: Search
         if space.is_goal(state):
             plan, path = trace_back(key, parents, space)
             return SearchResult(SOLVED, plan, path, stats)
+        if parent is not None:
+            notify(heuristic, space.symbolic(parent), space.symbolic(state))
         h, preferred_ops = heuristic(space.symbolic(state))
         stats.evaluations += 1
         if h == math.inf:

@@ -44,3 +44,36 @@ class AlternatingOpenList:
 
     def boost(self) -> None:
         self.boost_left += self.boost_amount
+
+
+class PriorityAlternation:
+    """Fast Downward's alternation open list over several sub-queues: each pop takes the
+    best entry of the non-empty sub-queue with the lowest priority and raises that
+    priority by one; a boost lowers the priority of every preferred-only sub-queue by
+    `boost` (LAMA: one regular and one preferred-only queue per heuristic)."""
+
+    def __init__(self, preferred_only: list[bool], boost: int) -> None:
+        self.queues: list[list[tuple]] = [[] for _ in preferred_only]
+        self.preferred_only = preferred_only
+        self.priorities = [0] * len(preferred_only)
+        self.boost_amount = boost
+
+    def __bool__(self) -> bool:
+        return any(self.queues)
+
+    def push(self, keys: list[float], entry: tuple, preferred: bool) -> None:
+        """`entry` into every regular queue (and every preferred-only one if `preferred`),
+        keyed by that queue's value in `keys` (one per queue)."""
+        for queue, key, only in zip(self.queues, keys, self.preferred_only):
+            if preferred or not only:
+                heapq.heappush(queue, (key, *entry))
+
+    def pop(self) -> tuple:
+        best = min((k for k, queue in enumerate(self.queues) if queue), key=lambda k: self.priorities[k])
+        self.priorities[best] += 1
+        return heapq.heappop(self.queues[best])[1:]
+
+    def boost(self) -> None:
+        for k, only in enumerate(self.preferred_only):
+            if only:
+                self.priorities[k] -= self.boost_amount

@@ -1,0 +1,3 @@
+(define (problem key-1) (:domain key)
+  (:init (at-a) (key-at-b))
+  (:goal (at-c)))
