@@ -311,6 +311,8 @@ def _wrong_figures(answer: Any) -> str | None:
 def _package_text(space, statistics: dict[str, Any]) -> dict[str, list[str]]:
     """The lines the statistics block prints for each package's figures: its ``statistics_text``
     hook's, else one ``name: value`` line per figure (also when that hook fails)."""
+    if not statistics.get("packages"):
+        return {}  # a classical run: nothing to import
     from tamp.geometric import PASSED_THROUGH
 
     text: dict[str, list[str]] = {}

@@ -305,3 +305,22 @@ def test_the_alternating_open_list_takes_turns_and_a_boost_gives_the_preferred_q
     unboosted.push((1, 1, "preferred"), True)
     unboosted.boost()
     assert unboosted.pop()[2] == "regular"  # a zero boost changes nothing
+
+
+def test_a_classical_run_imports_no_geometry_validation_or_robotics_library() -> None:
+    """Start-up: `tamp solve` on a classical task loads neither unified-planning (only
+    --validate needs it) nor NumPy, PyBullet, FCL, OMPL, the attachments or the geometric
+    backtrackers."""
+    code = (
+        "import sys\n"
+        "import cli.main\n"
+        "from tamp.planner import solve\n"
+        f"result = solve({str(REPO / 'pddl/classical/examples/gripper/domain.pddl')!r}, "
+        f"{str(REPO / 'pddl/classical/examples/gripper/p01.pddl')!r})\n"
+        "assert result.status == 'solved'\n"
+        "heavy = ('unified_planning', 'numpy', 'scipy', 'pybullet', 'fcl', 'ompl', 'PIL', 'attachments',\n"
+        "         'tamp.geometric', 'tamp.hybrid', 'tamp.backtracking.informed', 'tamp.comparison')\n"
+        "print(sorted(name for name in heavy if name in sys.modules))\n")
+    done = subprocess.run([sys.executable, "-c", code], cwd=REPO, capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.strip() == "[]"

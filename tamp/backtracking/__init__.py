@@ -7,22 +7,39 @@ made along the action sequence.  None of these modules imports ``tamp.hybrid``.
 
 from __future__ import annotations
 
-from tamp.backtracking.chronological import ChronologicalBacktracker, NoBacktracker
-from tamp.backtracking.informed import InformedBacktracker
+from collections.abc import Callable
+from typing import Any
 
 DEFAULT_BACKTRACKING = "informed"
 
-BACKTRACKERS: dict[str, tuple[type, str]] = {
-    "informed": (InformedBacktracker, "conflict-directed backjumping on failure explanations, memoised checks, "
-                                      "motion plans last"),
-    "chronological": (ChronologicalBacktracker, "the seed paper's Fig. 4 odometer, every earlier choice a suspect"),
-    "off": (NoBacktracker, "no geometric backtracking: an action whose own samples fail is given up"),
+
+def _informed() -> Any:
+    from tamp.backtracking.informed import InformedBacktracker
+    return InformedBacktracker()
+
+
+def _chronological() -> Any:
+    from tamp.backtracking.chronological import ChronologicalBacktracker
+    return ChronologicalBacktracker()
+
+
+def _off() -> Any:
+    from tamp.backtracking.chronological import NoBacktracker
+    return NoBacktracker()
+
+
+# Factories, imported on use: a classical run (and `tamp --help`) never loads the geometry.
+BACKTRACKERS: dict[str, tuple[Callable[[], Any], str]] = {
+    "informed": (_informed, "conflict-directed backjumping on failure explanations, memoised checks, "
+                            "motion plans last"),
+    "chronological": (_chronological, "the seed paper's Fig. 4 odometer, every earlier choice a suspect"),
+    "off": (_off, "no geometric backtracking: an action whose own samples fail is given up"),
 }
 
 
 def make_backtracker(name: str):
     try:
-        kind, _ = BACKTRACKERS[name]
+        factory, _ = BACKTRACKERS[name]
     except KeyError:
         raise ValueError(f"unknown backtracking '{name}'; choose one of {', '.join(BACKTRACKERS)}") from None
-    return kind()
+    return factory()
