@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 import sys
+import time
 from pathlib import Path
 from typing import TextIO
 
@@ -58,6 +59,11 @@ class Seconds(click.ParamType):
                    "with 'out of memory' and exit 5.")
 @click.option("--plan-file", type=click.Path(dir_okay=False, writable=True, path_type=Path),
               help="Write the plan here in IPC format: one (action arg ...) per line, then '; cost = N'.")
+@click.option("--anytime", is_flag=True,
+              help="After the first plan, look for cheaper ones until the time limit (weighted A* with weights "
+                   "5, 3, 2, 1, pruning by the best cost, as LAMA does), or until the best is proven optimal. "
+                   "With --plan-file FILE each better plan is written as it is found, to FILE.1, FILE.2, ... "
+                   "(and the best to FILE at the end); its cost and time are reported.")
 @click.option("--json", "as_json", is_flag=True,
               help="Print only a JSON object with status, plan and statistics on stdout.")
 @click.option("--validate", is_flag=True,
@@ -90,8 +96,8 @@ class Seconds(click.ParamType):
 @click.option("--trace", is_flag=True, help="Record every checker attempt (step, cursor index, outcome) in --json.")
 @click.option("--debug", is_flag=True, help="Show a traceback for errors.")
 def solve_command(domain: Path, problem: Path, search: str | None, heuristic: str, weight: float,
-                  time_limit: float | None, memory_limit: int | None, plan_file: Path | None, as_json: bool,
-                  validate: bool,
+                  time_limit: float | None, memory_limit: int | None, plan_file: Path | None, anytime: bool,
+                  as_json: bool, validate: bool,
                   quiet: bool, attachment_sources: tuple[str, ...], resolution_text: str,
                   backtracking: str | None, no_geometric_backtracking: bool, scene: Path | None, render_dir: Path | None,
                   program_file: Path | None, package_options: tuple[str, ...], trace: bool, debug: bool) -> None:
@@ -131,7 +137,8 @@ def solve_command(domain: Path, problem: Path, search: str | None, heuristic: st
                            weight=weight, progress=progress, attachments=attachment_sources,
                            resolutions=resolutions, deepen_resolution=deepen_resolution,
                            backtracking=_backtracking(backtracking, no_geometric_backtracking), options=options,
-                           trace=trace, monitor=monitor, started=guard.started if guard is not None else None)
+                           trace=trace, monitor=monitor, started=guard.started if guard is not None else None,
+                           anytime=anytime, on_plan=_anytime_reporter(plan_file, as_json or quiet) if anytime else None)
         except SystemExit as ended:  # our own code never calls sys.exit inside solve(): an attachment did
             raise InputError(f"sys.exit({ended.code!r}) was called while {PHASES.get(monitor.phase, monitor.phase)}"
                              f": an attachment package (or a module it imports) must not end the run") from None
@@ -256,6 +263,23 @@ def _progress_printer():
     return show
 
 
+def _anytime_reporter(plan_file: Path | None, silent: bool):
+    """What --anytime does with each better plan: FILE.N in IPC format, and a line on stderr."""
+    started = time.perf_counter()
+
+    def reached(result: PlanResult, number: int) -> None:
+        written = ""
+        if plan_file is not None:
+            path = plan_file.with_name(f"{plan_file.name}.{number}")
+            failure = write_plan_file(path, result.ipc_text())
+            written = f", written to {path}" if failure is None else f" ({failure})"
+        if not silent or plan_file is not None and written.startswith(" ("):
+            click.echo(f"plan {number}: cost {result.cost:g}, {len(result.plan)} steps, after "
+                       f"{time.perf_counter() - started:.2f} s{written}", err=True)
+
+    return reached
+
+
 def _print_human(result: PlanResult, quiet: bool, verdict) -> None:
     if result.status == "solved":
         click.echo("Solution found.")
@@ -309,6 +333,12 @@ def statistics_block(stats: dict, package_text: dict[str, list[str]] | None = No
     if stats.get("plan_length") is not None:
         lines.append(f"Plan length: {stats['plan_length']} step(s).")
         lines.append(f"Plan cost: {stats['plan_cost']}")
+    anytime = stats.get("anytime")
+    if anytime:
+        lines.append("Anytime plans (cost, steps, seconds into the search, weight): " + "; ".join(
+            f"{plan['cost']:g}, {plan['length']}, {plan['time']:.2f} s, "
+            + ("first search" if plan["weight"] is None else f"w={plan['weight']:g}") for plan in anytime["plans"])
+            + (" -- the last is optimal" if anytime["optimal"] else ""))
     geometry = stats.get("geometry")
     if geometry:
         lines += [

@@ -111,7 +111,8 @@ def solve(domain: str | Path, problem: str | Path, search: str | None = None,
           attachments: tuple[str, ...] = (), resolutions: dict[str, int] | None = None,
           geometric_backtracking: bool = True, options: dict[str, str] | None = None,
           trace: bool = False, backtracking: str | None = None, deepen_resolution: bool = False,
-          monitor: SolveMonitor | None = None, started: float | None = None) -> PlanResult:
+          monitor: SolveMonitor | None = None, started: float | None = None, anytime: bool = False,
+          on_plan: "Callable[[PlanResult, int], None] | None" = None) -> PlanResult:
     """Load, ground and search.  Raises ``tamp.sexpr.InputError`` on bad input or options.
 
     ``search`` None picks the default: lazy GBFS for classical tasks, depth-first search
@@ -121,7 +122,11 @@ def solve(domain: str | Path, problem: str | Path, search: str | None = None,
     ``deepen_resolution`` (``--resolution auto``) starts with one sample per checker and
     doubles them after each search without a plan, up to ``resolutions``.
     ``time_limit`` counts from ``started`` (a ``time.perf_counter()`` value, e.g. when the
-    process started), else from this call.  ``monitor``, if given, is kept up to date
+    process started), else from this call.  ``anytime`` (classical tasks) goes on after the
+    first plan with weighted A* iterations that look only for cheaper plans
+    (``tamp.anytime``) until the time limit, or until the best plan is proven optimal;
+    ``on_plan(result, number)`` is called with each better plan as it is found (number 1 is
+    the first plan), and ``statistics["anytime"]`` lists them all.  ``monitor``, if given, is kept up to date
     (``SolveMonitor``).
     """
     from tamp.backtracking import BACKTRACKERS, DEFAULT_BACKTRACKING
@@ -173,6 +178,9 @@ def solve(domain: str | Path, problem: str | Path, search: str | None = None,
                 if option in ("program", "render") else "")
         raise InputError(f"--{option} was given but the domain declares no external predicates "
                          f"(no (:modules ...) section){also}")
+    if hybrid and anytime:
+        raise InputError("--anytime improves plans of classical tasks; this domain declares external predicates "
+                         "(a (:modules ...) section)")
     if not hybrid and (resolutions or attachments or deepen_resolution):
         option = "--resolution" if resolutions or deepen_resolution else "--attachments"
         raise InputError(f"{option} was given but the domain declares no external predicates "
@@ -210,11 +218,17 @@ def solve(domain: str | Path, problem: str | Path, search: str | None = None,
             result = run_engine(search, space, estimator, deadline, stats, weight)
     except SearchTimeout:
         result = SearchResult(TIMEOUT, statistics=stats)
+    improvements = None
+    if anytime and result.status == SOLVED:
+        result, improvements = _improve(result, space, heuristic, search, task, stats, remaining, search_start,
+                                        monitor, on_plan, prepared)
     end = time.perf_counter()
     kept = [(k, op) for k, op in enumerate(result.plan) if op.schema != GOAL_ACTION]
     steps = [(op.schema, *op.args) for _, op in kept]
     solved = result.status == SOLVED
     statistics = _statistics(monitor, end, result, len(steps) if solved else None)
+    if improvements is not None:
+        statistics["anytime"] = improvements
     if result.status == TIMEOUT:
         statistics["timeout_phase"] = monitor.phase
     details: list[dict[str, Any]] = []
@@ -272,7 +286,39 @@ def _statistics(monitor: SolveMonitor, end: float, result: SearchResult | None, 
     return statistics
 
 
-def _package_statistics(space) -> dict[str, dict[str, Any]]:
+ANYTIME_RESERVE = 0.05  # the share of the time limit the anytime search leaves for printing and files
+
+
+def _improve(first: SearchResult, space, heuristic: str, search: str, task, stats: SearchStatistics,
+             remaining: float | None, search_start: float, monitor: SolveMonitor,
+             on_plan: "Callable[[PlanResult, int], None] | None", prepared: dict[str, Any]):
+    """`tamp.anytime.improve` after the first plan: the best plan, and the list of plans
+    found for the statistics (each one also handed to `on_plan` as it comes)."""
+    from tamp.anytime import improve
+    from tamp.heuristics import make_heuristic
+
+    left = None if remaining is None else max(0.0, remaining - (time.perf_counter() - search_start))
+    deadline = Deadline(None if left is None else left * (1.0 - ANYTIME_RESERVE))
+    name = "hff" if search == "lama" and heuristic == DEFAULT_HEURISTIC else heuristic
+
+    def reached(result: SearchResult, improvement) -> None:
+        steps = [(op.schema, *op.args) for op in result.plan if op.schema != GOAL_ACTION]
+        planned = PlanResult(SOLVED, steps, result.cost, {"unit_cost": not task.has_action_costs}, result)
+        monitor.result = planned  # what the watchdog prints if the time runs out from here on
+        if on_plan is not None:
+            on_plan(planned, number[0])
+        number[0] += 1
+
+    from tamp.grounding import GOAL_ACTION
+    number = [2]
+    if on_plan is not None:
+        first_steps = [(op.schema, *op.args) for op in first.plan if op.schema != GOAL_ACTION]
+        on_plan(PlanResult(SOLVED, first_steps, first.cost, {"unit_cost": not task.has_action_costs}, first), 1)
+    best, found, proven = improve(space, lambda: make_heuristic(name, task), first, deadline, stats, search_start,
+                                  reached)
+    listed = [{"cost": item.cost, "length": item.length, "time": round(item.seconds, 6),
+               "weight": item.weight} for item in found]
+    return best, {"plans": listed, "optimal": proven}
     """Each attachment package's own figures for this run (``AttachmentPackage.statistics``).
 
     A hook that fails or answers something other than a mapping of names to numbers and

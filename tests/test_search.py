@@ -324,3 +324,42 @@ def test_a_classical_run_imports_no_geometry_validation_or_robotics_library() ->
     done = subprocess.run([sys.executable, "-c", code], cwd=REPO, capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, done.stderr
     assert done.stdout.strip() == "[]"
+
+
+# --- anytime improvement --------------------------------------------------------------------
+
+@pytest.mark.parametrize("domain, problem", [("delivery", "p02"), ("delivery", "p03"), ("gripper", "p03")])
+def test_anytime_plans_get_strictly_cheaper_and_the_last_is_proven_optimal(domain: str, problem: str) -> None:
+    domain_file, problem_file = helpers.example(domain, problem)
+    task = _task(domain_file, problem_file)
+    result = solve(domain_file, problem_file, anytime=True, time_limit=120)
+    plans = result.statistics["anytime"]["plans"]
+    costs = [plan["cost"] for plan in plans]
+    assert len(costs) >= 2 and all(a > b for a, b in zip(costs, costs[1:]))  # the first plan is improved on
+    assert result.statistics["anytime"]["optimal"] is True
+    assert result.cost == costs[-1] == task_optimal_cost(task)
+    assert_valid(domain_file, problem_file, task, result.plan, result.cost)
+
+
+def test_anytime_writes_each_better_plan_ipc_style(tmp_path: Path) -> None:
+    domain_file, problem_file = helpers.example("delivery", "p03")
+    plan_file = tmp_path / "plan"
+    done = _cli(str(domain_file), str(problem_file), "--anytime", "--time-limit", "60", "--plan-file",
+                str(plan_file))
+    assert done.returncode == 0, done.stderr
+    numbered = sorted(tmp_path.glob("plan.*"), key=lambda path: int(path.suffix[1:]))
+    assert len(numbered) >= 2
+    costs = [int(re.search(r"; cost = (\d+)", path.read_text()).group(1)) for path in numbered]
+    assert all(a > b for a, b in zip(costs, costs[1:]))
+    assert plan_file.read_text() == numbered[-1].read_text()  # the best, also under the plain name
+    for number, cost in enumerate(costs, start=1):
+        assert f"plan {number}: cost {cost}," in done.stderr
+    task = _task(domain_file, problem_file)
+    steps = [tuple(line.strip("()").split()) for line in numbered[-1].read_text().splitlines() if line.startswith("(")]
+    assert helpers.replay_on_task(task, steps) == costs[-1]
+
+
+def test_anytime_is_refused_for_a_domain_with_attachments() -> None:
+    done = _cli(str(REPO / "pddl" / "robot" / "domain.pddl"), str(REPO / "pddl" / "robot" / "demo1.pddl"),
+                "--anytime")
+    assert done.returncode == 2 and "--anytime improves plans of classical tasks" in done.stderr

@@ -16,7 +16,9 @@ from tamp.search.base import (SOLVED, UNSOLVABLE, Deadline, SearchResult, Search
 
 
 def search(space: Space, heuristic: Heuristic, deadline: Deadline, stats: SearchStatistics,
-           weight: float = 1.0) -> SearchResult:
+           weight: float = 1.0, bound: float = math.inf) -> SearchResult:
+    """A* (weighted by `weight`); with a `bound`, only plans cheaper than it (states whose
+    cost so far reaches it are pruned: the anytime search's later iterations)."""
     initial = space.initial()
     start_key = space.key(initial)
     h, _ = heuristic(space.symbolic(initial))
@@ -46,6 +48,8 @@ def search(space: Space, heuristic: Heuristic, deadline: Deadline, stats: Search
         for operator, child in realized(space, state, space.candidates(state), stats):
             child_key = space.key(child)
             child_g = g + operator.cost
+            if child_g >= bound:
+                continue
             known = best_g.get(child_key)
             if known is not None and known <= child_g:
                 continue
