@@ -319,6 +319,9 @@ def _improve(first: SearchResult, space, heuristic: str, search: str, task, stat
     listed = [{"cost": item.cost, "length": item.length, "time": round(item.seconds, 6),
                "weight": item.weight} for item in found]
     return best, {"plans": listed, "optimal": proven}
+
+
+def _package_statistics(space) -> dict[str, dict[str, Any]]:
     """Each attachment package's own figures for this run (``AttachmentPackage.statistics``).
 
     A hook that fails or answers something other than a mapping of names to numbers and
