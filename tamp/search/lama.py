@@ -7,6 +7,7 @@ alternation priorities, and every preferred queue is boosted by 1000 turns whene
 heuristic reaches a value better than its best so far.  Successors are queued with their
 parent's values and evaluated when taken; a state any heuristic finds a dead end is dropped.
 Path-dependent heuristics (landmark count) are told each transition before they evaluate.
+With one heuristic it is lazy greedy best-first search (``--search lazy-gbfs``).
 """
 
 from __future__ import annotations
