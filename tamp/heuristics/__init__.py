@@ -17,6 +17,11 @@ def _hff(task: Task) -> Heuristic:
     return FFHeuristic(task)
 
 
+def _hff_nopref(task: Task) -> Heuristic:
+    from tamp.heuristics.relaxation import FFWithoutPreferredHeuristic
+    return FFWithoutPreferredHeuristic(task)
+
+
 def _hadd(task: Task) -> Heuristic:
     from tamp.heuristics.relaxation import AdditiveHeuristic
     return AdditiveHeuristic(task)
@@ -44,6 +49,7 @@ def _blind(task: Task) -> Heuristic:
 
 HEURISTICS: dict[str, tuple[Callable[[Task], Heuristic], str]] = {
     "hff": (_hff, "FF relaxed-plan cost, with preferred operators (inadmissible)"),
+    "hff-nopref": (_hff_nopref, "hFF without preferred operators (to measure what they bring)"),
     "hadd": (_hadd, "additive heuristic: sum of relaxed fact costs (inadmissible)"),
     "hmax": (_hmax, "max heuristic: costliest relaxed goal fact (admissible)"),
     "lmcount": (_lmcount, "landmark count (LAMA) over Zhu-Givan landmarks, with preferred operators; "

@@ -196,3 +196,14 @@ class FFHeuristic(_Relaxation):
             if state & operator.pre == operator.pre and not state & operator.neg:
                 preferred.append(operator)
         return float(value), preferred
+
+
+class FFWithoutPreferredHeuristic(FFHeuristic):
+    """hFF's value alone, no preferred operators: what they bring, measured against hff
+    (scripts/preferred_operators.py)."""
+
+    name = "hff-nopref"
+
+    def __call__(self, state: int) -> tuple[float, list[Operator] | None]:
+        value, _ = self.towards(state, self.goal_facts)
+        return value, None
