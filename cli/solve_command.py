@@ -317,7 +317,8 @@ def statistics_block(stats: dict, package_text: dict[str, list[str]] | None = No
     if stats.get("facts") is not None:
         ground += f" ({stats['facts']} facts, {stats['operators']} operators)"
     lines = [
-        f"Search: {stats['search'] or '-'} with {stats['heuristic']}",
+        f"Search: {stats['search'] or '-'} with {stats['heuristic']}"
+        + (" and lmcount" if stats["search"] == "lama" and stats["heuristic"] != "lmcount" else ""),
         f"Parse time: {_seconds(stats['parse_time'])}",
         f"Ground time: {ground}",
         f"Search time: {_seconds(stats['search_time'])}",

@@ -16,7 +16,7 @@ from typing import Any
 from tamp.search.base import (SOLVED, TIMEOUT, UNSOLVABLE, Deadline, SearchResult, SearchStatistics,
                               SearchTimeout)
 
-DEFAULT_SEARCH = "lazy-gbfs"
+DEFAULT_SEARCH = "lama"
 BUILT_IN_OPTIONS = {"scene", "render", "program"}  # set by --scene, --render, --program
 HYBRID_SEARCH = "dfs"
 DEFAULT_HEURISTIC = "hff"
