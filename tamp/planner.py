@@ -295,6 +295,7 @@ def _improve(first: SearchResult, space, heuristic: str, search: str, task, stat
     """`tamp.anytime.improve` after the first plan: the best plan, and the list of plans
     found for the statistics (each one also handed to `on_plan` as it comes)."""
     from tamp.anytime import improve
+    from tamp.grounding import GOAL_ACTION
     from tamp.heuristics import make_heuristic
 
     left = None if remaining is None else max(0.0, remaining - (time.perf_counter() - search_start))
@@ -309,7 +310,6 @@ def _improve(first: SearchResult, space, heuristic: str, search: str, task, stat
             on_plan(planned, number[0])
         number[0] += 1
 
-    from tamp.grounding import GOAL_ACTION
     number = [2]
     if on_plan is not None:
         first_steps = [(op.schema, *op.args) for op in first.plan if op.schema != GOAL_ACTION]

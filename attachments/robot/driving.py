@@ -28,6 +28,7 @@ from pathlib import Path
 import fcl
 import numpy as np
 
+from attachments.robot.benchmark_import import BASE_RADIUS
 from attachments.robot.collision import _convex_geometry, _fcl_transform
 from attachments.robot.link_geometry import convex_hull
 from attachments.robot.mesh_collision import fcl_shape
@@ -44,7 +45,6 @@ from tamp.attachment import Deferred, Failure
 BACK_OFF = 0.4  # metres: straight back from a station's supports before turning
 DRIVE_STEP = 0.02  # metres of base travel between checked poses
 TURN_STEP = 0.05  # radians of base turn between checked poses
-BASE_RADIUS = 0.12  # metres: an arm's base column (as in benchmark_import's rule i)
 PEDESTAL_SIDES = 12
 CORRIDOR_MEMO_SIZE = 4096
 
@@ -137,12 +137,7 @@ def check_drive(cell: Workcell, state: GeometricState, end: int,
             done.append(witness)
         return replace(partial, homes=tuple(done))
 
-    return Deferred(partial, finish) if homes else partial_deferred(partial)
-
-
-def partial_deferred(witness: DriveWitness) -> Deferred:
-    """A drive with no arm to send home: nothing is left to compute."""
-    return Deferred(witness, lambda real: witness)
+    return Deferred(partial, finish)
 
 
 def home_state(cell: Workcell, state: GeometricState) -> GeometricState:

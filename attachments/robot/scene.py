@@ -257,13 +257,6 @@ class Scene:
             return self
         return replace(self, robot=replace(self.robot, arms=self.stations[index].arms))
 
-    def station_serving(self, owner: str) -> int:
-        """The station from which the robot works on the fixed body `owner` (0 without stations)."""
-        for index, station in enumerate(self.stations):
-            if owner in station.serves:
-                return index
-        return 0
-
     @property
     def static_boxes(self) -> tuple[BoxSpec, ...]:
         return self.tables + self.obstacles

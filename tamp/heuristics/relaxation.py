@@ -91,7 +91,7 @@ class _Relaxation:
                     cost[effect] = new_cost
                     supporter[effect] = relaxed
                     buckets.setdefault(new_cost, []).append(effect)
-        goals_left = len(set(goal_facts))
+        goals_left = len(goal_facts)  # distinct facts: the task's goal, or a heuristic's targets
         combine_max = self.combine_max
         while buckets and goals_left:
             level = min(buckets)
