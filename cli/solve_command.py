@@ -105,9 +105,10 @@ def solve_command(domain: Path, problem: Path, search: str | None, heuristic: st
 
     With no files, solves the built-in example (see the README).
 
-    The default search is lazy greedy best-first search with the FF heuristic and
-    preferred operators, the fastest satisficing configuration measured on the IPC
-    benchmarks (see the README).  For optimal plans use `--search astar --heuristic hmax`.
+    The default search is LAMA's first iteration: lazy greedy best-first search
+    alternating the FF heuristic and the landmark count, with preferred operators,
+    the configuration that solved the most IPC benchmarks measured (see the README).
+    Domains with attachments default to the seed paper's depth-first search.  For optimal plans use `--search astar --heuristic hmax`.
     """
     monitor = SolveMonitor()
     guard = _start_watchdog(time_limit, monitor, as_json, quiet, plan_file)

@@ -115,7 +115,7 @@ def solve(domain: str | Path, problem: str | Path, search: str | None = None,
           on_plan: "Callable[[PlanResult, int], None] | None" = None) -> PlanResult:
     """Load, ground and search.  Raises ``tamp.sexpr.InputError`` on bad input or options.
 
-    ``search`` None picks the default: lazy GBFS for classical tasks, depth-first search
+    ``search`` None picks the default: LAMA's first iteration for classical tasks, depth-first search
     (the seed paper's progressive search) for tasks with attachments.  ``backtracking``
     names the geometric backtracker (``tamp.backtracking``; default informed);
     ``geometric_backtracking=False`` is the older spelling of ``backtracking="off"``.
