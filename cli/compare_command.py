@@ -1,19 +1,25 @@
-"""``tamp compare BENCH_DIR``: tamp vs Fast Downward lama-first vs pyperplan; the logic is in ``tamp.comparison``.
+"""``tamp compare BENCH_DIR``: tamp vs Fast Downward lama-first vs pyperplan, as a Downward Lab experiment.
 
-``tamp.comparison`` is imported only when the command runs: every ``tamp`` invocation
-imports this module, and ``tamp solve`` must start fast.
+The experiment lives in the optional package ``experiments`` (extra ``compare``), imported
+only when the command runs: every ``tamp`` invocation imports this module, and ``tamp
+solve`` must start fast.
 """
 
 from __future__ import annotations
 
 import shlex
+import shutil
+import subprocess
 import sys
+import tempfile
 from pathlib import Path
 
 import click
 
 DEFAULT_PLANNERS = "tamp,fd,pyperplan"
+KNOWN_PLANNERS = ("tamp", "fd", "pyperplan")
 RUN_ERROR_EXIT = 1  # some run ended in an error; click's usage errors exit 2
+MISSING_EXTRA_EXIT = 1
 
 
 def _names(value: str | None) -> list[str] | None:
@@ -25,54 +31,123 @@ def _names(value: str | None) -> list[str] | None:
 @click.command("compare")
 @click.argument("bench_dir", type=click.Path(exists=True, file_okay=False, path_type=Path))
 @click.option("--time-limit", type=click.FloatRange(min=0.1), default=60.0, show_default=True, metavar="SECONDS",
-              help="Wall-clock limit of every run, the same for all planners (the process group is killed).")
+              help="Wall-clock limit of every run, the same for all planners (Lab kills the process group).")
+@click.option("--memory-limit", type=click.IntRange(min=1), default=None, metavar="MB",
+              help="Memory limit of every run (Lab's; the run is killed above it).")
 @click.option("--planners", default=DEFAULT_PLANNERS, show_default=True,
               help="Comma-separated planners to run: tamp, fd (Fast Downward lama-first), pyperplan (GBFS, hFF).")
 @click.option("--domains", default=None, help="Comma-separated domain folders of BENCH_DIR (default: all).")
 @click.option("--max-problems", type=click.IntRange(min=1), default=None, metavar="N",
               help="Only the first N problems of each domain (natural file-name order).")
 @click.option("--out", "out_dir", type=click.Path(file_okay=False, path_type=Path), default=None, metavar="DIR",
-              help="Write DIR/results.csv (a row per run, as it ends) and DIR/results.json.")
+              help="Keep the Lab experiment (DIR/lab), Lab's HTML report (DIR/lab-eval/report.html), "
+                   "results.csv, results.json, report.txt and the plots (coverage.png, scatter-tamp-*.png) in DIR. "
+                   "Default: a temporary folder, removed at the end (required with --slurm).")
 @click.option("--repeat", type=click.IntRange(min=1), default=1, show_default=True, metavar="K",
               help="Run each planner K times per problem and report the median time.")
+@click.option("--jobs", type=click.IntRange(min=1), default=1, show_default=True, metavar="N",
+              help="Runs at the same time on this machine (Lab's local environment). More than 1 makes the "
+                   "times of a shared machine noisier.")
 @click.option("--tamp-option", "tamp_options", multiple=True, metavar="OPTION",
               help='Pass OPTION to `tamp solve`; repeatable, split like a shell: --tamp-option="--search gbfs".')
-def compare_command(bench_dir: Path, time_limit: float, planners: str, domains: str | None,
-                    max_problems: int | None, out_dir: Path | None, repeat: int,
-                    tamp_options: tuple[str, ...]) -> None:
+@click.option("--slurm", is_flag=True,
+              help="Run on a Slurm cluster instead: DIR/experiment.py is written and its steps are submitted "
+                   "with sbatch as dependent jobs (Lab's Slurm environment); read the results later with "
+                   "`python DIR/experiment.py report`.")
+@click.option("--partition", default=None, help="Slurm partition (with --slurm).")
+@click.option("--qos", default=None, help="Slurm quality of service (with --slurm).")
+@click.option("--memory-per-cpu", default="3872M", show_default=True, help="Slurm memory per core (with --slurm).")
+@click.option("--time-limit-per-task", default="0", show_default=True,
+              help="Slurm wall-clock limit of one array task, e.g. 24:00:00; 0 for none (with --slurm).")
+@click.option("--slurm-setup", default="", help="Bash lines the Slurm jobs run first, e.g. 'module load python'.")
+@click.option("--no-submit", is_flag=True,
+              help="With --slurm: write the job files (DIR/lab-grid-steps) without calling sbatch.")
+def compare_command(bench_dir: Path, time_limit: float, memory_limit: int | None, planners: str,
+                    domains: str | None, max_problems: int | None, out_dir: Path | None, repeat: int, jobs: int,
+                    tamp_options: tuple[str, ...], slurm: bool, partition: str | None, qos: str | None,
+                    memory_per_cpu: str, time_limit_per_task: str, slurm_setup: str, no_submit: bool) -> None:
     """Run tamp, Fast Downward and pyperplan on every BENCH_DIR/<domain>/domain.pddl and its problems.
 
-    Each run is a separate process, timed from launch to exit; each plan is checked with
-    unified-planning's validator and counts only if valid.  Progress goes to stderr, the
-    table per domain and the summary to stdout.
+    It is a Downward Lab experiment: each run is a process of its own, timed by Lab from
+    launch to exit under the same limits; each plan is then checked in another process
+    by unified-planning's validator and counts only if valid.  Lab's log (a line per run)
+    goes to stderr, the table per domain and the summary to stdout.
+
+    Needs the optional extra: pip install 'tamp-planner[compare]'.
 
     Exit status: 0 when every run ended with a plan, a proof that none exists or at the time
-    limit; 1 when some run ended in an error (it could not read its input, crashed, ...);
-    2 for bad options.
+    limit; 1 when some run ended in an error (it could not read its input, crashed, ...)
+    or the extra is missing; 2 for bad options.
     """
-    from tamp.comparison import PLANNERS, ComparisonConfig, error_records, run_comparison
-
-    chosen = _names(planners) or []
-    unknown = [name for name in chosen if name not in PLANNERS]
-    if unknown or not chosen:
-        raise click.BadParameter(f"choose from {', '.join(PLANNERS)}", param_hint="--planners")
-    passthrough = [word for option in tamp_options for word in shlex.split(option)]
-    # Every run starts in a temporary directory of its own: relative paths must be resolved here.
-    bench_dir = bench_dir.absolute()
-    config = ComparisonConfig(bench_dir=bench_dir, time_limit=time_limit, planners=chosen,
-                              domains=_names(domains), max_problems=max_problems, repeat=repeat,
-                              tamp_options=passthrough, out_dir=out_dir)
     try:
-        result = run_comparison(config, progress=lambda line: click.echo(line, err=True))
-    except ValueError as error:
-        raise click.UsageError(str(error)) from None
-    click.echo(result.report())
-    if out_dir is not None:
-        click.echo(f"\nResults: {out_dir / 'results.csv'} and {out_dir / 'results.json'}")
-    errors = error_records(result)
+        from experiments import SetupError
+        from experiments.lab_experiment import CompareConfig, SlurmSettings, run_locally, write_experiment_script
+        from experiments.reports import format_report
+    except ImportError as error:
+        from experiments import EXTRA_HINT
+
+        click.echo(f"error: tamp compare needs the optional extra 'compare' ({error.name} is missing): {EXTRA_HINT}",
+                   err=True)
+        sys.exit(MISSING_EXTRA_EXIT)
+    chosen = _names(planners) or []
+    unknown = [name for name in chosen if name not in KNOWN_PLANNERS]
+    if unknown or not chosen:
+        raise click.BadParameter(f"choose from {', '.join(KNOWN_PLANNERS)}", param_hint="--planners")
+    if no_submit and not slurm:
+        raise click.UsageError("--no-submit is an option of --slurm")
+    if slurm and out_dir is None:
+        raise click.UsageError("--slurm needs --out DIR: the cluster writes the results there")
+    passthrough = [word for option in tamp_options for word in shlex.split(option)]
+    temporary = out_dir is None
+    out = Path(tempfile.mkdtemp(prefix="tamp-compare-")) if temporary else out_dir.absolute()
+    settings = SlurmSettings(partition=partition, qos=qos, memory_per_cpu=memory_per_cpu,
+                             time_limit_per_task=time_limit_per_task, setup=slurm_setup,
+                             submit=not no_submit) if slurm else None
+    # Runs happen in Lab's run directories: relative paths are resolved here.
+    config = CompareConfig(bench_dir=str(bench_dir.absolute()), out_dir=str(out), time_limit=time_limit,
+                           memory_limit=memory_limit, planners=chosen, domains=_names(domains),
+                           max_problems=max_problems, repeat=repeat, tamp_options=passthrough, jobs=jobs,
+                           slurm=settings)
+    try:
+        if slurm:
+            _submit(config, write_experiment_script)
+            return
+        try:
+            findings = run_locally(config)
+        except SetupError as error:
+            raise click.UsageError(str(error)) from None
+        except RuntimeError as error:
+            raise click.ClickException(str(error)) from None
+        click.echo(format_report(findings))
+        if not temporary:
+            click.echo(f"\nResults: {out / 'results.csv'}, {out / 'results.json'}, {out / 'report.txt'}, "
+                       f"{out / 'coverage.png'}; Lab's report: {out / 'lab-eval' / 'report.html'}")
+    finally:
+        if temporary:
+            shutil.rmtree(out, ignore_errors=True)
+    errors = findings.errors
     if errors:
         first = errors[0]
-        click.echo(f"error: {len(errors)} of {len(result.records)} runs ended in an error, so the comparison is "
+        click.echo(f"error: {len(errors)} of {len(findings.records)} runs ended in an error, so the comparison is "
                    f"incomplete; the first: {first.planner} on {first.domain}/{first.problem}: "
                    f"{first.note or 'exit code ' + str(first.exit_code)}", err=True)
         sys.exit(RUN_ERROR_EXIT)
+
+
+def _submit(config, write_script) -> None:
+    """Write DIR/experiment.py and let Lab submit its steps (or only write the job files)."""
+    from experiments.lab_experiment import clear_previous, slurm_job_files
+
+    clear_previous(config)
+    script = write_script(config)
+    if config.slurm.submit and shutil.which("sbatch") is None:
+        raise click.ClickException("sbatch is not on PATH: run this on the cluster's login node, or write the job "
+                                   f"files only with --no-submit (the experiment script is {script})")
+    done = subprocess.run([sys.executable, str(script), "--all"], stdout=sys.stderr)
+    if done.returncode != 0:
+        raise click.ClickException(f"Lab's Slurm submission failed (exit {done.returncode}); see above")
+    jobs = slurm_job_files(config)
+    verb = "Submitted" if config.slurm.submit else "Wrote (not submitted)"
+    click.echo(f"{verb} {len(jobs)} Slurm job(s): " + ", ".join(str(job) for job in jobs))
+    click.echo(f"When they have run: the results are in {config.out_dir} "
+               f"(again: python {script} report)")

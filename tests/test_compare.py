@@ -1,9 +1,11 @@
-"""``tamp compare`` with the real planners: tamp, Fast Downward lama-first and pyperplan."""
+"""``tamp compare`` with the real planners (tamp, Fast Downward lama-first, pyperplan) as a Downward Lab
+experiment: local runs, Lab's parsers and reports, the plots, and the Slurm job files Lab writes."""
 
 from __future__ import annotations
 
 import csv
 import json
+import os
 import shutil
 import subprocess
 import sys
@@ -12,9 +14,13 @@ from pathlib import Path
 
 import pytest
 
+from experiments.parsers import ERROR, INVALID, SOLVED, TIMEOUT, UNSOLVABLE, run_status
+from experiments.planners import read_plan_file
+from experiments.reports import RunRecord, summarize
+from experiments.suite import BenchmarkTask, find_tasks
 from helpers import EXAMPLES
-from tamp.comparison import (INVALID, SOLVED, TIMEOUT, BenchmarkTask, RunRecord, find_tasks, read_plan_file,
-                             run_planner, run_process, summarize)
+
+PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 
 # Two of the shipped examples (pddl/classical/examples), two problems each.
 DOMAINS = {"blocks": ["p01.pddl", "p02.pddl"], "delivery": ["p01.pddl", "p02.pddl"]}
@@ -64,7 +70,7 @@ def test_compare_runs_all_planners_and_writes_results(small_bench: Path, tmp_pat
     before = files_under(small_bench)
     run = compare(small_bench, "--time-limit", "20", "--out", out)
     assert run.returncode == 0, run.stderr
-    assert files_under(small_bench) == before  # pyperplan's .soln files went to temporary folders
+    assert files_under(small_bench) == before  # pyperplan's .soln files went to its run directories
 
     rows = list(csv.DictReader((out / "results.csv").open()))
     assert len(rows) == 2 * 2 * 3
@@ -80,6 +86,13 @@ def test_compare_runs_all_planners_and_writes_results(small_bench: Path, tmp_pat
     progress = [line for line in run.stderr.splitlines() if line.startswith("[")]
     assert len(progress) == 12
     assert progress[0].startswith("[ 1/12] tamp") and progress[0].endswith("valid")
+    # Lab's experiment, its combined properties and HTML report, and the plots
+    lab_runs = json.loads((out / "lab-eval" / "properties").read_text())
+    assert len(lab_runs) == 12 and all(props["coverage"] == 1 for props in lab_runs.values())
+    assert "coverage" in (out / "lab-eval" / "report.html").read_text()
+    for picture in ("coverage.png", "scatter-tamp-fd.png", "scatter-tamp-pyperplan.png"):
+        assert (out / picture).read_bytes()[:8] == PNG_SIGNATURE, picture
+    assert (out / "report.txt").read_text().strip() in run.stdout
     for expected in ("domain", "blocks", "delivery", "all", "2/2", "4/4", "(a)", "(b)", "(c)", "Machine:"):
         assert expected in run.stdout
     assert "blocks 2/2 vs 2/2" in run.stdout
@@ -91,7 +104,7 @@ def test_options_select_planners_domains_problems_and_repeats(small_bench: Path,
                   "--repeat", "2", "--time-limit", "20", "--tamp-option", "--search gbfs", "--out", out)
     assert run.returncode == 0, run.stderr
     rows = list(csv.DictReader((out / "results.csv").open()))
-    assert [(row["planner"], row["problem"], row["run"]) for row in rows] == [
+    assert [(row["planner"], row["problem"], row["run"]) for row in rows] == [  # in the order asked for
         ("tamp", "p01", "1"), ("tamp", "p01", "2"), ("fd", "p01", "1"), ("fd", "p01", "2")]
     assert all(row["status"] == SOLVED for row in rows), rows
     document = json.loads((out / "results.json").read_text())
@@ -108,21 +121,27 @@ def test_unknown_planner_or_domain_is_a_usage_error(small_bench: Path) -> None:
 
 
 def test_time_limit_kills_each_planner(tmp_path: Path) -> None:
-    task = grid_visit_task(tmp_path / "grid")  # no planner solves it in 0.3 s
-    for planner in ("tamp", "fd", "pyperplan"):
-        start = time.perf_counter()
-        record = run_planner(planner, task, 1, time_limit=0.3)
-        assert record.status == TIMEOUT, record
-        assert time.perf_counter() - start < 5
-
-
-def test_run_process_kills_the_whole_process_group(tmp_path: Path) -> None:
-    marker = tmp_path / "late"
+    grid_visit_task(tmp_path / "bench" / "grid-visit")  # no planner solves it in a second
     start = time.perf_counter()
-    outcome = run_process(["sh", "-c", f"(sleep 2; touch {marker}) & sleep 30"], tmp_path, time_limit=0.3)
-    assert outcome.exit_code is None and time.perf_counter() - start < 5
-    time.sleep(2.5)
-    assert not marker.exists()  # the background child died with the group
+    run = compare(tmp_path / "bench", "--time-limit", "1", "--out", tmp_path / "out")
+    assert run.returncode == 0, run.stdout + run.stderr  # a timeout is no error
+    rows = list(csv.DictReader((tmp_path / "out" / "results.csv").open()))
+    assert [(row["planner"], row["status"]) for row in rows] == [
+        ("tamp", TIMEOUT), ("fd", TIMEOUT), ("pyperplan", TIMEOUT)], rows
+    assert all(float(row["wall_time"]) < 4 for row in rows), rows
+    assert time.perf_counter() - start < 60
+
+
+def test_a_run_status_folds_in_how_the_planner_ended_and_the_verdict() -> None:
+    assert run_status("fd", 0, False, True, True, "") == (SOLVED, "")
+    assert run_status("fd", 0, False, True, False, "")[0] == INVALID
+    assert run_status("tamp", 3, False, False, None, "") == (UNSOLVABLE, "")
+    assert run_status("tamp", 4, False, False, None, "") == (TIMEOUT, "")
+    assert run_status("fd", 12, False, False, None, "")[0] == UNSOLVABLE
+    assert run_status("pyperplan", 0, False, False, None, "", says_no_solution=True)[0] == UNSOLVABLE
+    assert run_status("pyperplan", None, True, False, None, "")[0] == TIMEOUT
+    assert run_status("tamp", 2, False, False, None, "error: cannot read x") == (ERROR, "error: cannot read x")
+    assert run_status("tamp", 4, False, True, True, "")[0] == TIMEOUT  # a plan file from an anytime run cut short
 
 
 def test_find_tasks_in_natural_order(tmp_path: Path) -> None:
@@ -210,3 +229,52 @@ def test_summaries_over_no_solved_problem_print_no_number(small_bench: Path) -> 
     assert "tamp median whole-process time n/a over the 0 of 4 problem(s) tamp solved" in summary
     assert "7.000" not in summary and " 7.00" not in run.stdout  # the time limit is no measurement
     assert "Invalid value for '--search'" in run.stdout
+
+
+# --- Slurm, and the optional extra -------------------------------------------------------------
+
+def test_slurm_job_files_are_what_lab_writes_and_they_run_the_experiment(small_bench: Path, tmp_path: Path) -> None:
+    """No cluster here: the job files are written without sbatch (--no-submit), read, and then run
+    in order as Slurm would run them (each array task with its SLURM_ARRAY_TASK_ID)."""
+    out = tmp_path / "cluster"
+    run = compare(small_bench, "--domains", "blocks", "--max-problems", "1", "--time-limit", "20", "--slurm",
+                  "--no-submit", "--partition", "infai_2", "--memory-per-cpu", "6G", "--time-limit-per-task",
+                  "01:00:00", "--slurm-setup", "echo set up", "--out", out)
+    assert run.returncode == 0, run.stdout + run.stderr
+    jobs = sorted((out / "lab-grid-steps").iterdir())
+    names = [job.name for job in jobs if not job.suffix]
+    assert names == ["lab-01-build", "lab-02-start", "lab-03-parse", "lab-04-fetch", "lab-05-report"], names
+    start = (out / "lab-grid-steps" / "lab-02-start").read_text()
+    for line in ("#SBATCH --partition=infai_2", "#SBATCH --mem-per-cpu=6G", "#SBATCH --time=01:00:00",
+                 "#SBATCH --array=1-3", "echo set up"):  # 3 runs: one per planner
+        assert line in start, line
+    assert str(out / "lab") in start
+    build = (out / "lab-grid-steps" / "lab-01-build").read_text()
+    assert f'"{out / "experiment.py"}" "build"' in build
+    assert json.loads((out / "compare.json").read_text())["slurm"]["partition"] == "infai_2"
+    assert "Wrote (not submitted) 5 Slurm job(s)" in run.stdout
+    for name in names:
+        for task in range(1, (3 if name == "lab-02-start" else 1) + 1):
+            done = subprocess.run(["bash", str(out / "lab-grid-steps" / name)], capture_output=True, text=True,
+                                  env={**os.environ, "SLURM_ARRAY_TASK_ID": str(task)}, timeout=300)
+            assert done.returncode == 0, (name, done.stdout, done.stderr)
+    rows = list(csv.DictReader((out / "results.csv").open()))
+    assert [(row["planner"], row["status"]) for row in rows] == [
+        ("tamp", SOLVED), ("fd", SOLVED), ("pyperplan", SOLVED)], rows
+    assert (out / "coverage.png").read_bytes()[:8] == PNG_SIGNATURE
+
+
+def test_slurm_needs_an_output_folder_and_no_submit_needs_slurm(small_bench: Path) -> None:
+    assert compare(small_bench, "--slurm").returncode == 2
+    assert compare(small_bench, "--no-submit").returncode == 2
+
+
+def test_without_the_compare_extra_the_command_says_what_to_install(small_bench: Path, tmp_path: Path) -> None:
+    blocker = tmp_path / "no-lab"
+    (blocker / "lab").mkdir(parents=True)
+    (blocker / "lab" / "__init__.py").write_text("raise ImportError('lab is not installed', name='lab')\n")
+    done = subprocess.run([sys.executable, "-m", "cli.main", "compare", str(small_bench)], capture_output=True,
+                          text=True, timeout=120, env={**os.environ, "PYTHONPATH": str(blocker)},
+                          cwd=Path(__file__).resolve().parents[1])
+    assert done.returncode == 1, done.stdout + done.stderr
+    assert "needs the optional extra 'compare'" in done.stderr and "[compare]" in done.stderr

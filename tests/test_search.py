@@ -319,7 +319,8 @@ def test_a_classical_run_imports_no_geometry_validation_or_robotics_library() ->
         f"{str(REPO / 'pddl/classical/examples/gripper/p01.pddl')!r})\n"
         "assert result.status == 'solved'\n"
         "heavy = ('unified_planning', 'numpy', 'scipy', 'pybullet', 'fcl', 'ompl', 'PIL', 'attachments',\n"
-        "         'tamp.geometric', 'tamp.hybrid', 'tamp.backtracking.informed', 'tamp.comparison')\n"
+        "         'tamp.geometric', 'tamp.hybrid', 'tamp.backtracking.informed', 'experiments', 'lab',\n"
+        "         'matplotlib')\n"
         "print(sorted(name for name in heavy if name in sys.modules))\n")
     done = subprocess.run([sys.executable, "-c", code], cwd=REPO, capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, done.stderr

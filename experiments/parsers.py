@@ -1,0 +1,135 @@
+"""Lab parsers: what a run's files say, as properties (status, whole-process time, the plan's verdict).
+
+The planner's wall-clock time and exit code come from ``experiments.timed`` around it
+(launch to exit, the figure a user waits for); a run Lab killed at the limit has Lab's.  The status folds in the
+validator's verdict: a plan counts only if unified-planning accepts it.
+"""
+
+from __future__ import annotations
+
+import json
+
+from lab.parser import Parser
+
+from experiments.timed import TIMING_FILE
+
+SOLVED = "solved"
+INVALID = "invalid"  # a plan was printed but unified-planning rejects it
+UNSOLVABLE = "unsolvable"
+TIMEOUT = "timeout"
+ERROR = "error"
+STATUSES = (SOLVED, INVALID, UNSOLVABLE, TIMEOUT, ERROR)
+
+PLANNER_COMMAND = "planner"
+# Lab sends every command's output to the run's run.log and run.err; the validator that
+# follows the planner writes its verdict to a file and prints nothing.
+PLANNER_OUT = "run.log"
+PLANNER_ERR = "run.err"
+
+
+def make_parser() -> Parser:
+    parser = Parser()
+    parser.add_pattern("wall_time", rf"{PLANNER_COMMAND} wall-clock time: ([\d.]+)s", file="driver.log",
+                       type=float)
+    parser.add_pattern("exit_code", rf"{PLANNER_COMMAND} exit code: (-?\d+)", file="driver.log", type=int)
+    parser.add_function(_static, file="static-properties")
+    parser.add_function(_limit, file="driver.log")
+    parser.add_function(_timing, file=TIMING_FILE)
+    parser.add_function(_verdict, file="validation.json")
+    parser.add_function(_last_error_line, file=PLANNER_ERR)
+    parser.add_function(_tamp_statistics, file=PLANNER_OUT)
+    parser.add_function(_says_no_solution, file=PLANNER_OUT)
+    parser.add_function(_says_no_solution, file=PLANNER_ERR)
+    parser.add_function(_status, file="driver.log")
+    return parser
+
+
+def _static(content: str, props) -> None:
+    """The run's own properties (planner, domain, problem): Lab merges them only when fetching."""
+    for name, value in json.loads(content).items():
+        props.setdefault(name, value)
+
+
+def _limit(content: str, props) -> None:
+    props["killed"] = f"{PLANNER_COMMAND} exceeded wall-clock time limit" in content \
+        or f"{PLANNER_COMMAND} exceeded CPU time limit" in content
+
+
+def _timing(content: str, props) -> None:
+    try:
+        timing = json.loads(content)
+    except json.JSONDecodeError:  # not expected (the file is written whole), but a run's file must not stop a report
+        props.add_unexplained_error(f"{TIMING_FILE} is not JSON")
+        return
+    props["wall_time"] = timing["wall_time"]
+    props["exit_code"] = timing["exit_code"]
+
+
+def _verdict(content: str, props) -> None:
+    try:
+        verdict = json.loads(content)
+    except json.JSONDecodeError:
+        props.add_unexplained_error("validation.json is not JSON")
+        return
+    props["plan_found"] = verdict["plan_found"]
+    for name in ("plan_length", "valid", "validation", "plan_cost"):
+        if name in verdict:
+            props[name] = verdict[name]
+
+
+def _last_error_line(content: str, props) -> None:
+    lines = [line.strip() for line in content.strip().splitlines() if line.strip()]
+    if lines:
+        props["stderr_last_line"] = lines[-1][:300]
+
+
+def _says_no_solution(content: str, props) -> None:
+    """pyperplan's word for a search space exhausted without a plan."""
+    if "no solution" in content.lower():
+        props["says_no_solution"] = True
+
+
+def _tamp_statistics(content: str, props) -> None:
+    """tamp's --json answer: its search figures (Lab reports can show them)."""
+    if props.get("algorithm") != "tamp" or not content.strip():
+        return
+    try:
+        answer = json.loads(content)
+    except json.JSONDecodeError:
+        return
+    statistics = answer.get("statistics", {})
+    for name in ("expansions", "evaluations", "generations", "search_time", "total_time"):
+        if name in statistics and statistics[name] is not None:
+            props[f"tamp_{name}"] = statistics[name]
+
+
+def _status(content: str, props) -> None:
+    status, note = run_status(props.get("algorithm", ""), props.get("exit_code"), bool(props.get("killed")),
+                              props.get("plan_found"), props.get("valid"), props.get("stderr_last_line", ""),
+                              bool(props.get("says_no_solution")))
+    props["status"] = status
+    props["note"] = note
+    props["coverage"] = int(status == SOLVED)
+    if status == ERROR:
+        props.add_unexplained_error(f"{props.get('algorithm')} ended in an error: {note}")
+
+
+def run_status(planner: str, exit_code: int | None, killed: bool, plan_found: bool | None,
+               valid: bool | None, last_line: str, says_no_solution: bool = False) -> tuple[str, str]:
+    """A run's status and a note, from how its planner ended and what the validator said."""
+    if killed:
+        return TIMEOUT, "killed at the time limit"
+    if plan_found and not (planner == "tamp" and exit_code != 0):
+        return (SOLVED, "") if valid else (INVALID, "plan rejected by unified-planning")
+    if exit_code is None:
+        return ERROR, "the run did not finish (see driver.log)"
+    if planner == "tamp" and exit_code in (3, 4):
+        return (UNSOLVABLE if exit_code == 3 else TIMEOUT), ""
+    if planner == "fd":
+        if exit_code in (10, 11, 12):
+            return UNSOLVABLE, f"Fast Downward exit code {exit_code}"
+        if exit_code in (21, 23, 24):
+            return TIMEOUT, f"Fast Downward exit code {exit_code}"
+    if planner == "pyperplan" and exit_code == 0 and says_no_solution:
+        return UNSOLVABLE, ""
+    return ERROR, last_line or f"exit code {exit_code}"

@@ -1,0 +1,75 @@
+"""The planners a comparison runs, as the commands a user would type.
+
+Each run happens in a Lab run directory of its own and names the task's files by absolute
+path, so that a problem's relative references (a ``; scene:`` line) still resolve.
+pyperplan writes its plan beside the problem, so it gets copies in the run directory
+instead (``COPIES_TASK``).  Every planner leaves its plan in the run directory
+(``plan_file_of``).
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+PLANNERS = ("tamp", "fd", "pyperplan")
+PLANNER_TITLES = {"tamp": "tamp (LAMA's first iteration)", "fd": "Fast Downward lama-first",
+                  "pyperplan": "pyperplan GBFS hFF"}
+COPIES_TASK = {"pyperplan"}  # planners that get the task's files copied into the run directory
+COPIED_DOMAIN, COPIED_PROBLEM = "domain.pddl", "problem.pddl"
+PLAN_FILE = "plan.txt"
+PYPERPLAN_PLAN = COPIED_PROBLEM + ".soln"
+
+
+def console_script(name: str) -> Path | None:
+    """The console script installed next to this Python, so the run is what a user types."""
+    candidate = Path(sys.executable).parent / name
+    return candidate if candidate.is_file() else None
+
+
+def fast_downward_driver() -> Path:
+    """The driver script bundled with up-fast-downward (it runs the bundled binaries)."""
+    spec = importlib.util.find_spec("up_fast_downward")
+    if spec is None or not spec.submodule_search_locations:
+        raise RuntimeError("up-fast-downward is not installed: pip install up-fast-downward")
+    driver = Path(list(spec.submodule_search_locations)[0]) / "downward" / "fast-downward.py"
+    if not driver.is_file():
+        raise RuntimeError(f"the Fast Downward driver is missing: {driver}")
+    return driver
+
+
+def planner_command(planner: str, domain: str, problem: str, time_limit: float,
+                    tamp_options: Sequence[str] = ()) -> list[str]:
+    """The command line of one run on the files ``domain`` and ``problem`` (module docstring)."""
+    if planner == "tamp":
+        script = console_script("tamp")
+        start = [str(script)] if script else [sys.executable, "-m", "cli.main"]
+        return [*start, "solve", domain, problem, "--json", "--plan-file", PLAN_FILE,
+                "--time-limit", f"{time_limit:g}", *tamp_options]
+    if planner == "fd":
+        return [sys.executable, str(fast_downward_driver()), "--alias", "lama-first", "--plan-file", PLAN_FILE,
+                domain, problem]
+    if planner == "pyperplan":
+        script = console_script("pyperplan")
+        start = [str(script)] if script else [sys.executable, "-m", "pyperplan"]
+        return [*start, "-s", "gbf", "-H", "hff", domain, problem]
+    raise ValueError(f"unknown planner '{planner}'; choose from {', '.join(PLANNERS)}")
+
+
+def plan_file_of(planner: str) -> str:
+    return PYPERPLAN_PLAN if planner == "pyperplan" else PLAN_FILE
+
+
+def read_plan_file(path: Path) -> list[tuple[str, ...]]:
+    """IPC plan text (``(action arg ...)`` per line, ';' comments) -> steps."""
+    steps = []
+    for line in path.read_text().splitlines():
+        line = line.split(";", 1)[0].strip()
+        if not line:
+            continue
+        words = line.strip("()").split()
+        if words:
+            steps.append(tuple(word.lower() for word in words))
+    return steps
