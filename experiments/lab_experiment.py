@@ -1,10 +1,10 @@
 """``tamp compare`` as a Downward Lab experiment: one Lab run per planner, problem and repetition.
 
-Each run copies the task's two files into its run directory and has two commands: the
-planner under the wall-clock limit (Lab kills its whole process group there), then the
-validator in a process of its own (``experiments.validate``).  The steps are Lab's:
-build, start (locally with ``--jobs`` processes, or as Slurm array jobs), parse, fetch, and
-the reports: Lab's HTML table, then this project's CSV, JSON, table and plots.
+Each run is one command: the planner, timed by ``experiments.timed``, under the
+wall-clock limit (Lab kills its whole process group there).  The parse step checks each
+plan with unified-planning (``experiments.parsers``).  The steps are Lab's: build, start
+(locally with ``--jobs`` processes, or as Slurm array jobs), parse, fetch, and the
+reports: Lab's HTML table, then this project's CSV, JSON, table and plots.
 
 The experiment is written as a script, ``<out>/experiment.py``, which rebuilds it from
 ``<out>/compare.json``: Lab's Slurm environment submits each step as a job that runs
@@ -32,7 +32,7 @@ from experiments import SetupError
 from experiments.parsers import PLANNER_COMMAND, make_parser
 from experiments.progress import RunWatcher
 from experiments.planners import (COPIED_DOMAIN, COPIED_PROBLEM, COPIES_TASK, PLANNERS, fast_downward_driver,
-                                  plan_file_of, planner_command)
+                                  planner_command)
 from experiments.reports import (Findings, format_report, machine_description, records_from_properties, summarize,
                                  write_csv, write_json, write_plots)
 from experiments.suite import find_tasks, natural_key
@@ -40,7 +40,6 @@ from experiments.suite import find_tasks, natural_key
 CONFIG_FILE = "compare.json"
 SCRIPT_FILE = "experiment.py"
 EXPERIMENT_DIR = "lab"  # Lab's experiment directory under the output folder; its eval dir is lab-eval
-VALIDATION_TIME_LIMIT = 300.0  # seconds for unified-planning to replay one plan
 
 
 @dataclass
@@ -145,12 +144,11 @@ def build_experiment(config: CompareConfig) -> Experiment:
                                 wall_time_limit=config.time_limit, memory_limit=config.memory_limit,
                                 soft_stdout_limit=10 * 1024, hard_stdout_limit=100 * 1024, soft_stderr_limit=1024,
                                 hard_stderr_limit=10 * 1024)
-                run.add_command("validate", [sys.executable, "-m", "experiments.validate", domain, problem,
-                                             plan_file_of(planner)], wall_time_limit=VALIDATION_TIME_LIMIT,
-                                soft_stderr_limit=1024)
                 run.set_property("algorithm", planner)
                 run.set_property("domain", task.domain)
                 run.set_property("problem", task.problem)
+                run.set_property("domain_file", str(task.domain_file))  # for the validator (the originals)
+                run.set_property("problem_file", str(task.problem_file))
                 run.set_property("repeat", repeat)
                 run.set_property("id", [planner, task.domain, task.problem, f"run{repeat}"])
     experiment.add_parser(make_parser())

@@ -1,16 +1,21 @@
 """Lab parsers: what a run's files say, as properties (status, whole-process time, the plan's verdict).
 
 The planner's wall-clock time and exit code come from ``experiments.timed`` around it
-(launch to exit, the figure a user waits for); a run Lab killed at the limit has Lab's.  The status folds in the
-validator's verdict: a plan counts only if unified-planning accepts it.
+(launch to exit, the figure a user waits for); a run Lab killed at the limit has Lab's.
+The plan is checked while parsing, in the parse step's process (never the planner's), by
+unified-planning's own parser and simulator (``tamp.validation``), which reads each task
+once for all of its plans.  The status folds the verdict in: a plan counts only if
+unified-planning accepts it.
 """
 
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 from lab.parser import Parser
 
+from experiments.planners import PLAN_FILE, PYPERPLAN_PLAN, parse_plan, plan_file_of
 from experiments.timed import TIMING_FILE
 
 SOLVED = "solved"
@@ -21,13 +26,14 @@ ERROR = "error"
 STATUSES = (SOLVED, INVALID, UNSOLVABLE, TIMEOUT, ERROR)
 
 PLANNER_COMMAND = "planner"
-# Lab sends every command's output to the run's run.log and run.err; the validator that
-# follows the planner writes its verdict to a file and prints nothing.
+# Lab sends every command's output to the run's run.log and run.err.
 PLANNER_OUT = "run.log"
 PLANNER_ERR = "run.err"
+FINISHED = f"{PLANNER_COMMAND} exit code:"  # Lab's driver.log line once the planner has ended
 
 
-def make_parser() -> Parser:
+def make_parser(validate: bool = True) -> Parser:
+    """The experiment's parser; ``validate`` False leaves the plan unchecked (``plan_found`` only)."""
     parser = Parser()
     parser.add_pattern("wall_time", rf"{PLANNER_COMMAND} wall-clock time: ([\d.]+)s", file="driver.log",
                        type=float)
@@ -35,7 +41,8 @@ def make_parser() -> Parser:
     parser.add_function(_static, file="static-properties")
     parser.add_function(_limit, file="driver.log")
     parser.add_function(_timing, file=TIMING_FILE)
-    parser.add_function(_verdict, file="validation.json")
+    for plan_file in (PLAN_FILE, PYPERPLAN_PLAN):
+        parser.add_function(_plan_reader(plan_file, validate), file=plan_file)
     parser.add_function(_last_error_line, file=PLANNER_ERR)
     parser.add_function(_tamp_statistics, file=PLANNER_OUT)
     parser.add_function(_says_no_solution, file=PLANNER_OUT)
@@ -45,7 +52,7 @@ def make_parser() -> Parser:
 
 
 def _static(content: str, props) -> None:
-    """The run's own properties (planner, domain, problem): Lab merges them only when fetching."""
+    """The run's own properties (planner, task files): Lab merges them only when fetching."""
     for name, value in json.loads(content).items():
         props.setdefault(name, value)
 
@@ -56,25 +63,39 @@ def _limit(content: str, props) -> None:
 
 
 def _timing(content: str, props) -> None:
+    if not content:  # Lab passes "" for a missing file: the run was killed before the wrapper wrote it
+        return
     try:
         timing = json.loads(content)
-    except json.JSONDecodeError:  # not expected (the file is written whole), but a run's file must not stop a report
+    except json.JSONDecodeError:  # not expected (the file is written whole); a report must not stop here
         props.add_unexplained_error(f"{TIMING_FILE} is not JSON")
         return
     props["wall_time"] = timing["wall_time"]
     props["exit_code"] = timing["exit_code"]
 
 
-def _verdict(content: str, props) -> None:
-    try:
-        verdict = json.loads(content)
-    except json.JSONDecodeError:
-        props.add_unexplained_error("validation.json is not JSON")
-        return
-    props["plan_found"] = verdict["plan_found"]
-    for name in ("plan_length", "valid", "validation", "plan_cost"):
-        if name in verdict:
-            props[name] = verdict[name]
+def _plan_reader(plan_file: str, validate: bool):
+    def read(content: str, props) -> None:
+        # Lab runs parser functions in the run directory, with "" for a missing file.
+        if plan_file_of(props.get("algorithm", "")) != plan_file or not Path(plan_file).is_file():
+            return
+        plan = parse_plan(content)
+        props["plan_found"] = True
+        props["plan_length"] = len(plan)
+        if validate:
+            from tamp.sexpr import InputError
+            from tamp.validation import validate_plan
+
+            try:
+                verdict = validate_plan(props["domain_file"], props["problem_file"], plan)
+            except InputError as error:  # the task's files cannot be read: nothing is checked
+                props["valid"], props["validation"] = False, str(error)
+                return
+            props["valid"] = verdict.valid
+            props["validation"] = verdict.reason
+            props["plan_cost"] = verdict.cost
+
+    return read
 
 
 def _last_error_line(content: str, props) -> None:
@@ -99,7 +120,7 @@ def _tamp_statistics(content: str, props) -> None:
         return
     statistics = answer.get("statistics", {})
     for name in ("expansions", "evaluations", "generations", "search_time", "total_time"):
-        if name in statistics and statistics[name] is not None:
+        if statistics.get(name) is not None:
             props[f"tamp_{name}"] = statistics[name]
 
 
@@ -116,10 +137,13 @@ def _status(content: str, props) -> None:
 
 def run_status(planner: str, exit_code: int | None, killed: bool, plan_found: bool | None,
                valid: bool | None, last_line: str, says_no_solution: bool = False) -> tuple[str, str]:
-    """A run's status and a note, from how its planner ended and what the validator said."""
+    """A run's status and a note, from how its planner ended and what the validator said
+    (``valid`` None: not checked, as in the progress lines)."""
     if killed:
         return TIMEOUT, "killed at the time limit"
     if plan_found and not (planner == "tamp" and exit_code != 0):
+        if valid is None:
+            return SOLVED, "not validated yet"
         return (SOLVED, "") if valid else (INVALID, "plan rejected by unified-planning")
     if exit_code is None:
         return ERROR, "the run did not finish (see driver.log)"

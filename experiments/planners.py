@@ -63,9 +63,13 @@ def plan_file_of(planner: str) -> str:
 
 
 def read_plan_file(path: Path) -> list[tuple[str, ...]]:
+    return parse_plan(path.read_text())
+
+
+def parse_plan(text: str) -> list[tuple[str, ...]]:
     """IPC plan text (``(action arg ...)`` per line, ';' comments) -> steps."""
     steps = []
-    for line in path.read_text().splitlines():
+    for line in text.splitlines():
         line = line.split(";", 1)[0].strip()
         if not line:
             continue

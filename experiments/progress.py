@@ -1,8 +1,8 @@
 """A line on stderr as each run of a local experiment ends: ``[k/N] planner domain/problem status time``.
 
 Lab's local runner only says which run it starts.  A thread watches the run directories
-and parses each run that has finished (its validator wrote ``validation.json``) with the
-experiment's own parser, so the line says what the report will.
+and parses each run whose planner has ended with the experiment's own parser, without
+checking the plan (the parse step does that): a plan shows as found, with its length.
 """
 
 from __future__ import annotations
@@ -14,8 +14,7 @@ from typing import TextIO
 
 from lab import tools
 
-from experiments.parsers import SOLVED, make_parser
-from experiments.validate import VERDICT_FILE
+from experiments.parsers import FINISHED, SOLVED, make_parser
 
 POLL_SECONDS = 0.5
 
@@ -27,8 +26,6 @@ def progress_line(done: int, total: int, props) -> str:
              f"{float(props.get('wall_time', 0.0)):.2f} s"]
     if props.get("plan_length") is not None:
         parts.append(f"len {props['plan_length']}")
-    if props.get("valid") is not None:
-        parts.append("valid" if props["valid"] else "INVALID")
     if props.get("note") and props.get("status") != SOLVED:
         parts.append(f"({props['note']})")
     return " ".join(parts)
@@ -42,7 +39,7 @@ class RunWatcher:
         self.total = total
         self.stream = stream
         self._reported: set[Path] = set()
-        self._parser = make_parser()
+        self._parser = make_parser(validate=False)
         self._stopped = threading.Event()
         self._thread = threading.Thread(target=self._watch, daemon=True)
 
@@ -61,7 +58,7 @@ class RunWatcher:
 
     def _report_finished(self) -> None:
         for run_dir in sorted(self.experiment_dir.glob("runs-*-*/*")):
-            if run_dir in self._reported or not (run_dir / VERDICT_FILE).is_file():
+            if run_dir in self._reported or not _finished(run_dir):
                 continue
             self._reported.add(run_dir)
             props = tools.Properties()
@@ -70,3 +67,10 @@ class RunWatcher:
             except (OSError, ValueError):  # a file being written: the final report parses it again
                 continue
             print(progress_line(len(self._reported), self.total, props), file=self.stream, flush=True)
+
+
+def _finished(run_dir: Path) -> bool:
+    try:
+        return FINISHED in (run_dir / "driver.log").read_text()
+    except OSError:
+        return False

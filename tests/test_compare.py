@@ -85,7 +85,7 @@ def test_compare_runs_all_planners_and_writes_results(small_bench: Path, tmp_pat
 
     progress = [line for line in run.stderr.splitlines() if line.startswith("[")]
     assert len(progress) == 12
-    assert progress[0].startswith("[ 1/12] tamp") and progress[0].endswith("valid")
+    assert progress[0].startswith("[ 1/12] tamp") and " solved " in progress[0] and " len " in progress[0]
     # Lab's experiment, its combined properties and HTML report, and the plots
     lab_runs = json.loads((out / "lab-eval" / "properties").read_text())
     assert len(lab_runs) == 12 and all(props["coverage"] == 1 for props in lab_runs.values())
