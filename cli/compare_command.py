@@ -17,7 +17,6 @@ from pathlib import Path
 import click
 
 DEFAULT_PLANNERS = "tamp,fd,pyperplan"
-KNOWN_PLANNERS = ("tamp", "fd", "pyperplan")
 RUN_ERROR_EXIT = 1  # some run ended in an error; click's usage errors exit 2
 MISSING_EXTRA_EXIT = 1
 
@@ -35,7 +34,9 @@ def _names(value: str | None) -> list[str] | None:
 @click.option("--memory-limit", type=click.IntRange(min=1), default=None, metavar="MB",
               help="Memory limit of every run (Lab's; the run is killed above it).")
 @click.option("--planners", default=DEFAULT_PLANNERS, show_default=True,
-              help="Comma-separated planners to run: tamp, fd (Fast Downward lama-first), pyperplan (GBFS, hFF).")
+              help="Comma-separated planners to run: tamp, fd (Fast Downward lama-first), pyperplan (GBFS, hFF), "
+                   "task-first (for domains with attachments: lama-first on the symbolic task, then that one plan "
+                   "refined with the attachments, no symbolic backtracking).")
 @click.option("--domains", default=None, help="Comma-separated domain folders of BENCH_DIR (default: all).")
 @click.option("--max-problems", type=click.IntRange(min=1), default=None, metavar="N",
               help="Only the first N problems of each domain (natural file-name order).")
@@ -82,6 +83,7 @@ def compare_command(bench_dir: Path, time_limit: float, memory_limit: int | None
     try:
         from experiments import SetupError
         from experiments.lab_experiment import CompareConfig, SlurmSettings, run_locally, write_experiment_script
+        from experiments.planners import PLANNERS
         from experiments.reports import format_report
     except ImportError as error:
         from experiments import EXTRA_HINT
@@ -90,9 +92,9 @@ def compare_command(bench_dir: Path, time_limit: float, memory_limit: int | None
                    err=True)
         sys.exit(MISSING_EXTRA_EXIT)
     chosen = _names(planners) or []
-    unknown = [name for name in chosen if name not in KNOWN_PLANNERS]
+    unknown = [name for name in chosen if name not in PLANNERS]
     if unknown or not chosen:
-        raise click.BadParameter(f"choose from {', '.join(KNOWN_PLANNERS)}", param_hint="--planners")
+        raise click.BadParameter(f"choose from {', '.join(PLANNERS)}", param_hint="--planners")
     if no_submit and not slurm:
         raise click.UsageError("--no-submit is an option of --slurm")
     if slurm and out_dir is None:

@@ -22,8 +22,9 @@ SOLVED = "solved"
 INVALID = "invalid"  # a plan was printed but unified-planning rejects it
 UNSOLVABLE = "unsolvable"
 TIMEOUT = "timeout"
+FAILED = "failed"  # the planner gave up without a plan or a proof (task-first: its one plan did not refine)
 ERROR = "error"
-STATUSES = (SOLVED, INVALID, UNSOLVABLE, TIMEOUT, ERROR)
+STATUSES = (SOLVED, INVALID, UNSOLVABLE, TIMEOUT, FAILED, ERROR)
 
 PLANNER_COMMAND = "planner"
 # Lab sends every command's output to the run's run.log and run.err.
@@ -45,6 +46,7 @@ def make_parser(validate: bool = True) -> Parser:
         parser.add_function(_plan_reader(plan_file, validate), file=plan_file)
     parser.add_function(_last_error_line, file=PLANNER_ERR)
     parser.add_function(_tamp_statistics, file=PLANNER_OUT)
+    parser.add_function(_task_first_answer, file=PLANNER_OUT)
     parser.add_function(_says_no_solution, file=PLANNER_OUT)
     parser.add_function(_says_no_solution, file=PLANNER_ERR)
     parser.add_function(_status, file="driver.log")
@@ -122,12 +124,32 @@ def _tamp_statistics(content: str, props) -> None:
     for name in ("expansions", "evaluations", "generations", "search_time", "total_time"):
         if statistics.get(name) is not None:
             props[f"tamp_{name}"] = statistics[name]
+    for name, value in statistics.get("geometry", {}).items():
+        if name in ("conf", "fail_conf", "conf_bt", "fail_conf_bt"):
+            props[name] = value
+
+
+def _task_first_answer(content: str, props) -> None:
+    """experiments.task_first's JSON line: refined, or where the refinement failed."""
+    if props.get("algorithm") != "task-first" or not content.strip():
+        return
+    try:
+        answer = json.loads(content.strip().splitlines()[-1])
+    except json.JSONDecodeError:
+        return
+    for name in ("symbolic_plan_length", "failed_step", "failed_action", "reason"):
+        if answer.get(name) not in (None, ""):
+            props[f"task_first_{name}"] = answer[name]
+    for name, value in answer.get("geometry", {}).items():
+        props[name] = value
 
 
 def _status(content: str, props) -> None:
     status, note = run_status(props.get("algorithm", ""), props.get("exit_code"), bool(props.get("killed")),
                               props.get("plan_found"), props.get("valid"), props.get("stderr_last_line", ""),
                               bool(props.get("says_no_solution")))
+    if status == FAILED and props.get("task_first_failed_step"):
+        note = f"its plan failed at step {props['task_first_failed_step']} {props.get('task_first_failed_action', '')}"
     props["status"] = status
     props["note"] = note
     props["coverage"] = int(status == SOLVED)
@@ -141,14 +163,16 @@ def run_status(planner: str, exit_code: int | None, killed: bool, plan_found: bo
     (``valid`` None: not checked, as in the progress lines)."""
     if killed:
         return TIMEOUT, "killed at the time limit"
-    if plan_found and not (planner == "tamp" and exit_code != 0):
+    if plan_found and not (planner in ("tamp", "task-first") and exit_code != 0):
         if valid is None:
             return SOLVED, "not validated yet"
         return (SOLVED, "") if valid else (INVALID, "plan rejected by unified-planning")
     if exit_code is None:
         return ERROR, "the run did not finish (see driver.log)"
-    if planner == "tamp" and exit_code in (3, 4):
+    if planner in ("tamp", "task-first") and exit_code in (3, 4):
         return (UNSOLVABLE if exit_code == 3 else TIMEOUT), ""
+    if planner == "task-first" and exit_code == 1:
+        return FAILED, "its plan did not refine"
     if planner == "fd":
         if exit_code in (10, 11, 12):
             return UNSOLVABLE, f"Fast Downward exit code {exit_code}"

@@ -14,9 +14,9 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
-PLANNERS = ("tamp", "fd", "pyperplan")
-PLANNER_TITLES = {"tamp": "tamp (LAMA's first iteration)", "fd": "Fast Downward lama-first",
-                  "pyperplan": "pyperplan GBFS hFF"}
+PLANNERS = ("tamp", "fd", "pyperplan", "task-first")
+PLANNER_TITLES = {"tamp": "tamp", "fd": "Fast Downward lama-first", "pyperplan": "pyperplan GBFS hFF",
+                  "task-first": "task-first (lama-first, then refined)"}
 COPIES_TASK = {"pyperplan"}  # planners that get the task's files copied into the run directory
 COPIED_DOMAIN, COPIED_PROBLEM = "domain.pddl", "problem.pddl"
 PLAN_FILE = "plan.txt"
@@ -51,6 +51,9 @@ def planner_command(planner: str, domain: str, problem: str, time_limit: float,
     if planner == "fd":
         return [sys.executable, str(fast_downward_driver()), "--alias", "lama-first", "--plan-file", PLAN_FILE,
                 domain, problem]
+    if planner == "task-first":  # attachment domains: experiments.task_first
+        return [sys.executable, "-m", "experiments.task_first", domain, problem, "--plan-file", PLAN_FILE,
+                "--time-limit", f"{time_limit:g}"]
     if planner == "pyperplan":
         script = console_script("pyperplan")
         start = [str(script)] if script else [sys.executable, "-m", "pyperplan"]
