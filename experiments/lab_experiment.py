@@ -27,6 +27,7 @@ from typing import Any
 from lab import tools
 from lab.environments import LocalEnvironment, SlurmEnvironment
 from lab.experiment import Experiment
+from lab.fetcher import Fetcher
 
 from experiments import SetupError
 from experiments.parsers import PLANNER_COMMAND, make_parser
@@ -109,8 +110,42 @@ def experiment_path(config: CompareConfig) -> Path:
     return Path(config.out_dir) / EXPERIMENT_DIR
 
 
-def build_experiment(config: CompareConfig) -> Experiment:
-    """The Lab experiment of ``config``: runs, parser and steps (module docstring)."""
+@dataclass(frozen=True)
+class RunSpec:
+    """One Lab run: a planner's command on one problem, and what the reports group it by."""
+
+    algorithm: str
+    domain: str  # the report's group (a benchmark domain, a Table 1 problem, ...)
+    problem: str
+    command: list[str]  # run in the run directory; "{domain}"/"{problem}" name the copies, if any
+    domain_file: str  # the task's files, for the validator
+    problem_file: str
+    repeat: int = 1
+    copies: bool = False  # copy the task's files into the run directory (as domain.pddl, problem.pddl)
+    properties: tuple[tuple[str, Any], ...] = ()  # more static properties of the run
+    planner: str = ""  # the program (tamp, fd, ...) when the algorithm's name says something else
+
+
+def add_runs(experiment: Experiment, specs: Sequence[RunSpec], time_limit: float | None,
+             memory_limit: int | None = None) -> None:
+    """Each spec as a Lab run: its command timed by ``experiments.timed`` under the limits, and the parser."""
+    for spec in specs:
+        run = experiment.add_run()
+        if spec.copies:
+            run.add_resource("domain", spec.domain_file, COPIED_DOMAIN)
+            run.add_resource("problem", spec.problem_file, COPIED_PROBLEM)
+        run.add_command(PLANNER_COMMAND, [sys.executable, "-m", "experiments.timed", *spec.command],
+                        wall_time_limit=time_limit, memory_limit=memory_limit, soft_stdout_limit=10 * 1024,
+                        hard_stdout_limit=100 * 1024, soft_stderr_limit=1024, hard_stderr_limit=10 * 1024)
+        for name, value in (("algorithm", spec.algorithm), ("domain", spec.domain), ("problem", spec.problem),
+                            ("domain_file", spec.domain_file), ("problem_file", spec.problem_file),
+                            ("repeat", spec.repeat), ("planner", spec.planner or spec.algorithm), *spec.properties):
+            run.set_property(name, value)
+        run.set_property("id", [spec.algorithm, spec.domain, spec.problem, f"run{spec.repeat}"])
+    experiment.add_parser(make_parser())
+
+
+def compare_specs(config: CompareConfig) -> list[RunSpec]:
     for planner in config.planners:
         if planner not in PLANNERS:
             raise SetupError(f"unknown planner '{planner}'; choose from {', '.join(PLANNERS)}")
@@ -119,6 +154,22 @@ def build_experiment(config: CompareConfig) -> Experiment:
     tasks = find_tasks(Path(config.bench_dir), config.domains, config.max_problems)
     if not tasks:
         raise SetupError(f"no <domain>/domain.pddl with problems found in {config.bench_dir}")
+    specs = []
+    for task in tasks:
+        for planner in config.planners:
+            domain, problem = str(task.domain_file), str(task.problem_file)
+            # A file that cannot be read is named as it is: the planner's error is the run's result.
+            copies = planner in COPIES_TASK and task.domain_file.is_file() and task.problem_file.is_file()
+            command = planner_command(planner, "{domain}" if copies else domain, "{problem}" if copies else problem,
+                                      config.time_limit, config.tamp_options)
+            specs.extend(RunSpec(planner, task.domain, task.problem, command, domain, problem, repeat, copies)
+                         for repeat in range(1, config.repeat + 1))
+    return specs
+
+
+def build_experiment(config: CompareConfig) -> Experiment:
+    """The Lab experiment of ``config``: runs, parser and steps (module docstring)."""
+    specs = compare_specs(config)
     if config.slurm is None:
         environment = LocalEnvironment(processes=config.jobs, randomize_task_order=False)
     else:
@@ -129,29 +180,7 @@ def build_experiment(config: CompareConfig) -> Experiment:
             cpus_per_task=settings.cpus_per_task, export=settings.export, setup=settings.setup)
     experiment = Experiment(path=str(experiment_path(config)), environment=environment)
     experiment.set_property("time_limit", config.time_limit)
-    for task in tasks:
-        for planner in config.planners:
-            for repeat in range(1, config.repeat + 1):
-                run = experiment.add_run()
-                domain, problem = str(task.domain_file), str(task.problem_file)
-                if planner in COPIES_TASK and task.domain_file.is_file() and task.problem_file.is_file():
-                    run.add_resource("domain", domain, COPIED_DOMAIN)
-                    run.add_resource("problem", problem, COPIED_PROBLEM)
-                    domain, problem = "{domain}", "{problem}"
-                # A file that cannot be read is named as it is: the planner's error is the run's result.
-                command = planner_command(planner, domain, problem, config.time_limit, config.tamp_options)
-                run.add_command(PLANNER_COMMAND, [sys.executable, "-m", "experiments.timed", *command],
-                                wall_time_limit=config.time_limit, memory_limit=config.memory_limit,
-                                soft_stdout_limit=10 * 1024, hard_stdout_limit=100 * 1024, soft_stderr_limit=1024,
-                                hard_stderr_limit=10 * 1024)
-                run.set_property("algorithm", planner)
-                run.set_property("domain", task.domain)
-                run.set_property("problem", task.problem)
-                run.set_property("domain_file", str(task.domain_file))  # for the validator (the originals)
-                run.set_property("problem_file", str(task.problem_file))
-                run.set_property("repeat", repeat)
-                run.set_property("id", [planner, task.domain, task.problem, f"run{repeat}"])
-    experiment.add_parser(make_parser())
+    add_runs(experiment, specs, config.time_limit, config.memory_limit)
     experiment.add_step("build", experiment.build)
     experiment.add_step("start", experiment.start_runs)
     experiment.add_step("parse", experiment.parse)
@@ -226,7 +255,11 @@ def clear_previous(config: CompareConfig) -> None:
 def run_locally(config: CompareConfig) -> Findings:
     """Every step in this process; a line per run ended, and Lab's warnings, go to stderr."""
     clear_previous(config)
-    experiment = build_experiment(config)
+    return write_reports(config, run_here(build_experiment(config)))
+
+
+def run_here(experiment: Experiment) -> Path:
+    """Build, run (one line per run ended), parse and fetch ``experiment`` in this process; its eval dir."""
     _log_to_stderr()  # after each Lab object that sets its logging up again (the experiment, the fetcher)
     experiment.build()
     # Lab's local job script (its own lines, one per run started, are left out).
@@ -234,11 +267,9 @@ def run_locally(config: CompareConfig) -> Findings:
         subprocess.run([tools.get_python_executable(), LocalEnvironment.EXP_RUN_SCRIPT], cwd=experiment.path,
                        stdout=subprocess.DEVNULL, check=False)  # a failed run is in its properties
     experiment.parse()
-    for step in experiment.steps:
-        if step.name == "fetch":
-            step()
+    Fetcher()(experiment.path, experiment.eval_dir, merge=False)
     _log_to_stderr()
-    return write_reports(config, Path(experiment.eval_dir))
+    return Path(experiment.eval_dir)
 
 
 def _log_to_stderr() -> None:
@@ -256,5 +287,5 @@ def slurm_job_files(config: CompareConfig) -> list[Path]:
     return sorted(path for path in folder.iterdir() if path.is_file() and not path.suffix) if folder.is_dir() else []
 
 
-__all__ = ["CompareConfig", "SlurmSettings", "build_experiment", "run_locally", "write_experiment_script",
-           "clear_previous", "slurm_job_files", "findings_of", "write_reports", "Sequence"]
+__all__ = ["CompareConfig", "SlurmSettings", "RunSpec", "add_runs", "build_experiment", "run_locally", "run_here",
+           "write_experiment_script", "clear_previous", "slurm_job_files", "findings_of", "write_reports"]

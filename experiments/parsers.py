@@ -79,7 +79,7 @@ def _timing(content: str, props) -> None:
 def _plan_reader(plan_file: str, validate: bool):
     def read(content: str, props) -> None:
         # Lab runs parser functions in the run directory, with "" for a missing file.
-        if plan_file_of(props.get("algorithm", "")) != plan_file or not Path(plan_file).is_file():
+        if plan_file_of(_planner(props)) != plan_file or not Path(plan_file).is_file():
             return
         plan = parse_plan(content)
         props["plan_found"] = True
@@ -112,9 +112,15 @@ def _says_no_solution(content: str, props) -> None:
         props["says_no_solution"] = True
 
 
+def _planner(props) -> str:
+    """Which program the run ran: ``planner``, else the algorithm's name (they differ when an
+    experiment names its algorithms otherwise, as Table 1's backtracking modes)."""
+    return props.get("planner") or props.get("algorithm", "")
+
+
 def _tamp_statistics(content: str, props) -> None:
     """tamp's --json answer: its search figures (Lab reports can show them)."""
-    if props.get("algorithm") != "tamp" or not content.strip():
+    if _planner(props) != "tamp" or not content.strip():
         return
     try:
         answer = json.loads(content)
@@ -124,14 +130,18 @@ def _tamp_statistics(content: str, props) -> None:
     for name in ("expansions", "evaluations", "generations", "search_time", "total_time"):
         if statistics.get(name) is not None:
             props[f"tamp_{name}"] = statistics[name]
-    for name, value in statistics.get("geometry", {}).items():
-        if name in ("conf", "fail_conf", "conf_bt", "fail_conf_bt"):
-            props[name] = value
+    props["tamp_status"] = answer.get("status")
+    geometry = statistics.get("geometry")
+    if geometry:  # a domain with attachments: Table 1's counters, and the rest of them
+        props["geometry"] = geometry
+        for name in ("conf", "fail_conf", "conf_bt", "fail_conf_bt"):
+            if name in geometry:
+                props[name] = geometry[name]
 
 
 def _task_first_answer(content: str, props) -> None:
     """experiments.task_first's JSON line: refined, or where the refinement failed."""
-    if props.get("algorithm") != "task-first" or not content.strip():
+    if _planner(props) != "task-first" or not content.strip():
         return
     try:
         answer = json.loads(content.strip().splitlines()[-1])
@@ -145,7 +155,7 @@ def _task_first_answer(content: str, props) -> None:
 
 
 def _status(content: str, props) -> None:
-    status, note = run_status(props.get("algorithm", ""), props.get("exit_code"), bool(props.get("killed")),
+    status, note = run_status(_planner(props), props.get("exit_code"), bool(props.get("killed")),
                               props.get("plan_found"), props.get("valid"), props.get("stderr_last_line", ""),
                               bool(props.get("says_no_solution")))
     if status == FAILED and props.get("task_first_failed_step"):

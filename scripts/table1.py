@@ -5,13 +5,15 @@ Each row is one problem at one resolution ("6 x 60": 6 grasp yaws per pick, 60 p
 place).  For every mode of ``--modes`` the script runs ``tamp solve pddl/robot/domain.pddl
 pddl/robot/<problem>.pddl --json --backtracking MODE --resolution
 can-move-pick=A,can-move-place=B`` in a fresh process (``--runs`` times for informed,
-``--chronological-runs`` times for chronological) and prints three lines per row: the
-median of every column for informed, the same for chronological, and the paper's average
-of 10 runs.
+``--chronological-runs`` times for chronological), each as a run of one Downward Lab
+experiment (``experiments.lab_experiment``; needs the extra ``compare``), and prints three
+lines per row: the median of every column for informed, the same for chronological, and
+the paper's average of 10 runs.  Beside the medians, the mean and the range (min-max) of
+Time and Checker calls over the runs.
 
 Columns:
 
-* Time: the whole-process wall time, measured by this script around the subprocess
+* Time: the whole-process wall time, measured around the process by ``experiments.timed``
   (``time.perf_counter()``): Python start-up, imports, parsing, grounding, building the
   PyBullet/FCL/OMPL world and planning -- what a user of ``tamp solve`` waits for.  The
   paper's Time is its planner's total time.
@@ -27,7 +29,7 @@ so one slow run on a shared machine does not move it.  The planner is determinis
 one seed every run makes the same choices and gives the same counters, so repeated runs
 measure only timing noise; that is why chronological, which is deterministic and slow
 (minutes on the largest rows: about 220 s on P4, 294 s on P3 16 x 120), runs once by
-default.  ``--vary-seed`` gives run k the seed k (environment variable TAMP_ROBOT_SEED),
+default.  ``--vary-seed`` gives run k the seed k (``--option seed=k``),
 which changes IK restarts and RRT-Connect; the Halton samples, which decide most counters,
 stay the same.  A run that hits ``--time-limit`` is shown with ">" before its time; with
 one seed it is not repeated, since it would time out again.
@@ -68,16 +70,14 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import statistics
-import subprocess
 import sys
-import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
 ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))  # experiments/ (needs the extra 'compare')
 DOMAIN = ROOT / "pddl" / "robot" / "domain.pddl"
 PROBLEM_FILES = {"P1": "p1_box", "P2": "p2_tray2", "P3": "p3_tray3", "P4": "p4_tray4", "P5": "p5_tray4",
                  "P6": "p6_tray4"}
@@ -91,6 +91,9 @@ COLUMNS = ["wall_time", "planning_time", "calls", "plans", "sym_bt", "acts", "at
 HEADERS = ["Time", "Time plan", "Checker calls", "#plans", "#sym bt", "#acts", "Time attach", "#conf",
            "#fail conf", "#conf bt", "#fail c bt"]
 SECONDS = {"wall_time", "planning_time", "attachment_time"}
+# Beside the medians: mean and range over the runs of Time and Checker calls.
+SPREAD_COLUMNS = ["wall_time", "calls"]
+SPREAD_HEADERS = ["Time mean (min-max)", "Calls mean (min-max)"]
 TIME_CAP = 3.0  # seconds: the time target is min(paper / 5, 3 s) ...
 TIME_BOUNDS = {("P4", 16, 120): 10.0}  # ... except on these rows
 RATIO_ROWS = {("P3", 6, 60), ("P4", 6, 60)}  # where chronological / informed calls must be >= RATIO_TARGET
@@ -180,9 +183,20 @@ class Measured:
     def key(self) -> tuple[str, int, int]:
         return self.problem, self.picks, self.places
 
+    def numbers(self, column: str) -> list[float]:
+        return [v for v in (run.value(column) for run in self.runs) if v is not None]
+
     def median(self, column: str) -> float | None:
-        numbers = [v for v in (run.value(column) for run in self.runs) if v is not None]
+        numbers = self.numbers(column)
         return statistics.median(numbers) if numbers else None
+
+    def spread(self, column: str) -> str:
+        """mean (min-max) over the runs: the paper gave averages of 10 runs."""
+        numbers = self.numbers(column)
+        if not numbers:
+            return "-"
+        mean = statistics.mean(numbers)
+        return f"{_number(mean, column)} ({_number(min(numbers), column)}-{_number(max(numbers), column)})"
 
     @property
     def timed_out(self) -> bool:
@@ -202,45 +216,58 @@ class Measured:
 
 # --- running -----------------------------------------------------------------------------------
 
-def run_once(row: PaperRow, mode: str, seed: int, time_limit: float | None) -> Run:
-    """One ``tamp solve --json`` in a fresh process (a fresh process is a fresh OMPL seed), timed whole."""
-    command = [sys.executable, "-m", "cli.main", "solve", str(DOMAIN),
-               str(ROOT / "pddl" / "robot" / f"{PROBLEM_FILES[row.problem]}.pddl"), "--json",
-               "--backtracking", mode,
-               "--resolution", f"can-move-pick={row.picks},can-move-place={row.places}"]
-    if time_limit is not None:
-        command += ["--time-limit", str(time_limit)]
-    env = {**os.environ, "TAMP_ROBOT_SEED": str(seed)}
-    start = time.perf_counter()
-    done = subprocess.run(command, cwd=ROOT, env=env, capture_output=True, text=True)
-    wall_time = time.perf_counter() - start
-    try:
-        answer = json.loads(done.stdout)
-    except json.JSONDecodeError:
-        return Run(seed, done.returncode, "error", {"message": done.stderr.strip()[-500:]}, wall_time)
-    return Run(seed, done.returncode, answer["status"], answer["statistics"].get("geometry", {}), wall_time)
+def run_specs(rows: list[PaperRow], modes: list[str], runs: dict[str, int], time_limit: float | None,
+              vary_seed: bool) -> list:
+    """One Lab run per row, mode and repetition: ``tamp solve --json`` in a fresh process (a fresh
+    process is a fresh OMPL seed), timed whole by ``experiments.timed``."""
+    from experiments.lab_experiment import RunSpec
+
+    specs = []
+    for row in rows:
+        problem = ROOT / "pddl" / "robot" / f"{PROBLEM_FILES[row.problem]}.pddl"
+        for mode in modes:
+            for k in range(runs[mode]):
+                seed = k + 1 if vary_seed else 1
+                command = [sys.executable, "-m", "cli.main", "solve", str(DOMAIN), str(problem), "--json",
+                           "--plan-file", "plan.txt",
+                           "--backtracking", mode, "--option", f"seed={seed}",
+                           "--resolution", f"can-move-pick={row.picks},can-move-place={row.places}"]
+                if time_limit is not None:
+                    command += ["--time-limit", f"{time_limit:g}"]
+                specs.append(RunSpec(mode, f"{row.problem}-{row.picks}x{row.places}", f"seed{seed}", command,
+                                     str(DOMAIN), str(problem), k + 1,
+                                     properties=(("row", [row.problem, row.picks, row.places]), ("seed", seed)),
+                                     planner="tamp"))
+    return specs
 
 
 def measure(rows: list[PaperRow], modes: list[str], runs: dict[str, int], time_limit: float | None,
-            vary_seed: bool) -> list[Measured]:
-    """Every row in every mode, ``runs[mode]`` fresh processes each; progress goes to stderr."""
-    results = []
-    for row in rows:
-        for mode in modes:
-            measured = Measured(row.problem, row.picks, row.places, mode)
-            for k in range(runs[mode]):
-                seed = k + 1 if vary_seed else 1
-                run = run_once(row, mode, seed, time_limit)
-                measured.runs.append(run)
-                detail = run.geometry.get("message", "") if run.status == "error" else \
-                    f"process {_seconds(run.wall_time)} s, planning {_seconds(run.value('planning_time'))} s, " \
-                    f"calls {_number(run.value('calls'), 'calls')}"
-                print(f"{row.problem} {row.picks}x{row.places} {mode} run {k + 1}/{runs[mode]} (seed {seed}): "
-                      f"{run.status}, {detail}", file=sys.stderr, flush=True)
-                if run.status == "timeout" and not vary_seed:
-                    break  # the same deterministic run would time out again
-            results.append(measured)
-    return results
+            vary_seed: bool, lab_dir: Path | None = None) -> list[Measured]:
+    """Every row in every mode, ``runs[mode]`` fresh processes each, as a Downward Lab experiment
+    (in ``lab_dir``, else a temporary folder); a line per run ended goes to stderr."""
+    import tempfile
+
+    from lab.environments import LocalEnvironment
+    from lab.experiment import Experiment
+
+    from experiments.lab_experiment import add_runs, run_here
+
+    with tempfile.TemporaryDirectory(prefix="table1-") as folder:
+        path = (lab_dir or Path(folder)) / "lab"
+        if path.exists():
+            raise SystemExit(f"table1: {path} exists; give another --lab-dir or remove it")
+        experiment = Experiment(path=str(path), environment=LocalEnvironment(processes=1, randomize_task_order=False))
+        # Lab's limit a little above tamp's own, so that tamp ends itself and reports what it did.
+        add_runs(experiment, run_specs(rows, modes, runs, time_limit, vary_seed),
+                 None if time_limit is None else time_limit + 30)
+        properties = json.loads((run_here(experiment) / "properties").read_text())
+    measured = {(row.key, mode): Measured(row.problem, row.picks, row.places, mode) for row in rows for mode in modes}
+    for props in sorted(properties.values(), key=lambda props: (props["repeat"])):
+        key = (tuple(props["row"]), props["algorithm"])
+        status = props.get("tamp_status") or ("timeout" if props.get("status") == "timeout" else "error")
+        measured[key].runs.append(Run(props["seed"], props.get("exit_code", -1), status, props.get("geometry", {}),
+                                      props.get("wall_time")))
+    return [measured[(row.key, mode)] for row in rows for mode in modes]
 
 
 # --- targets -------------------------------------------------------------------------------------
@@ -312,11 +339,11 @@ def _number(value: float | None, column: str) -> str:
 def measured_line(row: PaperRow, mode: str, measured: Measured | None) -> list[str]:
     """The medians of one mode, or dashes when that mode was not run."""
     if measured is None or not measured.runs:
-        return [mode, *["-"] * len(COLUMNS), "not run"]
+        return [mode, *["-"] * len(COLUMNS), "not run", "-", "-"]
     cells = [_number(measured.median(c), c) for c in COLUMNS]
     if measured.timed_out:
         cells[0] = ">" + cells[0]
-    return [mode, *cells, measured.status]
+    return [mode, *cells, measured.status, *(measured.spread(c) for c in SPREAD_COLUMNS)]
 
 
 def table_rows(rows: list[PaperRow], results: list[Measured], modes: list[str]) -> list[list[str]]:
@@ -332,12 +359,13 @@ def table_rows(rows: list[PaperRow], results: list[Measured], modes: list[str]) 
             verdicts = targets if mode == "informed" else [""] * len(targets)
             lines.append([*label, *measured_line(row, mode, by_key.get((row.key, mode))), *verdicts])
         lines.append(["", "", "paper", *[_number(row.value(c), c) for c in COLUMNS], "avg of 10",
-                      *([""] * len(targets))])
+                      *([""] * len(SPREAD_COLUMNS)), *([""] * len(targets))])
     return lines
 
 
 def render(lines: list[list[str]], markdown: bool) -> str:
-    header = ["Problem", "Resol", "Source", *HEADERS, "Runs", "Target time", "Target calls", "Chrono/informed"]
+    header = ["Problem", "Resol", "Source", *HEADERS, "Runs", *SPREAD_HEADERS, "Target time", "Target calls",
+              "Chrono/informed"]
     if markdown:
         out = ["| " + " | ".join(header) + " |", "|" + "|".join("---" for _ in header) + "|"]
         out += ["| " + " | ".join(line) + " |" for line in lines]
@@ -390,11 +418,13 @@ def build_parser() -> argparse.ArgumentParser:
                         help="only the rows of these problems, e.g. P2,P5 (default: all of P1-P6); also filters "
                              "--load")
     parser.add_argument("--vary-seed", action="store_true",
-                        help="run k uses seed k (TAMP_ROBOT_SEED) instead of seed 1 for every run")
+                        help="run k uses seed k (tamp solve --option seed=k) instead of seed 1 for every run")
     parser.add_argument("--markdown", action="store_true", help="print a markdown table instead of aligned text")
     parser.add_argument("--save", type=Path, metavar="FILE",
                         help="also write the raw runs of every mode (statuses, geometry statistics, wall times) "
                              "as JSON")
+    parser.add_argument("--lab-dir", type=Path, metavar="DIR",
+                        help="keep the Downward Lab experiment in DIR/lab (and its properties in DIR/lab-eval)")
     parser.add_argument("--load", type=Path, metavar="FILE",
                         help="print the table from runs saved with --save, without running anything")
     return parser
@@ -412,7 +442,7 @@ def main(argv: list[str] | None = None) -> int:
         results = load(args.load)
     else:
         runs = {"informed": args.runs, "chronological": args.chronological_runs}
-        results = measure(rows, args.modes, runs, args.time_limit, args.vary_seed)
+        results = measure(rows, args.modes, runs, args.time_limit, args.vary_seed, args.lab_dir)
         if args.save:
             args.save.write_text(json.dumps([asdict(m) for m in results], indent=1))
     print(render(table_rows(rows, results, args.modes), args.markdown))
