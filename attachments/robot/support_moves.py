@@ -121,23 +121,6 @@ def _pickable(scene: Scene, state: GeometricState, obj: str) -> Failure | tuple[
     return resting, tuple(grasps)
 
 
-def blaming_support(answer: T, scene: Scene, owner: str) -> T:
-    """`answer` of a put on `owner`, with `owner` among the culprits of its failures when
-    it is a movable object: where it rests decides the target, so a state with the same
-    hand and held object but `owner` elsewhere may well succeed (and the informed
-    backtracker may move `owner` instead).  Deferred stages are wrapped as well."""
-    if owner not in {spec.name for spec in scene.objects}:
-        return answer
-    if isinstance(answer, Failure):
-        if answer.culprits is None:
-            return answer
-        return Failure(answer.reason, answer.culprits | {owner})  # type: ignore[return-value]
-    if isinstance(answer, Deferred):
-        finish = answer.finish
-        return Deferred(answer.witness, lambda real: blaming_support(finish(real), scene, owner))  # type: ignore[return-value]
-    return answer
-
-
 def _destination(scene: Scene, state: GeometricState, obj: str,
                  owner: str) -> Failure | tuple[tuple[SupportSpec, ...], Pose]:
     """`owner`'s support regions and where it is, if `obj` can be put there."""
@@ -155,11 +138,6 @@ def _destination(scene: Scene, state: GeometricState, obj: str,
 def check_move(cell: Workcell, state: GeometricState, obj: str, owner: str, u: tuple[float, ...],
                stats: PrimitiveStats | None = None) -> Failure | Deferred:
     """Pick `obj` and put it on a support region of `owner` (the module docstring)."""
-    return blaming_support(_check_move(cell, state, obj, owner, u, stats), cell.scene, owner)
-
-
-def _check_move(cell: Workcell, state: GeometricState, obj: str, owner: str, u: tuple[float, ...],
-                stats: PrimitiveStats | None) -> Failure | Deferred:
     destination = _destination(cell.scene, state, obj, owner)
     if isinstance(destination, Failure):
         return destination
@@ -298,8 +276,7 @@ def check_put_on(cell: Workcell, state: GeometricState, obj: str, owner: str, u:
         assert isinstance(away, Deferred)
         return Deferred((place.witness, away.witness), lambda real: _finish_put(real, place, away))
 
-    return blaming_support(drive_then(cell, state, station_for(scene, (target.x, target.y, target.z)), put_there, stats),
-                           scene, owner)
+    return drive_then(cell, state, station_for(scene, (target.x, target.y, target.z)), put_there, stats)
 
 
 def _finish_put(state: GeometricState, place: Deferred, away: Deferred) -> Failure | Deferred:

@@ -245,35 +245,6 @@ def test_a_block_is_picked_only_free_on_top_and_put_on_a_block_or_a_tray() -> No
         assert not (isinstance(free, Failure) and free.reason == "not-clear")
 
 
-@pytest.mark.rss2018
-def test_a_put_on_a_movable_block_that_fails_blames_the_block_too() -> None:
-    """The target of a stack is the lower block's top: a failure there depends on where that
-    block rests, so a memoised nogood must not carry over to a state where it rests elsewhere."""
-    from attachments.robot.support_moves import blaming_support, check_put_on
-    from tamp.attachment import Deferred, Failure
-
-    scene = load_benchmark_as_scene(helpers.rss2018_file("problem2/blocksworld_xml/blocksworldD.xml"))
-    failure = Failure("approach-ik", frozenset({"block_b", "left"}))
-    assert blaming_support(failure, scene, "block_a").culprits == {"block_b", "left", "block_a"}
-    assert blaming_support(failure, scene, "table").culprits == failure.culprits  # fixed: no entity
-    assert blaming_support(Failure("unknown"), scene, "block_a").culprits is None  # anything stays anything
-    later = blaming_support(Deferred("spot", lambda real: failure), scene, "block_a")
-    assert isinstance(later, Deferred) and later.finish(None).culprits == {"block_b", "left", "block_a"}
-    assert blaming_support(Deferred("spot", lambda real: "witness"), scene, "block_a").finish(None) == "witness"
-
-    from attachments.robot.primitives import apply_pick, eager
-    from attachments.robot.support_moves import check_pick_up
-    from attachments.robot.workcell import Workcell
-    with Workcell(scene) as cell:  # in D, block_a's top is beyond the IK of the arm that holds block_d
-        state = cell.initial_state()
-        pick = next(w for n in range(12) if (w := eager(check_pick_up(cell, state, "block_d", halton(n + 1, 2)), state)))
-        held = apply_pick(state, pick)
-        answer = check_put_on(cell, held, "block_d", "block_a", halton(1, 3))
-        while isinstance(answer, Deferred):
-            answer = answer.finish(held)
-        assert isinstance(answer, Failure) and {"block_d", "block_a"} <= answer.culprits
-
-
 BLOCKS_DOMAIN = ROOT / "pddl" / "rss2018" / "blocksworld" / "domain.pddl"
 THREE_ON_THE_TABLE = """; Three blocks to stack on the table, no tray declared.
 (define (problem three-on-the-table)
