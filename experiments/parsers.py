@@ -10,6 +10,7 @@ unified-planning accepts it.
 
 from __future__ import annotations
 
+import functools
 import json
 from pathlib import Path
 
@@ -89,7 +90,8 @@ def _plan_reader(plan_file: str, validate: bool):
             from tamp.validation import validate_plan
 
             try:
-                verdict = validate_plan(props["domain_file"], props["problem_file"], plan)
+                verdict = validate_plan(props["domain_file"], props["problem_file"], plan,
+                                        observed_init(props["domain_file"], props["problem_file"]))
             except InputError as error:  # the task's files cannot be read: nothing is checked
                 props["valid"], props["validation"] = False, str(error)
                 return
@@ -98,6 +100,22 @@ def _plan_reader(plan_file: str, validate: bool):
             props["plan_cost"] = verdict.cost
 
     return read
+
+
+@functools.lru_cache(maxsize=32)
+def observed_init(domain_file: str, problem_file: str) -> "dict[str, frozenset[tuple[str, ...]]] | None":
+    """The initial atoms of the domain's observed fluents as the problem's scene shows them, or
+    None when it has none.  Planners with attachments start from these (the problem file may
+    say otherwise, and they warn), so their plans are checked from there; read once per task."""
+    from tamp.attachment import OBSERVER
+    from tamp.modules import split_modules
+    from tamp.sexpr import parse_file
+
+    if not any(declaration.kind == OBSERVER for declaration in split_modules(parse_file(domain_file))[1]):
+        return None
+    from tamp.refinement import hybrid_setup
+
+    return hybrid_setup(domain_file, problem_file, {})[2]
 
 
 def _last_error_line(content: str, props) -> None:

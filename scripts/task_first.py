@@ -66,7 +66,7 @@ def table(findings: Findings) -> list[str]:
                 outcome = f"{'refined' if planner == 'task-first' else 'solved'}, {record.plan_length} steps"
             else:
                 outcome = record.status + (f": {record.note}" if record.note else "")
-            cells += [outcome, f"{summary.time:.1f}"]
+            cells += [outcome, f"{summary.time if summary.solved else record.wall_time:.1f}"]
         lines.append("| " + " | ".join(cells) + " |")
     return lines
 
