@@ -149,6 +149,12 @@ def _tamp_statistics(content: str, props) -> None:
         if statistics.get(name) is not None:
             props[f"tamp_{name}"] = statistics[name]
     props["tamp_status"] = answer.get("status")
+    if answer.get("status") == "solved":
+        props["tamp_plan_length"] = len(answer.get("plan", []))
+    if "valid" in statistics:  # --validate's verdict
+        props["tamp_valid"] = statistics["valid"]
+    if statistics.get("packages"):  # the attachment packages' own figures (the robot's paths and trees)
+        props["tamp_packages"] = statistics["packages"]
     geometry = statistics.get("geometry")
     if geometry:  # a domain with attachments: Table 1's counters, and the rest of them
         props["geometry"] = geometry

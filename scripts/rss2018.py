@@ -6,14 +6,17 @@ with ``problem1/hanoi_xml/hanoi3.xml``, ...), it runs
 
     tamp solve pddl/rss2018/<family>/domain.pddl PROBLEM --scene XML --json --validate
 
-``--runs`` times in fresh processes (default settings, ``--time-limit`` each) and, for the
-first solved run, the robot program it wrote (``--program``) in a fresh process.  It prints
-per instance: the statuses, the median whole-process wall time (measured here around the
-subprocess: what a user waits for), the median planning time inside the process, the plan
-length, unified-planning's verdict, the replay's collisions and goal verdict, and the
-motion figures of the robot package (path queries, how many needed RRT-Connect, the largest
-tree, failures at the node limit), beside the issue's time target for the family.  The
-planner is deterministic for a seed, so a run that reached the time limit is not repeated.
+``--runs`` times in fresh processes (default settings, ``--time-limit`` each), each a run of
+a Downward Lab experiment (``experiments.lab_experiment``; needs the extra ``compare``), and
+for the first solved run, the robot program it wrote (``--program``) in a fresh process.
+It prints per instance: the statuses; the median whole-process wall time (measured around
+the process by ``experiments.timed``: what a user waits for), and its mean and range; the
+median planning time inside the process; the plan length; unified-planning's verdict; the
+replay's collisions and goal verdict; the motion figures of the robot package (path
+queries, how many needed RRT-Connect, the largest tree, failures at the node limit); and
+the issue's time target for the family.  With one seed the planner is deterministic, so
+an instance whose first run did not solve is not run again; ``--vary-seed`` gives run k
+the seed k.
 
     python scripts/rss2018.py --benchmarks ../shared/benchmarks/tamp-rss2018
     python scripts/rss2018.py --only hanoi3,C --runs 5 --json rss2018.json
@@ -29,12 +32,12 @@ import statistics
 import subprocess
 import sys
 import tempfile
-import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
 ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))  # experiments/ (needs the extra 'compare')
 TARGETS = {"hanoi3": 10.0, "hanoi4": 30.0, "blocksworld": 60.0, "clutter": 120.0}  # seconds, whole process
 
 
@@ -78,39 +81,71 @@ def instances(folder: Path) -> list[Instance]:
     return [instance for instance in found if instance.scene.exists()]
 
 
-def run_instance(instance: Instance, runs: int, time_limit: float, work: Path) -> Outcome:
-    outcome = Outcome(instance.name)
-    domain = ROOT / "pddl" / "rss2018" / instance.family / "domain.pddl"
-    if not domain.exists():
-        outcome.statuses.append("no domain")
-        return outcome
-    program = work / f"{instance.name}.py"
-    for run in range(runs):
-        command = [sys.executable, "-m", "cli.main", "solve", str(domain), str(instance.problem), "--scene",
-                   str(instance.scene), "--json", "--time-limit", str(time_limit)]
-        if run == 0:
-            command += ["--validate", "--program", str(program)]
-        started = time.perf_counter()
-        done = subprocess.run(command, cwd=ROOT, capture_output=True, text=True, timeout=time_limit + 120)
-        outcome.wall.append(time.perf_counter() - started)
-        try:
-            result = json.loads(done.stdout)
-        except json.JSONDecodeError:
-            outcome.statuses.append(f"exit {done.returncode}")
-            break
-        outcome.statuses.append(result["status"])
-        geometry = result["statistics"].get("geometry") or {}
-        if geometry.get("planning_time") is not None:
-            outcome.planning.append(float(geometry["planning_time"]))
-        if run == 0:
-            outcome.motion = (result["statistics"].get("packages") or {}).get("robot", {})
-            if result["status"] == "solved":
-                outcome.plan_length = len(result["plan"])
-                outcome.valid = result["statistics"].get("valid")
-                outcome.replay = replay(program)
-        if result["status"] != "solved":
-            break  # deterministic: the same run again would end the same way
-    return outcome
+def run_specs(chosen: list[Instance], runs: range, time_limit: float, work: Path, vary_seed: bool) -> list:
+    """The Lab runs of ``tamp solve`` on each instance, repetitions ``runs`` (1 is the first,
+    which also validates and writes the robot program)."""
+    from experiments.lab_experiment import RunSpec
+
+    specs = []
+    for instance in chosen:
+        domain = ROOT / "pddl" / "rss2018" / instance.family / "domain.pddl"
+        for run in runs:
+            command = [sys.executable, "-m", "cli.main", "solve", str(domain), str(instance.problem), "--scene",
+                       str(instance.scene), "--json", "--plan-file", "plan.txt", "--time-limit", f"{time_limit:g}",
+                       "--option", f"seed={run if vary_seed else 1}"]
+            if run == 1:
+                command += ["--validate", "--program", str(work / f"{instance.name}.py")]
+            specs.append(RunSpec("tamp", instance.family, instance.name, command, str(domain), str(instance.problem),
+                                 run))
+    return specs
+
+
+def run_lab(specs: list, folder: Path, time_limit: float) -> list[dict[str, Any]]:
+    """The specs as one Downward Lab experiment in ``folder``; each run's properties."""
+    from lab.environments import LocalEnvironment
+    from lab.experiment import Experiment
+
+    from experiments.lab_experiment import add_runs, run_here
+
+    experiment = Experiment(path=str(folder / "lab"), environment=LocalEnvironment(processes=1,
+                                                                                 randomize_task_order=False))
+    add_runs(experiment, specs, time_limit + 60)  # Lab's limit above tamp's own: tamp ends itself and says so
+    return list(json.loads((run_here(experiment) / "properties").read_text()).values())
+
+
+def measure(chosen: list[Instance], runs: int, time_limit: float, work: Path, vary_seed: bool) -> list[Outcome]:
+    """Every instance's first run, then the other runs of those that solved (with one seed the
+    planner is deterministic: a run that reached the time limit would do so again), as two
+    Downward Lab experiments; a line per run ended goes to stderr."""
+    outcomes = {instance.name: Outcome(instance.name) for instance in chosen}
+    known = [instance for instance in chosen if (ROOT / "pddl" / "rss2018" / instance.family / "domain.pddl").exists()]
+    for instance in chosen:
+        if instance not in known:
+            outcomes[instance.name].statuses.append("no domain")
+    first = run_lab(run_specs(known, range(1, 2), time_limit, work, vary_seed), work / "first", time_limit)
+    for props in first:
+        outcome = outcomes[props["problem"]]
+        _add_run(outcome, props)
+        outcome.motion = props.get("tamp_packages", {}).get("robot", {})
+        if props.get("tamp_status") == "solved":
+            outcome.plan_length = props.get("tamp_plan_length")
+            outcome.valid = props.get("tamp_valid")
+            outcome.replay = replay(work / f"{props['problem']}.py")
+    again = [instance for instance in known if outcomes[instance.name].statuses == ["solved"]]
+    if runs > 1 and again:
+        for props in sorted(run_lab(run_specs(again, range(2, runs + 1), time_limit, work, vary_seed),
+                                    work / "again", time_limit), key=lambda props: props["repeat"]):
+            _add_run(outcomes[props["problem"]], props)
+    return [outcomes[instance.name] for instance in chosen]
+
+
+def _add_run(outcome: Outcome, props: dict[str, Any]) -> None:
+    outcome.statuses.append(props.get("tamp_status") or props.get("status", "error"))
+    if props.get("wall_time") is not None:
+        outcome.wall.append(float(props["wall_time"]))
+    planning = (props.get("geometry") or {}).get("planning_time")
+    if planning is not None:
+        outcome.planning.append(float(planning))
 
 
 def replay(program: Path) -> str:
@@ -130,6 +165,8 @@ def row(instance: Instance, outcome: Outcome) -> str:
     solved = outcome.statuses.count("solved")
     shown = "-" if wall is None else (f"{wall:.1f}" if solved == len(outcome.statuses) else f">{wall:.0f}")
     verdict = "ok" if wall is not None and solved == len(outcome.statuses) and wall <= instance.target else "MISS"
+    spread = (f"{statistics.mean(outcome.wall):.1f} ({min(outcome.wall):.1f}-{max(outcome.wall):.1f})"
+              if outcome.wall else "-")
     motion = outcome.motion
     paths = (f"{motion.get('path_queries', 0)} paths, {motion.get('rrt_queries', 0)} RRT, "
              f"max tree {motion.get('tree_nodes_max', 0)}, {motion.get('failed_node_limit', 0)} at limit") \
@@ -137,7 +174,7 @@ def row(instance: Instance, outcome: Outcome) -> str:
     return (f"| {instance.family} {instance.name} | {solved}/{len(outcome.statuses)} | {shown} | "
             f"{'-' if planning is None else f'{planning:.1f}'} | {outcome.plan_length or '-'} | "
             f"{'-' if outcome.valid is None else ('yes' if outcome.valid else 'NO')} | {outcome.replay} | {paths} | "
-            f"{verdict} (<= {instance.target:.0f} s) |")
+            f"{spread} | {verdict} (<= {instance.target:.0f} s) |")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -147,6 +184,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--runs", type=int, default=3, help="whole-process runs per instance (default 3)")
     parser.add_argument("--time-limit", type=float, default=120.0, help="seconds per run (default 120)")
     parser.add_argument("--only", default="", help="comma-separated instance names (hanoi3, C, clutter7, ...)")
+    parser.add_argument("--vary-seed", action="store_true",
+                        help="run k uses seed k (tamp solve --option seed=k) instead of seed 1 for every run")
     parser.add_argument("--json", type=Path, help="also write the outcomes here")
     args = parser.parse_args(argv)
     if args.benchmarks is None or not Path(args.benchmarks).is_dir():
@@ -157,14 +196,13 @@ def main(argv: list[str] | None = None) -> int:
         parser.error("no instance found (or none of --only)")
     print(f"RA-L 2018 benchmarks, {args.runs} run(s) each, time limit {args.time_limit:g} s, "
           f"load average {os.getloadavg()[0]:.1f}")
-    print("| instance | solved | wall s (median) | planning s | steps | valid | replay | motion | target |")
-    print("|---|---|---|---|---|---|---|---|---|")
-    outcomes = []
+    print("| instance | solved | wall s (median) | planning s | steps | valid | replay | motion | wall s mean (min-max) "
+          "| target |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
     with tempfile.TemporaryDirectory() as work:
-        for instance in selected:
-            outcome = run_instance(instance, args.runs, args.time_limit, Path(work))
-            outcomes.append(outcome)
-            print(row(instance, outcome), flush=True)
+        outcomes = measure(selected, args.runs, args.time_limit, Path(work), args.vary_seed)
+    for instance, outcome in zip(selected, outcomes):
+        print(row(instance, outcome), flush=True)
     if args.json:
         args.json.write_text(json.dumps([asdict(o) for o in outcomes], indent=1) + "\n")
     return 0
