@@ -2,17 +2,32 @@
 
 from __future__ import annotations
 
+import importlib
+
 import click
 
 from cli.exit_codes import EXIT_CODES_HELP
-from cli.attachments_command import attachments_command
-from cli.compare_command import compare_command
-from cli.solve_command import solve_command
+
+# Each command's module is imported when that command runs (or --help lists them all):
+# `tamp solve` must start fast, and the other commands import more.
+COMMANDS = {"solve": ("cli.solve_command", "solve_command"),
+            "attachments": ("cli.attachments_command", "attachments_command"),
+            "compare": ("cli.compare_command", "compare_command")}
 
 
 class TampGroup(click.Group):
     """The command group; run from a real command line (arguments from ``sys.argv``), it lets
-    the time-limit watchdog end the process (``cli.watchdog.allow_hard_exit``)."""
+    the time-limit watchdog end the process (``cli.watchdog.allow_hard_exit``).  Its commands
+    are loaded lazily (``COMMANDS``)."""
+
+    def list_commands(self, ctx: click.Context) -> list[str]:
+        return list(COMMANDS)
+
+    def get_command(self, ctx: click.Context, name: str) -> click.Command | None:
+        if name not in COMMANDS:
+            return None
+        module, attribute = COMMANDS[name]
+        return getattr(importlib.import_module(module), attribute)
 
     def main(self, args=None, *rest, **options):  # type: ignore[override]
         if args is None:  # the console script or ``python -m cli.main``, not a test runner's invoke
@@ -29,11 +44,6 @@ def main() -> None:
 
     Run `tamp COMMAND --help` for the options of each command.
     """
-
-
-main.add_command(solve_command)
-main.add_command(attachments_command)
-main.add_command(compare_command)
 
 
 if __name__ == "__main__":

@@ -327,6 +327,23 @@ def test_a_classical_run_imports_no_geometry_validation_or_robotics_library() ->
     assert done.stdout.strip() == "[]"
 
 
+def test_tamp_solve_loads_only_its_own_command() -> None:
+    """Start-up: the other commands' modules (compare imports subprocess, tempfile, ...) stay unloaded."""
+    code = (
+        "import sys\n"
+        "import cli.main\n"
+        "try:\n"
+        f"    cli.main.main(['solve', {str(REPO / 'pddl/classical/examples/gripper/domain.pddl')!r}, "
+        f"{str(REPO / 'pddl/classical/examples/gripper/p01.pddl')!r}, '-q'])\n"
+        "except SystemExit as end:\n"
+        "    assert end.code == 0, end.code\n"
+        "print(sorted(name for name in ('cli.compare_command', 'cli.attachments_command', 'experiments')\n"
+        "             if name in sys.modules))\n")
+    done = subprocess.run([sys.executable, "-c", code], cwd=REPO, capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.strip().splitlines()[-1] == "[]"
+
+
 # --- anytime improvement --------------------------------------------------------------------
 
 @pytest.mark.parametrize("domain, problem", [("delivery", "p02"), ("delivery", "p03"), ("gripper", "p03")])
