@@ -7,6 +7,7 @@ solve`` must start fast.
 
 from __future__ import annotations
 
+import os
 import shlex
 import shutil
 import subprocess
@@ -69,10 +70,11 @@ def compare_command(bench_dir: Path, time_limit: float, memory_limit: int | None
                     memory_per_cpu: str, time_limit_per_task: str, slurm_setup: str, no_submit: bool) -> None:
     """Run tamp, Fast Downward and pyperplan on every BENCH_DIR/<domain>/domain.pddl and its problems.
 
-    It is a Downward Lab experiment: each run is a process of its own, timed by Lab from
-    launch to exit under the same limits; each plan is then checked in another process
-    by unified-planning's validator and counts only if valid.  Lab's log (a line per run)
-    goes to stderr, the table per domain and the summary to stdout.
+    It is a Downward Lab experiment: each run is a process of its own under the
+    same limits, timed from launch to exit; Lab's parse step then checks each plan
+    with unified-planning's validator (never in the planner's process), and a plan
+    counts only if valid.  A line per run as it ends goes to stderr, the table per
+    domain and the summary to stdout.
 
     Needs the optional extra: pip install 'tamp-planner[compare]'.
 
@@ -95,6 +97,8 @@ def compare_command(bench_dir: Path, time_limit: float, memory_limit: int | None
     unknown = [name for name in chosen if name not in PLANNERS]
     if unknown or not chosen:
         raise click.BadParameter(f"choose from {', '.join(PLANNERS)}", param_hint="--planners")
+    if jobs > (os.cpu_count() or 1):
+        raise click.BadParameter(f"this machine has {os.cpu_count()} core(s)", param_hint="--jobs")
     if no_submit and not slurm:
         raise click.UsageError("--no-submit is an option of --slurm")
     if slurm and out_dir is None:

@@ -14,6 +14,7 @@ that script with the step's name, and a user may run any step again from it
 
 from __future__ import annotations
 
+import contextlib
 import json
 import logging
 import shutil
@@ -193,10 +194,11 @@ def lab_html_report(eval_dir: Path) -> Path:
     """Lab's own HTML table of the runs (coverage, time, plan length and cost, per domain)."""
     from downward.reports.absolute import AbsoluteReport
 
-    _log_to_stderr()  # importing Lab's report modules sets its logging up again
     outfile = eval_dir / "report.html"
-    report = AbsoluteReport(attributes=["coverage", "wall_time", "plan_length", "plan_cost", "status"])
-    report(str(eval_dir), str(outfile))
+    with contextlib.redirect_stdout(sys.stderr):  # Lab's logging, set up again inside, writes to "stdout"
+        report = AbsoluteReport(attributes=["coverage", "wall_time", "plan_length", "plan_cost", "status"])
+        report(str(eval_dir), str(outfile))
+    _log_to_stderr()
     return outfile
 
 
@@ -255,7 +257,9 @@ def clear_previous(config: CompareConfig) -> None:
 def run_locally(config: CompareConfig) -> Findings:
     """Every step in this process; a line per run ended, and Lab's warnings, go to stderr."""
     clear_previous(config)
-    return write_reports(config, run_here(build_experiment(config)))
+    with contextlib.redirect_stdout(sys.stderr):  # stdout is for the table
+        experiment = build_experiment(config)
+    return write_reports(config, run_here(experiment))
 
 
 def run_here(experiment: Experiment) -> Path:
@@ -267,7 +271,8 @@ def run_here(experiment: Experiment) -> Path:
         subprocess.run([tools.get_python_executable(), LocalEnvironment.EXP_RUN_SCRIPT], cwd=experiment.path,
                        stdout=subprocess.DEVNULL, check=False)  # a failed run is in its properties
     experiment.parse()
-    Fetcher()(experiment.path, experiment.eval_dir, merge=False)
+    with contextlib.redirect_stdout(sys.stderr):  # the fetcher sets Lab's logging up again, to "stdout"
+        Fetcher()(experiment.path, experiment.eval_dir, merge=False)
     _log_to_stderr()
     return Path(experiment.eval_dir)
 

@@ -93,6 +93,7 @@ def test_compare_runs_all_planners_and_writes_results(small_bench: Path, tmp_pat
     for picture in ("coverage.png", "scatter-tamp-fd.png", "scatter-tamp-pyperplan.png"):
         assert (out / picture).read_bytes()[:8] == PNG_SIGNATURE, picture
     assert (out / "report.txt").read_text().strip() in run.stdout
+    assert run.stdout.startswith("Machine:")  # Lab's log lines go to stderr, stdout is the table's
     for expected in ("domain", "blocks", "delivery", "all", "2/2", "4/4", "(a)", "(b)", "(c)", "Machine:"):
         assert expected in run.stdout
     assert "blocks 2/2 vs 2/2" in run.stdout
@@ -114,7 +115,7 @@ def test_options_select_planners_domains_problems_and_repeats(small_bench: Path,
 
 
 def test_unknown_planner_or_domain_is_a_usage_error(small_bench: Path) -> None:
-    for option in (["--planners", "tamp,ff"], ["--domains", "nowhere"]):
+    for option in (["--planners", "tamp,ff"], ["--domains", "nowhere"], ["--jobs", "999"]):
         run = compare(small_bench, *option)
         assert run.returncode == 2, run.stderr
         assert "Error" in run.stderr
@@ -199,7 +200,9 @@ def test_a_relative_bench_dir_works_from_any_directory(small_bench: Path, tmp_pa
     rows = list(csv.DictReader((work / "out" / "results.csv").open()))
     assert [(row["planner"], row["status"]) for row in rows] == [
         ("tamp", SOLVED), ("fd", SOLVED), ("pyperplan", SOLVED)], rows
-    assert "cannot read" not in run.stderr and "error" not in run.stderr.lower()
+    assert "cannot read" not in run.stderr
+    assert not any(line.lower().startswith("error") or " error " in line for line in run.stderr.splitlines())
+    assert "It contains 0 runs with unexplained errors" in run.stderr  # Lab's own count
 
 
 def test_a_run_that_cannot_read_its_input_makes_the_command_fail(small_bench: Path) -> None:
