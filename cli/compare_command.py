@@ -79,8 +79,8 @@ def compare_command(bench_dir: Path, time_limit: float, memory_limit: int | None
     Needs the optional extra: pip install 'tamp-planner[compare]'.
 
     Exit status: 0 when every run ended with a plan, a proof that none exists or at the time
-    limit; 1 when some run ended in an error (it could not read its input, crashed, ...)
-    or the extra is missing; 2 for bad options.
+    limit; 1 when some run ended in an error (it could not read its input, crashed, printed
+    a plan that unified-planning rejects, ...) or the extra is missing; 2 for bad options.
     """
     try:
         from experiments import SetupError

@@ -187,8 +187,8 @@ def _status(content: str, props) -> None:
     props["status"] = status
     props["note"] = note
     props["coverage"] = int(status == SOLVED)
-    if status == ERROR:
-        props.add_unexplained_error(f"{props.get('algorithm')} ended in an error: {note}")
+    if status in (ERROR, INVALID):  # a wrong plan is an error of the planner, as a crash is
+        props.add_unexplained_error(f"{props.get('algorithm')} {'printed a plan that unified-planning rejects' if status == INVALID else 'ended in an error'}: {note}")
 
 
 def run_status(planner: str, exit_code: int | None, killed: bool, plan_found: bool | None,

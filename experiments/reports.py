@@ -76,12 +76,13 @@ class Findings:
 
     @property
     def errors(self) -> list[RunRecord]:
-        """Runs that ended in an error: no plan, no proof of unsolvability, no timeout.
+        """Runs that ended in an error: no plan, no proof of unsolvability, no timeout; or
+        a plan that unified-planning rejects.
 
-        A planner that could not read its input, crashed or was given a bad option belongs
-        here; such a comparison measured nothing for those runs.
+        A planner that could not read its input, crashed, was given a bad option or printed
+        a wrong plan belongs here; such a comparison measured nothing for those runs.
         """
-        return [record for record in self.records if record.status == ERROR]
+        return [record for record in self.records if record.status in (ERROR, INVALID)]
 
 
 def records_from_properties(path: Path) -> list[RunRecord]:
@@ -187,7 +188,8 @@ def format_report(findings: Findings) -> str:
     errors = findings.errors
     if errors:
         lines.append("")
-        lines.append(f"Runs that ended in an error ({len(errors)} of {len(findings.records)}; not counted as solved):")
+        lines.append(f"Runs that ended in an error or with a rejected plan ({len(errors)} of {len(findings.records)}; "
+                     f"not counted as solved):")
         lines.extend(f"  {r.planner} {r.domain}/{r.problem} run {r.run}: {r.note or 'exit code ' + str(r.exit_code)}"
                      for r in errors[:20])
         if len(errors) > 20:

@@ -175,6 +175,28 @@ def test_a_wrong_plan_is_flagged_and_not_counted(small_bench: Path, tmp_path: Pa
     assert summaries["fd"].solved and not summaries["fd"].flagged
 
 
+def test_the_parser_makes_a_rejected_plan_an_error_of_the_run(small_bench: Path, tmp_path: Path) -> None:
+    """A run directory as Lab leaves it, with a plan that does not reach the goal: Lab's parser
+    (with unified-planning's validator) says invalid, and Lab counts it as an unexplained error."""
+    from lab import tools
+
+    from experiments.parsers import make_parser
+
+    task = find_tasks(small_bench, ["blocks"], 1)[0]
+    run = tmp_path / "run"
+    run.mkdir()
+    (run / "static-properties").write_text(json.dumps({"algorithm": "fd", "domain_file": str(task.domain_file),
+                                                        "problem_file": str(task.problem_file)}))
+    (run / "driver.log").write_text("planner wall-clock time: 1.00s\nplanner exit code: 0\n")
+    (run / "timing.json").write_text(json.dumps({"wall_time": 0.25, "exit_code": 0}))
+    (run / "plan.txt").write_text("(pick-up b)\n; cost = 1 (unit cost)\n")
+    props = tools.Properties()
+    make_parser().parse(run, props)
+    assert props["status"] == INVALID and props["coverage"] == 0 and props["valid"] is False
+    assert props["wall_time"] == 0.25 and props["plan_length"] == 1
+    assert any("rejects" in error for error in props.get("unexplained_errors", []))
+
+
 def test_median_over_repeats_needs_a_majority(small_bench: Path) -> None:
     runs = [RunRecord("d", "p", "tamp", run, status, time_taken, 5 if status == SOLVED else None, 5.0)
             for run, (status, time_taken) in enumerate([(SOLVED, 1.0), (SOLVED, 3.0), (TIMEOUT, 10.0)], start=1)]
@@ -214,7 +236,7 @@ def test_a_run_that_cannot_read_its_input_makes_the_command_fail(small_bench: Pa
     assert all(" error " in line for line in progress if "blocks/p03" in line)
     assert all(" solved " in line for line in progress if "blocks/p03" not in line)
     assert "error: 3 of 9 runs ended in an error, so the comparison is incomplete" in run.stderr
-    assert "Runs that ended in an error (3 of 9; not counted as solved):" in run.stdout
+    assert "Runs that ended in an error or with a rejected plan (3 of 9; not counted as solved):" in run.stdout
     assert "tamp blocks/p03 run 1: " in run.stdout and "p03.pddl" in run.stdout
 
 
