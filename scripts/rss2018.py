@@ -20,6 +20,7 @@ the seed k.
 
     python scripts/rss2018.py --benchmarks ../shared/benchmarks/tamp-rss2018
     python scripts/rss2018.py --only hanoi3,C --runs 5 --json rss2018.json
+    python scripts/rss2018.py --only hanoi3,hanoi4 --modes informed,chronological --runs 3 --vary-seed
 """
 
 from __future__ import annotations
@@ -63,6 +64,7 @@ class Outcome:
     valid: bool | None = None
     replay: str = "not run"
     motion: dict[str, Any] = field(default_factory=dict)
+    mode: str = "informed"  # the geometric backtracking (tamp solve --backtracking MODE)
 
 
 def instances(folder: Path) -> list[Instance]:
@@ -81,7 +83,8 @@ def instances(folder: Path) -> list[Instance]:
     return [instance for instance in found if instance.scene.exists()]
 
 
-def run_specs(chosen: list[Instance], runs: range, time_limit: float, work: Path, vary_seed: bool) -> list:
+def run_specs(chosen: list[Instance], runs: range, time_limit: float, work: Path, vary_seed: bool,
+              modes: list[str]) -> list:
     """The Lab runs of ``tamp solve`` on each instance, repetitions ``runs`` (1 is the first,
     which also validates and writes the robot program)."""
     from experiments.lab_experiment import RunSpec
@@ -89,14 +92,15 @@ def run_specs(chosen: list[Instance], runs: range, time_limit: float, work: Path
     specs = []
     for instance in chosen:
         domain = ROOT / "pddl" / "rss2018" / instance.family / "domain.pddl"
-        for run in runs:
-            command = [sys.executable, "-m", "cli.main", "solve", str(domain), str(instance.problem), "--scene",
-                       str(instance.scene), "--json", "--plan-file", "plan.txt", "--time-limit", f"{time_limit:g}",
-                       "--option", f"seed={run if vary_seed else 1}"]
-            if run == 1:
-                command += ["--validate", "--program", str(work / f"{instance.name}.py")]
-            specs.append(RunSpec("tamp", instance.family, instance.name, command, str(domain), str(instance.problem),
-                                 run))
+        for mode in modes:
+            for run in runs:
+                command = [sys.executable, "-m", "cli.main", "solve", str(domain), str(instance.problem), "--scene",
+                           str(instance.scene), "--json", "--plan-file", "plan.txt", "--time-limit",
+                           f"{time_limit:g}", "--option", f"seed={run if vary_seed else 1}", "--backtracking", mode]
+                if run == 1:
+                    command += ["--validate", "--program", str(work / f"{instance.name}-{mode}.py")]
+                specs.append(RunSpec(mode, instance.family, instance.name, command, str(domain),
+                                     str(instance.problem), run, planner="tamp"))
     return specs
 
 
@@ -113,30 +117,35 @@ def run_lab(specs: list, folder: Path, time_limit: float) -> list[dict[str, Any]
     return list(json.loads((run_here(experiment) / "properties").read_text()).values())
 
 
-def measure(chosen: list[Instance], runs: int, time_limit: float, work: Path, vary_seed: bool) -> list[Outcome]:
-    """Every instance's first run, then the other runs of those that solved (with one seed the
-    planner is deterministic: a run that reached the time limit would do so again), as two
-    Downward Lab experiments; a line per run ended goes to stderr."""
-    outcomes = {instance.name: Outcome(instance.name) for instance in chosen}
+def measure(chosen: list[Instance], runs: int, time_limit: float, work: Path, vary_seed: bool,
+            modes: list[str] | None = None) -> list[Outcome]:
+    """Every instance's first run in every mode, then the other runs of those that solved (with
+    one seed the planner is deterministic: a run that reached the time limit would do so
+    again), as two Downward Lab experiments; a line per run ended goes to stderr."""
+    modes = modes or ["informed"]
+    outcomes = {(instance.name, mode): Outcome(instance.name, mode=mode) for instance in chosen for mode in modes}
     known = [instance for instance in chosen if (ROOT / "pddl" / "rss2018" / instance.family / "domain.pddl").exists()]
     for instance in chosen:
         if instance not in known:
-            outcomes[instance.name].statuses.append("no domain")
-    first = run_lab(run_specs(known, range(1, 2), time_limit, work, vary_seed), work / "first", time_limit)
+            for mode in modes:
+                outcomes[instance.name, mode].statuses.append("no domain")
+    first = run_lab(run_specs(known, range(1, 2), time_limit, work, vary_seed, modes), work / "first", time_limit)
     for props in first:
-        outcome = outcomes[props["problem"]]
+        outcome = outcomes[props["problem"], props["algorithm"]]
         _add_run(outcome, props)
         outcome.motion = props.get("tamp_packages", {}).get("robot", {})
         if props.get("tamp_status") == "solved":
             outcome.plan_length = props.get("tamp_plan_length")
             outcome.valid = props.get("tamp_valid")
-            outcome.replay = replay(work / f"{props['problem']}.py")
-    again = [instance for instance in known if outcomes[instance.name].statuses == ["solved"]]
-    if runs > 1 and again:
-        for props in sorted(run_lab(run_specs(again, range(2, runs + 1), time_limit, work, vary_seed),
-                                    work / "again", time_limit), key=lambda props: props["repeat"]):
-            _add_run(outcomes[props["problem"]], props)
-    return [outcomes[instance.name] for instance in chosen]
+            outcome.replay = replay(work / f"{props['problem']}-{props['algorithm']}.py")
+    for mode in modes:
+        again = [instance for instance in known if outcomes[instance.name, mode].statuses == ["solved"]]
+        if runs > 1 and again:
+            repeats = run_lab(run_specs(again, range(2, runs + 1), time_limit, work, vary_seed, [mode]),
+                              work / f"again-{mode}", time_limit)
+            for props in sorted(repeats, key=lambda props: props["repeat"]):
+                _add_run(outcomes[props["problem"], mode], props)
+    return [outcomes[instance.name, mode] for instance in chosen for mode in modes]
 
 
 def _add_run(outcome: Outcome, props: dict[str, Any]) -> None:
@@ -171,7 +180,8 @@ def row(instance: Instance, outcome: Outcome) -> str:
     paths = (f"{motion.get('path_queries', 0)} paths, {motion.get('rrt_queries', 0)} RRT, "
              f"max tree {motion.get('tree_nodes_max', 0)}, {motion.get('failed_node_limit', 0)} at limit") \
         if motion else "-"
-    return (f"| {instance.family} {instance.name} | {solved}/{len(outcome.statuses)} | {shown} | "
+    label = instance.name if outcome.mode == "informed" else f"{instance.name} ({outcome.mode})"
+    return (f"| {instance.family} {label} | {solved}/{len(outcome.statuses)} | {shown} | "
             f"{'-' if planning is None else f'{planning:.1f}'} | {outcome.plan_length or '-'} | "
             f"{'-' if outcome.valid is None else ('yes' if outcome.valid else 'NO')} | {outcome.replay} | {paths} | "
             f"{spread} | {verdict} (<= {instance.target:.0f} s) |")
@@ -184,6 +194,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--runs", type=int, default=3, help="whole-process runs per instance (default 3)")
     parser.add_argument("--time-limit", type=float, default=120.0, help="seconds per run (default 120)")
     parser.add_argument("--only", default="", help="comma-separated instance names (hanoi3, C, clutter7, ...)")
+    parser.add_argument("--modes", default="informed", metavar="MODE,...",
+                        help="geometric backtracking modes, side by side (tamp solve --backtracking MODE; "
+                             "default: informed), e.g. informed,chronological")
     parser.add_argument("--vary-seed", action="store_true",
                         help="run k uses seed k (tamp solve --option seed=k) instead of seed 1 for every run")
     parser.add_argument("--json", type=Path, help="also write the outcomes here")
@@ -199,10 +212,12 @@ def main(argv: list[str] | None = None) -> int:
     print("| instance | solved | wall s (median) | planning s | steps | valid | replay | motion | wall s mean (min-max) "
           "| target |")
     print("|---|---|---|---|---|---|---|---|---|---|")
+    modes = [mode.strip() for mode in args.modes.split(",") if mode.strip()]
     with tempfile.TemporaryDirectory() as work:
-        outcomes = measure(selected, args.runs, args.time_limit, Path(work), args.vary_seed)
-    for instance, outcome in zip(selected, outcomes):
-        print(row(instance, outcome), flush=True)
+        outcomes = measure(selected, args.runs, args.time_limit, Path(work), args.vary_seed, modes)
+    by_name = {instance.name: instance for instance in selected}
+    for outcome in outcomes:
+        print(row(by_name[outcome.instance], outcome), flush=True)
     if args.json:
         args.json.write_text(json.dumps([asdict(o) for o in outcomes], indent=1) + "\n")
     return 0
