@@ -84,7 +84,7 @@ def compare_command(bench_dir: Path, time_limit: float, memory_limit: int | None
     """
     try:
         from experiments import SetupError
-        from experiments.lab_experiment import CompareConfig, SlurmSettings, run_locally, write_experiment_script
+        from experiments.lab_experiment import CompareConfig, SlurmSettings, run_locally
         from experiments.planners import PLANNERS
         from experiments.reports import format_report
     except ImportError as error:
@@ -116,7 +116,7 @@ def compare_command(bench_dir: Path, time_limit: float, memory_limit: int | None
                            slurm=settings)
     try:
         if slurm:
-            _submit(config, write_experiment_script)
+            _submit(config)
             return
         try:
             findings = run_locally(config)
@@ -140,12 +140,12 @@ def compare_command(bench_dir: Path, time_limit: float, memory_limit: int | None
         sys.exit(RUN_ERROR_EXIT)
 
 
-def _submit(config, write_script) -> None:
+def _submit(config) -> None:
     """Write DIR/experiment.py and let Lab submit its steps (or only write the job files)."""
-    from experiments.lab_experiment import clear_previous, slurm_job_files
+    from experiments.lab_experiment import clear_previous, slurm_job_files, write_experiment_script
 
     clear_previous(config)
-    script = write_script(config)
+    script = write_experiment_script(config)
     if config.slurm.submit and shutil.which("sbatch") is None:
         raise click.ClickException("sbatch is not on PATH: run this on the cluster's login node, or write the job "
                                    f"files only with --no-submit (the experiment script is {script})")

@@ -195,10 +195,9 @@ def lab_html_report(eval_dir: Path) -> Path:
     from downward.reports.absolute import AbsoluteReport
 
     outfile = eval_dir / "report.html"
-    with contextlib.redirect_stdout(sys.stderr):  # Lab's logging, set up again inside, writes to "stdout"
+    with _lab_log_on_stderr():
         report = AbsoluteReport(attributes=["coverage", "wall_time", "plan_length", "plan_cost", "status"])
         report(str(eval_dir), str(outfile))
-    _log_to_stderr()
     return outfile
 
 
@@ -255,35 +254,39 @@ def clear_previous(config: CompareConfig) -> None:
 
 
 def run_locally(config: CompareConfig) -> Findings:
-    """Every step in this process; a line per run ended, and Lab's warnings, go to stderr."""
+    """Every step in this process; a line per run ended, and Lab's log, go to stderr."""
     clear_previous(config)
-    with contextlib.redirect_stdout(sys.stderr):  # stdout is for the table
+    with _lab_log_on_stderr():
         experiment = build_experiment(config)
     return write_reports(config, run_here(experiment))
 
 
 def run_here(experiment: Experiment) -> Path:
     """Build, run (one line per run ended), parse and fetch ``experiment`` in this process; its eval dir."""
-    _log_to_stderr()  # after each Lab object that sets its logging up again (the experiment, the fetcher)
-    experiment.build()
-    # Lab's local job script (its own lines, one per run started, are left out).
-    with RunWatcher(Path(experiment.path), len(experiment.runs)):
-        subprocess.run([tools.get_python_executable(), LocalEnvironment.EXP_RUN_SCRIPT], cwd=experiment.path,
-                       stdout=subprocess.DEVNULL, check=False)  # a failed run is in its properties
-    experiment.parse()
-    with contextlib.redirect_stdout(sys.stderr):  # the fetcher sets Lab's logging up again, to "stdout"
+    with _lab_log_on_stderr():
+        experiment.build()
+        # Lab's local job script (its own lines, one per run started, are left out).
+        with RunWatcher(Path(experiment.path), len(experiment.runs)):
+            subprocess.run([tools.get_python_executable(), LocalEnvironment.EXP_RUN_SCRIPT], cwd=experiment.path,
+                           stdout=subprocess.DEVNULL, check=False)  # a failed run is in its properties
+        experiment.parse()
         Fetcher()(experiment.path, experiment.eval_dir, merge=False)
-    _log_to_stderr()
     return Path(experiment.eval_dir)
 
 
-def _log_to_stderr() -> None:
-    """Lab logs to stdout; a comparison prints its table there, so Lab's warnings go to stderr
-    (its information lines are left out: the progress lines say more)."""
-    tools.configure_logging(logging.WARNING)
-    for handler in logging.getLogger("").handlers:
-        if isinstance(handler, logging.StreamHandler):
-            handler.setStream(sys.stderr)
+def run_specs_here(specs: Sequence[RunSpec], folder: Path, time_limit: float | None) -> list[dict[str, Any]]:
+    """``specs`` as one local Lab experiment in ``folder/lab``, one run at a time; each run's properties."""
+    with _lab_log_on_stderr():
+        experiment = Experiment(path=str(folder / EXPERIMENT_DIR),
+                                environment=LocalEnvironment(processes=1, randomize_task_order=False))
+    add_runs(experiment, specs, time_limit)
+    return list(json.loads((run_here(experiment) / "properties").read_text()).values())
+
+
+def _lab_log_on_stderr() -> contextlib.AbstractContextManager:
+    """Lab sets its logging up again (to stdout) in the experiment, the fetcher and the report;
+    done with stdout sent to stderr, its lines stay off stdout, which is for the table."""
+    return contextlib.redirect_stdout(sys.stderr)
 
 
 def slurm_job_files(config: CompareConfig) -> list[Path]:
@@ -293,4 +296,5 @@ def slurm_job_files(config: CompareConfig) -> list[Path]:
 
 
 __all__ = ["CompareConfig", "SlurmSettings", "RunSpec", "add_runs", "build_experiment", "run_locally", "run_here",
+           "run_specs_here",
            "write_experiment_script", "clear_previous", "slurm_job_files", "findings_of", "write_reports"]

@@ -18,7 +18,7 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
-from experiments.parsers import ERROR, INVALID, SOLVED, TIMEOUT
+from experiments.parsers import ERROR, INVALID, SOLVED
 from experiments.planners import PLANNER_TITLES
 from experiments.suite import natural_key
 
@@ -86,7 +86,7 @@ class Findings:
 
 
 def records_from_properties(path: Path) -> list[RunRecord]:
-    """Lab's combined properties file -> one record per run, in a stable order."""
+    """Lab's combined properties file -> one record per run (``findings_of`` orders them)."""
     runs = json.loads(Path(path).read_text())
     records = []
     for props in runs.values():
@@ -96,7 +96,6 @@ def records_from_properties(path: Path) -> list[RunRecord]:
             plan_length=props.get("plan_length"), plan_cost=props.get("plan_cost"), valid=props.get("valid"),
             validation=props.get("validation", ""), exit_code=props.get("exit_code"),
             note=props.get("note", "the run left no properties (see its driver.log)")))
-    records.sort(key=lambda r: (natural_key(r.domain), natural_key(r.problem), r.planner, r.run))
     return records
 
 
@@ -313,4 +312,4 @@ def write_plots(findings: Findings, folder: Path) -> list[Path]:
 
 
 __all__ = ["RunRecord", "ProblemSummary", "Findings", "records_from_properties", "summarize", "format_report",
-           "write_csv", "write_json", "write_plots", "machine_description", "SOLVED", "INVALID", "TIMEOUT", "ERROR"]
+           "write_csv", "write_json", "write_plots", "machine_description"]

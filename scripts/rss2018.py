@@ -105,16 +105,11 @@ def run_specs(chosen: list[Instance], runs: range, time_limit: float, work: Path
 
 
 def run_lab(specs: list, folder: Path, time_limit: float) -> list[dict[str, Any]]:
-    """The specs as one Downward Lab experiment in ``folder``; each run's properties."""
-    from lab.environments import LocalEnvironment
-    from lab.experiment import Experiment
+    """The specs as one Downward Lab experiment in ``folder``; each run's properties.  Lab's
+    limit is above tamp's own, so that tamp ends itself and says how far it got."""
+    from experiments.lab_experiment import run_specs_here
 
-    from experiments.lab_experiment import add_runs, run_here
-
-    experiment = Experiment(path=str(folder / "lab"), environment=LocalEnvironment(processes=1,
-                                                                                 randomize_task_order=False))
-    add_runs(experiment, specs, time_limit + 60)  # Lab's limit above tamp's own: tamp ends itself and says so
-    return list(json.loads((run_here(experiment) / "properties").read_text()).values())
+    return run_specs_here(specs, folder, time_limit + 60)
 
 
 def measure(chosen: list[Instance], runs: int, time_limit: float, work: Path, vary_seed: bool,

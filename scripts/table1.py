@@ -247,22 +247,17 @@ def measure(rows: list[PaperRow], modes: list[str], runs: dict[str, int], time_l
     (in ``lab_dir``, else a temporary folder); a line per run ended goes to stderr."""
     import tempfile
 
-    from lab.environments import LocalEnvironment
-    from lab.experiment import Experiment
-
-    from experiments.lab_experiment import add_runs, run_here
+    from experiments.lab_experiment import run_specs_here
 
     with tempfile.TemporaryDirectory(prefix="table1-") as folder:
-        path = (lab_dir or Path(folder)) / "lab"
-        if path.exists():
-            raise SystemExit(f"table1: {path} exists; give another --lab-dir or remove it")
-        experiment = Experiment(path=str(path), environment=LocalEnvironment(processes=1, randomize_task_order=False))
+        where = lab_dir or Path(folder)
+        if (where / "lab").exists():
+            raise SystemExit(f"table1: {where / 'lab'} exists; give another --lab-dir or remove it")
         # Lab's limit a little above tamp's own, so that tamp ends itself and reports what it did.
-        add_runs(experiment, run_specs(rows, modes, runs, time_limit, vary_seed),
-                 None if time_limit is None else time_limit + 30)
-        properties = json.loads((run_here(experiment) / "properties").read_text())
+        properties = run_specs_here(run_specs(rows, modes, runs, time_limit, vary_seed), where,
+                                    None if time_limit is None else time_limit + 30)
     measured = {(row.key, mode): Measured(row.problem, row.picks, row.places, mode) for row in rows for mode in modes}
-    for props in sorted(properties.values(), key=lambda props: (props["repeat"])):
+    for props in sorted(properties, key=lambda props: props["repeat"]):
         key = (tuple(props["row"]), props["algorithm"])
         status = props.get("tamp_status") or ("timeout" if props.get("status") == "timeout" else "error")
         measured[key].runs.append(Run(props["seed"], props.get("exit_code", -1), status, props.get("geometry", {}),

@@ -151,13 +151,10 @@ def solve(domain: str | Path, problem: str | Path, search: str | None = None,
     limit_start = start if started is None else min(started, start)
     prepared: dict[str, Any] = {}  # the initial geometric state, when observed fluents needed it early
 
-    def observe(front) -> None:
-        if front.bindings is not None and front.bindings.observers:
-            monitor.phase = "setup"
-            prepared["geometry"], prepared["context"], prepared["observed"] = _observed_init(
-                front, Path(domain), Path(problem), resolutions or {}, options or {})
-            monitor.phase = "loading"
+    def phase(name: str) -> None:
+        monitor.phase = name
 
+    observe = init_observer(prepared, Path(domain), Path(problem), resolutions or {}, options or {}, phase)
     try:
         loaded = load(domain, problem, attachments,
                       deadline=None if time_limit is None else limit_start + time_limit, before_grounding=observe)
@@ -188,7 +185,7 @@ def solve(domain: str | Path, problem: str | Path, search: str | None = None,
     if hybrid:
         _check_plan_output_options(loaded.bindings, options or {})
         monitor.phase = "setup"
-        space = _hybrid_space(loaded, Path(domain), Path(problem), resolutions or {}, backtracking,
+        space = hybrid_space(loaded, Path(domain), Path(problem), resolutions or {}, backtracking,
                               options or {}, trace, deepen_resolution, prepared)
     else:
         from tamp.classical import ClassicalSpace
@@ -394,7 +391,26 @@ def _check_plan_output_options(bindings, options: dict[str, str]) -> None:
                          f"plan outputs such as {what} (none registers a plan_output hook)")
 
 
-def _hybrid_space(loaded, domain: Path, problem: Path, resolutions: dict[str, int], backtracking: str,
+def init_observer(prepared: dict[str, Any], domain: Path, problem: Path, resolutions: dict[str, int],
+                  options: dict[str, str], phase: "Callable[[str], None] | None" = None) -> "Callable[[Any], None]":
+    """The loader's ``before_grounding`` hook: when the domain has observed fluents, build the
+    initial geometric state early and decide their initial atoms in it (``_observed_init``),
+    into ``prepared`` ("geometry", "context", "observed") for ``hybrid_space`` to reuse.
+    ``phase`` hears "setup" while that runs, then "loading" again."""
+
+    def observe(front) -> None:
+        if front.bindings is not None and front.bindings.observers:
+            if phase is not None:
+                phase("setup")
+            prepared["geometry"], prepared["context"], prepared["observed"] = _observed_init(
+                front, domain, problem, resolutions, options)
+            if phase is not None:
+                phase("loading")
+
+    return observe
+
+
+def hybrid_space(loaded, domain: Path, problem: Path, resolutions: dict[str, int], backtracking: str,
                   options: dict[str, str], trace: bool, deepen_resolution: bool, prepared: dict[str, Any]):
     from tamp.backtracking import make_backtracker
     from tamp.hybrid import HybridSpace

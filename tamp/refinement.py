@@ -61,22 +61,17 @@ def hybrid_setup(domain: str | Path, problem: str | Path, options: dict[str, str
     """The loaded task, its hybrid search space and the observed initial atoms (or None)."""
     from tamp.backtracking import DEFAULT_BACKTRACKING
     from tamp.loading import load
-    from tamp.planner import _hybrid_space, _observed_init
+    from tamp.planner import hybrid_space, init_observer
     from tamp.sexpr import InputError
 
     prepared: dict[str, Any] = {}
-
-    def observe(front) -> None:
-        if front.bindings is not None and front.bindings.observers:
-            prepared["geometry"], prepared["context"], prepared["observed"] = _observed_init(
-                front, Path(domain), Path(problem), resolutions or {}, options)
-
+    observe = init_observer(prepared, Path(domain), Path(problem), resolutions or {}, options)
     loaded = load(domain, problem, (), before_grounding=observe)
     if loaded.bindings is None:
         raise InputError("the domain declares no external predicates (no (:modules ...) section): "
                          "there is no geometry to refine a plan with")
-    space = _hybrid_space(loaded, Path(domain), Path(problem), resolutions or {},
-                          backtracking or DEFAULT_BACKTRACKING, options, False, False, prepared)
+    space = hybrid_space(loaded, Path(domain), Path(problem), resolutions or {},
+                         backtracking or DEFAULT_BACKTRACKING, options, False, False, prepared)
     return loaded, space, prepared.get("observed")
 
 

@@ -307,41 +307,38 @@ def test_the_alternating_open_list_takes_turns_and_a_boost_gives_the_preferred_q
     assert unboosted.pop()[2] == "regular"  # a zero boost changes nothing
 
 
+def _loaded_after(run: str, names: tuple[str, ...]) -> list[str]:
+    """Which of ``names`` are in sys.modules after the Python lines ``run``, in a fresh process."""
+    code = f"import json, sys\n{run}\nprint(json.dumps(sorted(name for name in {names!r} if name in sys.modules)))\n"
+    done = subprocess.run([sys.executable, "-c", code], cwd=REPO, capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    return json.loads(done.stdout.strip().splitlines()[-1])
+
+
+GRIPPER = (str(REPO / "pddl/classical/examples/gripper/domain.pddl"),
+           str(REPO / "pddl/classical/examples/gripper/p01.pddl"))
+
+
 def test_a_classical_run_imports_no_geometry_validation_or_robotics_library() -> None:
     """Start-up: `tamp solve` on a classical task loads neither unified-planning (only
     --validate needs it) nor NumPy, PyBullet, FCL, OMPL, the attachments or the geometric
     backtrackers."""
-    code = (
-        "import sys\n"
-        "import cli.main\n"
-        "from tamp.planner import solve\n"
-        f"result = solve({str(REPO / 'pddl/classical/examples/gripper/domain.pddl')!r}, "
-        f"{str(REPO / 'pddl/classical/examples/gripper/p01.pddl')!r})\n"
-        "assert result.status == 'solved'\n"
-        "heavy = ('unified_planning', 'numpy', 'scipy', 'pybullet', 'fcl', 'ompl', 'PIL', 'attachments',\n"
-        "         'tamp.geometric', 'tamp.hybrid', 'tamp.backtracking.informed', 'experiments', 'lab',\n"
-        "         'matplotlib')\n"
-        "print(sorted(name for name in heavy if name in sys.modules))\n")
-    done = subprocess.run([sys.executable, "-c", code], cwd=REPO, capture_output=True, text=True, timeout=120)
-    assert done.returncode == 0, done.stderr
-    assert done.stdout.strip() == "[]"
+    run = ("import cli.main\n"
+           "from tamp.planner import solve\n"
+           f"assert solve({GRIPPER[0]!r}, {GRIPPER[1]!r}).status == 'solved'")
+    heavy = ("unified_planning", "numpy", "scipy", "pybullet", "fcl", "ompl", "PIL", "attachments", "tamp.geometric",
+             "tamp.hybrid", "tamp.backtracking.informed", "experiments", "lab", "matplotlib")
+    assert _loaded_after(run, heavy) == []
 
 
 def test_tamp_solve_loads_only_its_own_command() -> None:
     """Start-up: the other commands' modules (compare imports subprocess, tempfile, ...) stay unloaded."""
-    code = (
-        "import sys\n"
-        "import cli.main\n"
-        "try:\n"
-        f"    cli.main.main(['solve', {str(REPO / 'pddl/classical/examples/gripper/domain.pddl')!r}, "
-        f"{str(REPO / 'pddl/classical/examples/gripper/p01.pddl')!r}, '-q'])\n"
-        "except SystemExit as end:\n"
-        "    assert end.code == 0, end.code\n"
-        "print(sorted(name for name in ('cli.compare_command', 'cli.attachments_command', 'experiments')\n"
-        "             if name in sys.modules))\n")
-    done = subprocess.run([sys.executable, "-c", code], cwd=REPO, capture_output=True, text=True, timeout=120)
-    assert done.returncode == 0, done.stderr
-    assert done.stdout.strip().splitlines()[-1] == "[]"
+    run = ("import cli.main\n"
+           "try:\n"
+           f"    cli.main.main(['solve', {GRIPPER[0]!r}, {GRIPPER[1]!r}, '-q'])\n"
+           "except SystemExit as end:\n"
+           "    assert end.code == 0, end.code")
+    assert _loaded_after(run, ("cli.compare_command", "cli.attachments_command", "experiments")) == []
 
 
 # --- anytime improvement --------------------------------------------------------------------
