@@ -25,7 +25,6 @@ UNSOLVABLE = "unsolvable"
 TIMEOUT = "timeout"
 FAILED = "failed"  # the planner gave up without a plan or a proof (task-first: its one plan did not refine)
 ERROR = "error"
-STATUSES = (SOLVED, INVALID, UNSOLVABLE, TIMEOUT, FAILED, ERROR)
 
 PLANNER_COMMAND = "planner"
 # Lab sends every command's output to the run's run.log and run.err.
@@ -118,10 +117,15 @@ def observed_init(domain_file: str, problem_file: str) -> "dict[str, frozenset[t
     return hybrid_setup(domain_file, problem_file, {})[2]
 
 
+def last_line(text: str) -> str:
+    """The last non-blank line of a program's output (at most 300 characters): its error, mostly."""
+    lines = [line.strip() for line in text.strip().splitlines() if line.strip()]
+    return lines[-1][:300] if lines else ""
+
+
 def _last_error_line(content: str, props) -> None:
-    lines = [line.strip() for line in content.strip().splitlines() if line.strip()]
-    if lines:
-        props["stderr_last_line"] = lines[-1][:300]
+    if last_line(content):
+        props["stderr_last_line"] = last_line(content)
 
 
 def _says_no_solution(content: str, props) -> None:

@@ -8,7 +8,8 @@
 It prints one JSON object: the outcome (refined, or failed and at which step), the
 symbolic plan's length, the checker counters and the times.  Exit status: 0 refined (the
 plan is written to ``--plan-file``), 1 the refinement failed, 3 the classical planner
-found no symbolic plan, 4 the time limit, 2 bad input.
+found no symbolic plan, 4 the time limit, 2 bad input (or a classical planner that cannot
+read the symbolic task: pyperplan reads no ``forall`` effects).
 """
 
 from __future__ import annotations
@@ -21,19 +22,11 @@ import tempfile
 import time
 from pathlib import Path
 
-from experiments.planners import console_script, fast_downward_driver, read_plan_file
+from experiments.parsers import UNSOLVABLE, last_line, run_status
+from experiments.planners import COPIED_DOMAIN, COPIED_PROBLEM, plan_file_of, planner_command, read_plan_file
 
 REFINED_EXIT, FAILED_EXIT, INPUT_EXIT, NO_PLAN_EXIT, TIMEOUT_EXIT = 0, 1, 2, 3, 4
 CLASSICAL = ("fd", "pyperplan")
-
-
-def classical_command(planner: str, domain: Path, problem: Path, plan_file: Path) -> list[str]:
-    if planner == "fd":
-        return [sys.executable, str(fast_downward_driver()), "--alias", "lama-first", "--plan-file", str(plan_file),
-                str(domain), str(problem)]
-    script = console_script("pyperplan")
-    start = [str(script)] if script else [sys.executable, "-m", "pyperplan"]
-    return [*start, "-s", "gbf", "-H", "hff", str(domain), str(problem)]
 
 
 def main(argv: list[str]) -> int:
@@ -63,24 +56,33 @@ def main(argv: list[str]) -> int:
     answer: dict = {"classical": args.classical}
     with tempfile.TemporaryDirectory(prefix="task-first-") as folder:
         work = Path(folder)
-        domain, problem = work / "domain.pddl", work / "problem.pddl"
+        # The names planner_command's plan files assume (pyperplan writes beside the problem).
+        domain, problem = work / COPIED_DOMAIN, work / COPIED_PROBLEM
         domain.write_text(domain_text)
         problem.write_text(problem_text)
-        plan_file = work / ("problem.pddl.soln" if args.classical == "pyperplan" else "plan.txt")
+        plan_file = work / plan_file_of(args.classical)
         remaining = None if args.time_limit is None else max(0.1, args.time_limit - (time.perf_counter() - start))
         symbolic_start = time.perf_counter()
         try:
-            subprocess.run(classical_command(args.classical, domain, problem, plan_file), cwd=work,
-                           capture_output=True, timeout=remaining)
+            done = subprocess.run(planner_command(args.classical, str(domain), str(problem), remaining or 0.0),
+                                  cwd=work, capture_output=True, text=True, timeout=remaining)
         except subprocess.TimeoutExpired:
             answer.update(status="timeout", phase="symbolic planning")
             print(json.dumps(answer))
             return TIMEOUT_EXIT
         answer["symbolic_time"] = round(time.perf_counter() - symbolic_start, 4)
         if not plan_file.is_file():
-            answer.update(status="no-symbolic-plan")
+            status, _ = run_status(args.classical, done.returncode, False, False, None, last_line(done.stderr),
+                                   "no solution" in (done.stdout + done.stderr).lower())
+            if status == UNSOLVABLE:
+                answer.update(status="no-symbolic-plan")
+                print(json.dumps(answer))
+                return NO_PLAN_EXIT
+            # The classical planner failed on the symbolic task (pyperplan reads no forall effects, say).
+            answer.update(status="error", reason=f"{args.classical}: {last_line(done.stderr) or done.returncode}")
             print(json.dumps(answer))
-            return NO_PLAN_EXIT
+            print(f"error: {answer['reason']}", file=sys.stderr)
+            return INPUT_EXIT
         plan = read_plan_file(plan_file)
     answer["symbolic_plan_length"] = len(plan)
     remaining = None if args.time_limit is None else max(0.1, args.time_limit - (time.perf_counter() - start))

@@ -61,6 +61,15 @@ def test_task_first_on_demo1_fails_where_the_integrated_planner_succeeds(tmp_pat
     assert validate_plan(DOMAIN, ROBOT / "p2_tray2.pddl", read_plan_file(plan_file)).valid
 
 
+def test_a_classical_planner_that_cannot_read_the_task_is_an_error_not_a_missing_plan() -> None:
+    """pyperplan reads no forall effects, which the robot domain's pick has."""
+    done = subprocess.run([sys.executable, "-m", "experiments.task_first", str(DOMAIN), str(ROBOT / "demo1.pddl"),
+                           "--classical", "pyperplan"], cwd=ROOT, capture_output=True, text=True, timeout=120)
+    assert done.returncode == 2, done.stdout + done.stderr
+    answer = json.loads(done.stdout)
+    assert answer["status"] == "error" and "forall" in answer["reason"]
+
+
 def test_compare_runs_the_baseline_beside_the_integrated_planner(tmp_path: Path) -> None:
     bench = tmp_path / "bench" / "robot"
     bench.mkdir(parents=True)
