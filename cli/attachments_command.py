@@ -2,26 +2,34 @@
 
 from __future__ import annotations
 
+import argparse
 import json
 import sys
-
-import click
 
 from cli.errors import reported_errors
 from cli.exit_codes import INPUT_ERROR
 
 
-@click.command("attachments")
-@click.option("--attachments", "attachment_sources", multiple=True, metavar="FILE_OR_MODULE",
-              help="Also load packages from these Python files or modules.")
-@click.option("--json", "as_json", is_flag=True, help="Print a JSON list instead of a table.")
-@click.option("--debug", is_flag=True, help="Show a traceback for errors.")
-def attachments_command(attachment_sources: tuple[str, ...], as_json: bool, debug: bool) -> None:
-    """List registered attachments: name, kind, arity, origin and first docstring line.
+DESCRIPTION = """\
+List registered attachments: name, kind, arity, origin and first docstring line.
 
-    Packages register through the 'tamp.attachments' entry-point group; a domain names an
-    attachment in its (:modules ...) section by the NAME shown here.
-    """
+Packages register through the 'tamp.attachments' entry-point group; a domain names an
+attachment in its (:modules ...) section by the NAME shown here."""
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.description = DESCRIPTION
+    parser.add_argument("--attachments", dest="attachment_sources", action="append", default=[],
+                        metavar="FILE_OR_MODULE", help="Also load packages from these Python files or modules.")
+    parser.add_argument("--json", dest="as_json", action="store_true", help="Print a JSON list instead of a table.")
+    parser.add_argument("--debug", action="store_true", help="Show a traceback for errors.")
+
+
+def run(arguments: argparse.Namespace) -> None:
+    list_attachments(tuple(arguments.attachment_sources), arguments.as_json, arguments.debug)
+
+
+def list_attachments(attachment_sources: tuple[str, ...], as_json: bool, debug: bool) -> None:
     from tamp.registry import discover
 
     with reported_errors(debug):
@@ -34,27 +42,27 @@ def attachments_command(attachment_sources: tuple[str, ...], as_json: bool, debu
                    for name, package in sorted(packages.items()) for option, text in package.options.items()]
         _print_rows(rows, as_json, options)
         for failure in failures:  # the working packages are listed; the broken ones fail the command
-            click.echo(f"error: {failure}", err=True)
+            print(f"error: {failure}", file=sys.stderr)
         if failures:
             sys.exit(INPUT_ERROR)
 
 
 def _print_rows(rows: list[dict], as_json: bool, options: list[dict]) -> None:
     if as_json:
-        click.echo(json.dumps(rows + [{"name": f"{option['package']}:{option['option']}", "kind": "option",
-                                       **option} for option in options], indent=2))
+        print(json.dumps(rows + [{"name": f"{option['package']}:{option['option']}", "kind": "option",
+                                  **option} for option in options], indent=2))
         return
     if not rows:
-        click.echo("No attachments registered.")
+        print("No attachments registered.")
         return
     headers = ("NAME", "KIND", "ARITY", "ORIGIN", "DESCRIPTION")
     table = [(r["name"], r["kind"], "?" if r["arity"] is None else str(r["arity"]), r["origin"], r["summary"])
              for r in rows]
     widths = [max(len(h), *(len(row[i]) for row in table)) for i, h in enumerate(headers[:-1])]
-    click.echo("  ".join(h.ljust(w) for h, w in zip(headers, widths)) + "  " + headers[-1])
+    print("  ".join(h.ljust(w) for h, w in zip(headers, widths)) + "  " + headers[-1])
     for row in table:
-        click.echo("  ".join(c.ljust(w) for c, w in zip(row, widths)) + "  " + row[-1])
+        print("  ".join(c.ljust(w) for c, w in zip(row, widths)) + "  " + row[-1])
     if options:
-        click.echo("\nOptions (tamp solve --option NAME=VALUE):")
+        print("\nOptions (tamp solve --option NAME=VALUE):")
         for option in options:
-            click.echo(f"  {option['package']}: {option['option']} -- {option['description']}")
+            print(f"  {option['package']}: {option['option']} -- {option['description']}")

@@ -10,10 +10,7 @@ from __future__ import annotations
 
 import contextlib
 import sys
-import traceback
 from collections.abc import Callable, Iterator
-
-import click
 
 from cli import exit_codes, memory
 from cli.watchdog import wait_for_the_end
@@ -38,22 +35,22 @@ def reported_errors(debug: bool, claim: Callable[[], bool] | None = None,
             _out_of_memory(error, debug, claim, phase)
         _claim(claim)
         if debug:
-            traceback.print_exc()
-        click.echo(f"error: {error}", err=True)
+            _print_traceback()
+        print(f"error: {error}", file=sys.stderr)
         sys.exit(exit_codes.INPUT_ERROR)
     except KeyboardInterrupt:
         _claim(claim)
-        click.echo("interrupted", err=True)
+        print("interrupted", file=sys.stderr)
         sys.exit(130)
-    except (SystemExit, click.exceptions.Exit):
+    except SystemExit:
         raise
     except Exception as error:  # a bug in the planner or an attachment: say so, do not hide it
         _claim(claim)
         if debug:
-            traceback.print_exc()
+            _print_traceback()
         else:
-            click.echo(f"internal error: {type(error).__name__}: {error} (run with --debug for a traceback)",
-                       err=True)
+            print(f"internal error: {type(error).__name__}: {error} (run with --debug for a traceback)",
+                  file=sys.stderr)
         sys.exit(exit_codes.INTERNAL_ERROR)
 
 
@@ -68,6 +65,8 @@ def out_of_memory_message(phase: str | None = None) -> str:
 def _out_of_memory(error: BaseException, debug: bool, claim, phase) -> None:
     memory.release_reserve()
     if error.__traceback__ is not None:
+        import traceback  # after the reserve is released: a classical run never imports it
+
         if debug:
             try:
                 traceback.print_exception(error)
@@ -79,8 +78,14 @@ def _out_of_memory(error: BaseException, debug: bool, claim, phase) -> None:
         where = phase() if phase is not None else None
     except Exception:  # noqa: BLE001 -- the message matters more than the phase
         where = None
-    click.echo(f"error: {out_of_memory_message(where)}", err=True)
+    print(f"error: {out_of_memory_message(where)}", file=sys.stderr)
     sys.exit(exit_codes.OUT_OF_MEMORY)
+
+
+def _print_traceback() -> None:
+    import traceback  # only for --debug: start-up matters more
+
+    traceback.print_exc()
 
 
 def _caused_by_memory(error: BaseException) -> bool:

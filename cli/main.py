@@ -2,48 +2,84 @@
 
 from __future__ import annotations
 
+import argparse
 import importlib
+import sys
+from collections.abc import Sequence
 
-import click
-
+from cli.arguments import HelpFormatter, UsageError
 from cli.exit_codes import EXIT_CODES_HELP
 
-# Each command's module is imported when that command runs (or --help lists them all):
-# `tamp solve` must start fast, and the other commands import more.
-COMMANDS = {"solve": ("cli.solve_command", "solve_command"),
-            "attachments": ("cli.attachments_command", "attachments_command"),
-            "compare": ("cli.compare_command", "compare_command")}
+# name -> (module, one line for `tamp --help`).  A command's module is imported only when that
+# command runs: `tamp solve` must start fast, and the other commands import more.  Each module
+# has add_arguments(parser) and run(arguments).
+COMMANDS = {
+    "solve": ("cli.solve_command", "Solve a PDDL problem (with no files: the built-in example)."),
+    "attachments": ("cli.attachments_command", "List the registered attachments and their packages' options."),
+    "compare": ("cli.compare_command", "Compare tamp with Fast Downward and pyperplan (a Downward Lab experiment)."),
+}
+
+DESCRIPTION = """\
+A PDDL planner whose search can ask Python code about geometry.
+
+Run `tamp COMMAND --help` for the options of each command."""
 
 
-class TampGroup(click.Group):
-    """The command group; run from a real command line (arguments from ``sys.argv``), it lets
-    the time-limit watchdog end the process (``cli.watchdog.allow_hard_exit``).  Its commands
-    are loaded lazily (``COMMANDS``)."""
+class _Version(argparse.Action):
+    """--version, looked up only when asked (importlib.metadata is slow to import)."""
 
-    def list_commands(self, ctx: click.Context) -> list[str]:
-        return list(COMMANDS)
+    def __init__(self, option_strings: Sequence[str], dest: str = argparse.SUPPRESS, **_: object) -> None:
+        super().__init__(option_strings, dest=dest, default=argparse.SUPPRESS, nargs=0,
+                         help="Show the version and exit.")
 
-    def get_command(self, ctx: click.Context, name: str) -> click.Command | None:
-        if name not in COMMANDS:
-            return None
-        module, attribute = COMMANDS[name]
-        return getattr(importlib.import_module(module), attribute)
+    def __call__(self, parser, namespace, values, option_string=None):  # type: ignore[override]
+        from importlib.metadata import version
 
-    def main(self, args=None, *rest, **options):  # type: ignore[override]
-        if args is None:  # the console script or ``python -m cli.main``, not a test runner's invoke
-            from cli.watchdog import allow_hard_exit
-            allow_hard_exit()
-        return super().main(args, *rest, **options)
+        print(f"tamp, version {version('tamp-planner')}")
+        parser.exit()
 
 
-@click.group(cls=TampGroup, context_settings={"help_option_names": ["-h", "--help"], "max_content_width": 100},
-             epilog=EXIT_CODES_HELP)
-@click.version_option(package_name="tamp-planner")
-def main() -> None:
-    """A PDDL planner whose search can ask Python code about geometry.
+def build_parser(command: str | None) -> tuple[argparse.ArgumentParser, argparse.ArgumentParser | None]:
+    """The top-level parser, with the full options of ``command`` only (the others are listed)."""
+    parser = argparse.ArgumentParser(prog="tamp", description=DESCRIPTION, epilog=EXIT_CODES_HELP,
+                                     formatter_class=HelpFormatter)
+    parser.add_argument("--version", action=_Version)
+    commands = parser.add_subparsers(dest="command", metavar="COMMAND", title="commands")
+    chosen = None
+    for name, (module_name, summary) in COMMANDS.items():
+        if name == command:
+            chosen = commands.add_parser(name, help=summary, epilog=EXIT_CODES_HELP, formatter_class=HelpFormatter)
+            importlib.import_module(module_name).add_arguments(chosen)
+        else:
+            commands.add_parser(name, help=summary)
+    return parser, chosen
 
-    Run `tamp COMMAND --help` for the options of each command.
-    """
+
+def main(argv: Sequence[str] | None = None) -> None:
+    """Run a command.  From a real command line (``argv`` None: the console script or ``python -m
+    cli.main``), the time-limit watchdog may end the process (``cli.watchdog.allow_hard_exit``);
+    a caller passing ``argv`` (a test) gets SystemExit instead."""
+    if argv is None:
+        from cli.watchdog import allow_hard_exit
+
+        allow_hard_exit()
+        argv = sys.argv[1:]
+    argv = list(argv)
+    # The top level takes no option with a value, so the first word not an option is the command.
+    command = next((word for word in argv if not word.startswith("-")), None)
+    parser, chosen = build_parser(command if command in COMMANDS else None)
+    if not argv:
+        parser.print_help()
+        sys.exit(2)
+    arguments = parser.parse_args(argv)
+    if arguments.command is None:
+        parser.error("choose a command")
+    assert chosen is not None
+    try:
+        importlib.import_module(COMMANDS[arguments.command][0]).run(arguments)
+    except UsageError as error:
+        chosen.error(str(error))
+    sys.exit(0)
 
 
 if __name__ == "__main__":

@@ -2,15 +2,14 @@
 
 from __future__ import annotations
 
-import math
+import argparse
 import sys
 import time
 from pathlib import Path
 from typing import TextIO
 
-import click
-
 from cli import exit_codes, watchdog
+from cli.arguments import choices_help, integer_at_least, number_at_least, seconds
 from cli.errors import reported_errors
 from cli.outputs import check_output_paths, write_plan_file
 from tamp.backtracking import BACKTRACKERS, DEFAULT_BACKTRACKING
@@ -21,95 +20,102 @@ from tamp.sexpr import InputError
 from tamp.search import ENGINES
 
 
-def _choices_help(table: dict) -> str:
-    return "; ".join(f"{name}: {text}" for name, (_, text) in table.items())
+DESCRIPTION = """\
+Solve the PDDL problem PROBLEM of the domain DOMAIN.
+
+With no files, solves the built-in example (see the README).
+
+The default search is LAMA's first iteration: lazy greedy best-first search alternating
+the FF heuristic and the landmark count, with preferred operators, the configuration that
+solved the most IPC benchmarks measured (see the README).  Domains with attachments default
+to the seed paper's depth-first search.  For optimal plans use `--search astar --heuristic
+hmax`."""
 
 
-class Seconds(click.ParamType):
-    """A finite number of seconds >= 0 (click's FloatRange lets nan and inf through)."""
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """The paths are only paths here: what is wrong with one (a folder given for a file, ...) is
+    reported by ``check_output_paths`` and the reader, in one line that names the option."""
+    parser.description = DESCRIPTION
+    parser.add_argument("domain", type=Path, nargs="?", metavar="DOMAIN", help="The PDDL domain file.")
+    parser.add_argument("problem", type=Path, nargs="?", metavar="PROBLEM", help="The PDDL problem file.")
+    parser.add_argument("--search", default=None, choices=list(ENGINES), metavar="ENGINE",
+                        help=f"Search engine [default: {DEFAULT_SEARCH}; {HYBRID_SEARCH} for domains with "
+                             "attachments]. " + choices_help(ENGINES))
+    parser.add_argument("--heuristic", default=DEFAULT_HEURISTIC, choices=list(HEURISTICS), metavar="NAME",
+                        help=f"Heuristic [default: {DEFAULT_HEURISTIC}]. " + choices_help(HEURISTICS))
+    parser.add_argument("--weight", default=2.0, type=number_at_least(1.0), metavar="W",
+                        help="Heuristic weight w of wastar [default: 2].")
+    parser.add_argument("--time-limit", type=seconds, default=None, metavar="SECONDS",
+                        help="Stop after this many seconds of wall-clock time, counted from the start of the "
+                             "process (parse, ground, search, attachments, outputs): exit 4 with the statistics "
+                             f"so far, at the latest {watchdog.MARGIN:g} s after the limit even if an attachment "
+                             "never returns.")
+    parser.add_argument("--memory-limit", type=integer_at_least(1), default=None, metavar="MB",
+                        help="Cap the process's address space at MB megabytes (Linux RLIMIT_AS): beyond it the "
+                             "run ends with 'out of memory' and exit 5.")
+    parser.add_argument("--plan-file", type=Path, default=None, metavar="FILE",
+                        help="Write the plan here in IPC format: one (action arg ...) per line, then "
+                             "'; cost = N'.")
+    parser.add_argument("--anytime", action="store_true",
+                        help="After the first plan, look for cheaper ones until the time limit (weighted A* with "
+                             "weights 5, 3, 2, 1, pruning by the best cost, as LAMA does), or until the best is "
+                             "proven optimal. With --plan-file FILE each better plan is written as it is found, "
+                             "to FILE.1, FILE.2, ... (and the best to FILE at the end); its cost and time are "
+                             "reported.")
+    parser.add_argument("--json", dest="as_json", action="store_true",
+                        help="Print only a JSON object with status, plan and statistics on stdout.")
+    parser.add_argument("--validate", action="store_true",
+                        help="Check the plan with unified-planning's plan validator and report the verdict.")
+    parser.add_argument("--quiet", "-q", action="store_true",
+                        help="Print only the plan and the verdict, no statistics.")
+    parser.add_argument("--attachments", dest="attachment_sources", action="append", default=[],
+                        metavar="FILE_OR_MODULE",
+                        help="Load attachment packages from a Python file or module (repeatable); installed "
+                             "packages of the 'tamp.attachments' entry-point group are always available.")
+    parser.add_argument("--resolution", dest="resolution_text", default="", metavar="PRED=N,...",
+                        help="Samples per action for each condition checker, e.g. "
+                             "can-move-pick=6,can-move-place=60 (the seed paper's '6 x 60'); others keep their "
+                             "attachment's default.  'auto' (alone or first, e.g. auto,can-move-place=120) "
+                             "deepens: one sample per checker first, doubled after each search without a plan, "
+                             "up to those resolutions; memoised checks carry over.")
+    parser.add_argument("--backtracking", default=None, choices=list(BACKTRACKERS), metavar="MODE",
+                        help=f"Geometric backtracking [default: {DEFAULT_BACKTRACKING}]. "
+                             + choices_help(BACKTRACKERS))
+    parser.add_argument("--no-geometric-backtracking", action="store_true",
+                        help="Same as --backtracking off: give an action up as soon as its own samples fail "
+                             "(the seed paper's ablation).")
+    parser.add_argument("--scene", type=Path, default=None, metavar="FILE",
+                        help="Geometric scene file for the attachments (default: the problem's own, if any).")
+    parser.add_argument("--render", dest="render_dir", type=Path, default=None, metavar="DIR",
+                        help="Write pictures of the plan here (PNG key frames and an animated GIF), if the "
+                             "attachments can draw.")
+    parser.add_argument("--program", dest="program_file", type=Path, default=None, metavar="FILE",
+                        help="Write the plan as a robot program (a Python script that replays it), if the "
+                             "attachments can.")
+    parser.add_argument("--option", dest="package_options", action="append", default=[], metavar="NAME=VALUE",
+                        help="An option of the domain's attachment packages (repeatable), e.g. --option "
+                             "placement=border for the robot package; 'tamp attachments' lists them.")
+    parser.add_argument("--trace", action="store_true",
+                        help="Record every checker attempt (step, cursor index, outcome) in --json.")
+    parser.add_argument("--debug", action="store_true", help="Show a traceback for errors.")
 
-    name = "seconds"
 
-    def convert(self, value, param, ctx):  # type: ignore[override]
-        try:
-            number = float(value)
-        except (TypeError, ValueError):
-            self.fail(f"'{value}' is not a number of seconds", param, ctx)
-        if not math.isfinite(number) or number < 0:
-            self.fail(f"expected a finite number of seconds >= 0, got '{value}'", param, ctx)
-        return number
+def run(arguments: argparse.Namespace) -> None:
+    solve_problem(arguments.domain, arguments.problem, arguments.search, arguments.heuristic, arguments.weight,
+                  arguments.time_limit, arguments.memory_limit, arguments.plan_file, arguments.anytime,
+                  arguments.as_json, arguments.validate, arguments.quiet, tuple(arguments.attachment_sources),
+                  arguments.resolution_text, arguments.backtracking, arguments.no_geometric_backtracking,
+                  arguments.scene, arguments.render_dir, arguments.program_file,
+                  tuple(arguments.package_options), arguments.trace, arguments.debug)
 
 
-@click.command("solve", epilog=exit_codes.EXIT_CODES_HELP)
-@click.argument("domain", type=click.Path(dir_okay=False, path_type=Path), required=False)
-@click.argument("problem", type=click.Path(dir_okay=False, path_type=Path), required=False)
-@click.option("--search", "search", default=None, type=click.Choice(list(ENGINES)),
-              help=f"Search engine [default: {DEFAULT_SEARCH}; {HYBRID_SEARCH} for domains with attachments]. "
-                   + _choices_help(ENGINES))
-@click.option("--heuristic", default=DEFAULT_HEURISTIC, show_default=True,
-              type=click.Choice(list(HEURISTICS)), help="Heuristic. " + _choices_help(HEURISTICS))
-@click.option("--weight", default=2.0, show_default=True, type=click.FloatRange(min=1.0),
-              help="Heuristic weight w of wastar.")
-@click.option("--time-limit", type=Seconds(), default=None, metavar="SECONDS",
-              help="Stop after this many seconds of wall-clock time, counted from the start of the process "
-                   "(parse, ground, search, attachments, outputs): exit 4 with the statistics so far, at the "
-                   f"latest {watchdog.MARGIN:g} s after the limit even if an attachment never returns.")
-@click.option("--memory-limit", type=click.IntRange(min=1), default=None, metavar="MB",
-              help="Cap the process's address space at MB megabytes (Linux RLIMIT_AS): beyond it the run ends "
-                   "with 'out of memory' and exit 5.")
-@click.option("--plan-file", type=click.Path(dir_okay=False, writable=True, path_type=Path),
-              help="Write the plan here in IPC format: one (action arg ...) per line, then '; cost = N'.")
-@click.option("--anytime", is_flag=True,
-              help="After the first plan, look for cheaper ones until the time limit (weighted A* with weights "
-                   "5, 3, 2, 1, pruning by the best cost, as LAMA does), or until the best is proven optimal. "
-                   "With --plan-file FILE each better plan is written as it is found, to FILE.1, FILE.2, ... "
-                   "(and the best to FILE at the end); its cost and time are reported.")
-@click.option("--json", "as_json", is_flag=True,
-              help="Print only a JSON object with status, plan and statistics on stdout.")
-@click.option("--validate", is_flag=True,
-              help="Check the plan with unified-planning's plan validator and report the verdict.")
-@click.option("--quiet", "-q", is_flag=True, help="Print only the plan and the verdict, no statistics.")
-@click.option("--attachments", "attachment_sources", multiple=True, metavar="FILE_OR_MODULE",
-              help="Load attachment packages from a Python file or module (repeatable); installed "
-                   "packages of the 'tamp.attachments' entry-point group are always available.")
-@click.option("--resolution", "resolution_text", default="", metavar="PRED=N,...",
-              help="Samples per action for each condition checker, e.g. can-move-pick=6,can-move-place=60 "
-                   "(the seed paper's '6 x 60'); others keep their attachment's default.  'auto' (alone or "
-                   "first, e.g. auto,can-move-place=120) deepens: one sample per checker first, doubled after "
-                   "each search without a plan, up to those resolutions; memoised checks carry over.")
-@click.option("--backtracking", "backtracking", default=None, type=click.Choice(list(BACKTRACKERS)),
-              help=f"Geometric backtracking [default: {DEFAULT_BACKTRACKING}]. " + _choices_help(BACKTRACKERS))
-@click.option("--no-geometric-backtracking", is_flag=True,
-              help="Same as --backtracking off: give an action up as soon as its own samples fail (the seed "
-                   "paper's ablation).")
-@click.option("--scene", type=click.Path(dir_okay=False, path_type=Path), default=None,
-              help="Geometric scene file for the attachments (default: the problem's own, if any).")
-@click.option("--render", "render_dir", type=click.Path(file_okay=False, path_type=Path), default=None,
-              help="Write pictures of the plan here (PNG key frames and an animated GIF), if the "
-                   "attachments can draw.")
-@click.option("--program", "program_file", type=click.Path(dir_okay=False, path_type=Path), default=None,
-              help="Write the plan as a robot program (a Python script that replays it), if the "
-                   "attachments can.")
-@click.option("--option", "package_options", multiple=True, metavar="NAME=VALUE",
-              help="An option of the domain's attachment packages (repeatable), e.g. --option placement=border "
-                   "for the robot package; 'tamp attachments' lists them.")
-@click.option("--trace", is_flag=True, help="Record every checker attempt (step, cursor index, outcome) in --json.")
-@click.option("--debug", is_flag=True, help="Show a traceback for errors.")
-def solve_command(domain: Path, problem: Path, search: str | None, heuristic: str, weight: float,
+def solve_problem(domain: Path | None, problem: Path | None, search: str | None, heuristic: str, weight: float,
                   time_limit: float | None, memory_limit: int | None, plan_file: Path | None, anytime: bool,
-                  as_json: bool, validate: bool,
-                  quiet: bool, attachment_sources: tuple[str, ...], resolution_text: str,
-                  backtracking: str | None, no_geometric_backtracking: bool, scene: Path | None, render_dir: Path | None,
-                  program_file: Path | None, package_options: tuple[str, ...], trace: bool, debug: bool) -> None:
-    """Solve the PDDL problem PROBLEM of the domain DOMAIN.
-
-    With no files, solves the built-in example (see the README).
-
-    The default search is LAMA's first iteration: lazy greedy best-first search
-    alternating the FF heuristic and the landmark count, with preferred operators,
-    the configuration that solved the most IPC benchmarks measured (see the README).
-    Domains with attachments default to the seed paper's depth-first search.  For optimal plans use `--search astar --heuristic hmax`.
-    """
+                  as_json: bool, validate: bool, quiet: bool, attachment_sources: tuple[str, ...],
+                  resolution_text: str, backtracking: str | None, no_geometric_backtracking: bool,
+                  scene: Path | None, render_dir: Path | None, program_file: Path | None,
+                  package_options: tuple[str, ...], trace: bool, debug: bool) -> None:
+    """Solve, print, and end the process with the exit code of the outcome."""
     monitor = SolveMonitor()
     guard = _start_watchdog(time_limit, monitor, as_json, quiet, plan_file)
     claim = guard.claim if guard is not None else None
@@ -121,11 +127,13 @@ def solve_command(domain: Path, problem: Path, search: str | None, heuristic: st
             domain, problem, builtin_scene = builtin_example()
             scene = scene or builtin_scene
             if not as_json:
-                click.echo(f"Built-in example: {domain} {problem}" + (f" --scene {scene}" if scene else ""))
+                print(f"Built-in example: {domain} {problem}" + (f" --scene {scene}" if scene else ""))
         # Before any work: a plan found for an output that cannot be written would be lost.
         check_output_paths(plan_file, program_file, render_dir,
                            {"DOMAIN": domain, "PROBLEM": problem, "--scene": scene})
         if memory_limit is not None:
+            import tamp.grounding  # noqa: F401 -- with Fast Downward's modules, before the cap: compiling
+            import tamp.loading  # noqa: F401 -- a module under it could be what runs out of memory
             from cli.memory import apply_memory_limit
             apply_memory_limit(memory_limit)
         progress = None if as_json or quiet else _progress_printer()
@@ -161,11 +169,11 @@ def solve_command(domain: Path, problem: Path, search: str | None, heuristic: st
         if claim is not None and not claim():
             watchdog.wait_for_the_end()  # the time limit passed: the watchdog prints and ends the run
         if as_json:
-            click.echo(json_text(result.to_json()))
+            print(json_text(result.to_json()))
         else:
             _print_human(result, quiet, verdict)
         for message in errors:
-            click.echo(f"error: {message}", err=True)
+            print(f"error: {message}", file=sys.stderr)
         code = exit_codes.BY_STATUS[result.status]
         if errors:
             code = exit_codes.INPUT_ERROR  # the plan is printed above, but a file it was asked for is missing
@@ -195,20 +203,20 @@ def _print_time_up(monitor: SolveMonitor, as_json: bool, quiet: bool, plan_file:
     phase = PHASES.get(monitor.phase, monitor.phase)
     solved = monitor.result is not None and monitor.result.status == "solved"
     if solved and plan_file is not None and monitor.phase in ("outputs", "done", "validation", "plan-file"):
-        click.echo(f"error: --plan-file {plan_file}: not written (time limit reached while {phase}); "
-                   f"the plan is printed on stdout", file=err)
+        print(f"error: --plan-file {plan_file}: not written (time limit reached while {phase}); "
+              f"the plan is printed on stdout", file=err)
     if as_json:
-        click.echo(json_text(result.to_json()), file=out)
+        print(json_text(result.to_json()), file=out)
         return
     if solved:
-        click.echo("Solution found.", file=out)
+        print("Solution found.", file=out)
         for line in result.plan_lines():
-            click.echo(line, file=out)
-        click.echo(f"Time limit reached while {phase} (the plan above was found in time).", file=out)
+            print(line, file=out)
+        print(f"Time limit reached while {phase} (the plan above was found in time).", file=out)
     else:
-        click.echo(f"Time limit reached before a plan was found (while {phase}).", file=out)
+        print(f"Time limit reached before a plan was found (while {phase}).", file=out)
     if not quiet:
-        click.echo(statistics_block(result.statistics, result.package_text), file=out)
+        print(statistics_block(result.statistics, result.package_text), file=out)
 
 
 def _backtracking(name: str | None, no_geometric_backtracking: bool) -> str | None:
@@ -260,7 +268,7 @@ def parse_resolutions(text: str) -> tuple[dict[str, int], bool]:
 
 def _progress_printer():
     def show(line: str) -> None:
-        click.echo(line, err=True)
+        print(line, file=sys.stderr)
     return show
 
 
@@ -275,33 +283,33 @@ def _anytime_reporter(plan_file: Path | None, silent: bool):
             failure = write_plan_file(path, result.ipc_text())
             written = f", written to {path}" if failure is None else f" ({failure})"
         if not silent or plan_file is not None and written.startswith(" ("):
-            click.echo(f"plan {number}: cost {result.cost:g}, {len(result.plan)} steps, after "
-                       f"{time.perf_counter() - started:.2f} s{written}", err=True)
+            print(f"plan {number}: cost {result.cost:g}, {len(result.plan)} steps, after "
+                  f"{time.perf_counter() - started:.2f} s{written}", file=sys.stderr)
 
     return reached
 
 
 def _print_human(result: PlanResult, quiet: bool, verdict) -> None:
     if result.status == "solved":
-        click.echo("Solution found.")
+        print("Solution found.")
         for line in result.plan_lines():
-            click.echo(line)
+            print(line)
     elif result.status == "unsolvable":
-        click.echo("No plan exists: the reachable search space was exhausted.")
+        print("No plan exists: the reachable search space was exhausted.")
     else:
         phase = result.statistics.get("timeout_phase")
-        click.echo("Time limit reached before a plan was found" + (f" (while {PHASES.get(phase, phase)})." if phase
-                                                                   else "."))
+        print("Time limit reached before a plan was found" + (f" (while {PHASES.get(phase, phase)})." if phase
+                                                              else "."))
     for line in result.statistics.get("outputs", []):
-        click.echo(line)
+        print(line)
     if verdict is not None and not verdict.checked:
-        click.echo(f"Plan not validated: {verdict.reason}")
+        print(f"Plan not validated: {verdict.reason}")
     elif verdict is not None:
-        click.echo(f"Plan valid (unified-planning): {'yes' if verdict.valid else 'NO'}"
-                   + ("" if verdict.valid else f" -- {verdict.reason}"))
+        print(f"Plan valid (unified-planning): {'yes' if verdict.valid else 'NO'}"
+              + ("" if verdict.valid else f" -- {verdict.reason}"))
     if quiet:
         return
-    click.echo(statistics_block(result.statistics, result.package_text))
+    print(statistics_block(result.statistics, result.package_text))
 
 
 def _seconds(value: float | None) -> str:

@@ -15,9 +15,10 @@ import itertools
 from collections.abc import Iterator
 from dataclasses import dataclass
 
-from fast_downward.translate import build_model, instantiate, normalize, options, pddl, pddl_to_prolog
+from fast_downward.translate import build_model, instantiate, normalize, pddl, pddl_to_prolog
 from fast_downward.translate.pddl.conditions import QuantifiedCondition
 
+from tamp.parsing import use_translator_options
 from tamp.sexpr import Check, no_deadline
 from tamp.task import ConditionalEffect, Operator, Task, mask
 
@@ -105,8 +106,7 @@ def ground(task: pddl.Task, keep_no_ops: bool = False, check: Check = no_deadlin
     Operators are then put in the order of their names, as before (a stable sort of the
     translator's order), so that searches expand the same states.
     """
-    arguments = ["domain.pddl", "problem.pddl"] + (["--keep-no-ops"] if keep_no_ops else [])
-    options.set_options(arguments)
+    use_translator_options(keep_no_ops)
     with contextlib.redirect_stdout(io.StringIO()):
         normalize.normalize(task)
         check()

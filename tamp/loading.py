@@ -109,7 +109,7 @@ def load(domain_path: str | Path, problem_path: str | Path, attachment_sources: 
 
     check = deadline_check(deadline)
     start = time.perf_counter()
-    timed_out = False
+    timed_out = out_of_memory = False
     with collector_paused(), recursion_room():
         try:
             front = _front_end(domain_path, problem_path, attachment_sources, check)
@@ -128,8 +128,15 @@ def load(domain_path: str | Path, problem_path: str | Path, attachment_sources: 
             # they may hold, are let go here, while the collector is still off (else it would
             # scan them all once more before they go).
             timed_out = True
+        except MemoryError:
+            # Also raised again below, once the frames have let their objects go: leaving the
+            # context managers with the memory still full made CPython lose the error now and
+            # then ("SystemError: error return without exception set") under --memory-limit.
+            out_of_memory = True
     if timed_out:
         raise SearchTimeout
+    if out_of_memory:
+        raise MemoryError("parsing and grounding the problem")
     grounded = time.perf_counter()
     return LoadedTask(task, front.domain, front.problem, LoadTimes(parse=parsed - start, ground=grounded - parsed),
                       front.bindings, front.objects, front.init_atoms, front.goal_atoms, front.goal_alternatives)
@@ -182,9 +189,12 @@ def _front_end(domain_path: str | Path, problem_path: str | Path, attachment_sou
 
 def _parse(domain: Block, problem: Block, attachment_sources: tuple[str, ...], check: Check) -> ParsedTask:
     from tamp import parsing
-    from tamp.modules import split_modules
 
-    domain, declarations = split_modules(domain)
+    declarations = []
+    if any(isinstance(part, list) and part and part[0] == MODULES for part in domain):
+        from tamp.modules import split_modules  # (and the attachment API): classical runs need neither
+
+        domain, declarations = split_modules(domain)
     fd_task = parsing.parse_task(domain, problem, check)
     objects = {obj.name: str(obj.type_name) for obj in fd_task.objects}
     init_atoms = frozenset((atom.predicate, *atom.args) for atom in fd_task.init

@@ -8,7 +8,9 @@ place in the file.  Requirements are checked here, before it runs.
 
 from __future__ import annotations
 
+import argparse
 import contextlib
+import functools
 import io
 import itertools
 import re
@@ -196,6 +198,20 @@ def parse_task(domain: Block, problem: Block, check: Check | None = None) -> pdd
         return _parse_task(domain, problem, check)
 
 
+def use_translator_options(keep_no_ops: bool) -> None:
+    """Set the translator's options (a module global it reads) to its defaults, with or
+    without ``--keep-no-ops``.  Building its argument parser is a noticeable part of a small
+    run, so the defaults are parsed once and copied."""
+    chosen = argparse.Namespace(**vars(_translator_defaults()))
+    chosen.keep_no_ops = keep_no_ops
+    options.options = chosen
+
+
+@functools.cache
+def _translator_defaults() -> argparse.Namespace:
+    return options.parse_args(["domain.pddl", "problem.pddl"])
+
+
 def _parse_task(domain: Block, problem: Block, check: Check | None) -> pddl.Task:
     check_requirements(domain)
     check_requirements(problem)
@@ -207,7 +223,7 @@ def _parse_task(domain: Block, problem: Block, check: Check | None) -> pddl.Task
     # Fast Downward's parser reads its global options for an action without effects; in a
     # fresh process none are set yet and it raises RuntimeError.  Keep such actions here:
     # grounding sets its own options and drops no-ops unless asked to keep them.
-    options.set_options(["domain.pddl", "problem.pddl", "--keep-no-ops"])
+    use_translator_options(keep_no_ops=True)
     context = LocatingContext()
     context.check = check
     # The translator prints warnings to stderr as it goes; they are shown only if the files

@@ -10,7 +10,9 @@ simulator, so they are independent of our parser, grounder and search alike.
 
 from __future__ import annotations
 
+import contextlib
 import heapq
+import io
 import itertools
 import warnings
 from collections import deque
@@ -21,6 +23,22 @@ from tamp.sexpr import Block, Word, parse_file, to_text
 from tamp.task import Operator, Task
 
 REPO = Path(__file__).resolve().parents[1]
+
+
+def run_tamp_in_process(*args: str | Path) -> tuple[int, str]:
+    """``tamp ARGS`` in this process (the real argument parser and commands): (exit code, stdout and
+    stderr as one text).  Only SystemExit may end it: any other exception fails the test."""
+    from cli.main import main
+
+    output = io.StringIO()
+    with contextlib.redirect_stdout(output), contextlib.redirect_stderr(output):
+        try:
+            main([str(arg) for arg in args])
+        except SystemExit as ended:
+            code = ended.code
+        else:
+            raise AssertionError("cli.main.main returned instead of exiting with a code")
+    return (code if isinstance(code, int) else 0 if code is None else 1), output.getvalue()
 CLASSICAL = REPO / "pddl" / "classical"
 # Small IPC-style domains the project ships (blocks, gripper, delivery): the default set.
 EXAMPLES = CLASSICAL / "examples"

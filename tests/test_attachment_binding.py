@@ -14,9 +14,9 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import pytest
-from click.testing import CliRunner
 
-from cli.main import main
+import helpers
+
 from tamp.hybrid import AttachmentFailure
 from tamp.planner import solve
 from tamp.sexpr import InputError
@@ -44,9 +44,7 @@ def place(path: Path, word: str, line_with: str, before: str = "", occurrence: i
 
 
 def tamp(*args: str | Path) -> tuple[int, str]:
-    result = CliRunner().invoke(main, [str(a) for a in args])
-    assert result.exception is None or isinstance(result.exception, SystemExit), result.exception
-    return result.exit_code, result.output
+    return helpers.run_tamp_in_process(*args)
 
 
 def assert_clear_error(code: int, output: str, keywords: list[str], where: str | None = None) -> str:

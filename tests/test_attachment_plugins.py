@@ -17,9 +17,9 @@ import sys
 from pathlib import Path
 
 import pytest
-from click.testing import CliRunner
 
-from cli.main import main
+import helpers
+
 from tamp.planner import solve
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -39,9 +39,7 @@ def tamp_process(*args: str | Path, pythonpath: Path | None = None) -> subproces
 
 
 def tamp(*args: str | Path) -> tuple[int, str]:
-    result = CliRunner().invoke(main, [str(a) for a in args])
-    assert result.exception is None or isinstance(result.exception, SystemExit), result.exception
-    return result.exit_code, result.output
+    return helpers.run_tamp_in_process(*args)
 
 
 # Rail of 5 pegs; ring a covers 2 pegs (4 possible first pegs), ring b covers 3 (3 possible).

@@ -118,7 +118,7 @@ def test_unknown_planner_or_domain_is_a_usage_error(small_bench: Path) -> None:
     for option in (["--planners", "tamp,ff"], ["--domains", "nowhere"], ["--jobs", "999"]):
         run = compare(small_bench, *option)
         assert run.returncode == 2, run.stderr
-        assert "Error" in run.stderr
+        assert "error:" in run.stderr, run.stderr
 
 
 def test_time_limit_kills_each_planner(tmp_path: Path) -> None:
@@ -253,7 +253,7 @@ def test_summaries_over_no_solved_problem_print_no_number(small_bench: Path) -> 
     summary = next(line for line in run.stdout.splitlines() if line.startswith("(b)"))
     assert "tamp median whole-process time n/a over the 0 of 4 problem(s) tamp solved" in summary
     assert "7.000" not in summary and " 7.00" not in run.stdout  # the time limit is no measurement
-    assert "Invalid value for '--search'" in run.stdout
+    assert "argument --search: invalid choice: 'no-such-engine'" in run.stdout
 
 
 # --- Slurm, and the optional extra -------------------------------------------------------------

@@ -227,7 +227,7 @@ def test_a_time_limit_that_is_no_finite_number_of_seconds_is_a_usage_error(value
     run = tamp(BLOCKS / "domain.pddl", BLOCKS / "p01.pddl", f"--time-limit={value}")
     assert run.code == 2, run
     assert run.stdout == "", run
-    assert "Invalid value for '--time-limit'" in run.stderr and repr(value) in run.stderr.replace('"', "'"), run
+    assert "argument --time-limit:" in run.stderr and repr(value) in run.stderr.replace('"', "'"), run
 
 
 def test_a_huge_time_limit_is_no_limit() -> None:
@@ -264,8 +264,8 @@ def test_an_attachment_module_that_runs_out_of_memory_on_import_is_out_of_memory
     assert_one_error(run, 5, "out of memory (limit 200 MB")
 
 
-@pytest.mark.parametrize("value, expected", [("5", "already uses"), ("0", "Invalid value for '--memory-limit'"),
-                                             ("-3", "Invalid value"), ("lots", "Invalid value"),
+@pytest.mark.parametrize("value, expected", [("5", "already uses"), ("0", "argument --memory-limit: 0 is smaller"),
+                                             ("-3", "argument --memory-limit:"), ("lots", "is not an integer"),
                                              ("999999999999999", "too large")])
 def test_a_memory_limit_that_cannot_be_met_is_an_input_error(value: str, expected: str) -> None:
     run = tamp(BLOCKS / "domain.pddl", BLOCKS / "p01.pddl", "--memory-limit", value)
@@ -296,10 +296,10 @@ REFUSED = [
     ("--plan-file", "missing-folder", "does not exist"),
     ("--plan-file", "under-a-file", "is a file, not a folder"),
     ("--plan-file", "deep-under-a-file", "is a file, not a folder"),
-    ("--plan-file", "a-folder", "is a directory"),
+    ("--plan-file", "a-folder", "is a folder"),
     ("--program", "under-a-file", "is a file, not a folder"),
     ("--program", "deep-under-a-file", "is a file, not a folder"),
-    ("--program", "a-folder", "is a directory"),
+    ("--program", "a-folder", "is a folder"),
     ("--render", "under-a-file", "is a file, not a folder"),
     ("--render", "deep-under-a-file", "is a file, not a folder"),
     ("--render", "a-file", "is a file"),
@@ -316,7 +316,7 @@ def test_an_output_that_cannot_be_written_is_refused_before_the_search(tmp_path:
     assert run.stdout == "", run
     lines = error_lines(run)
     assert words in run.stderr and str(path) in run.stderr and option in run.stderr, run
-    assert "sys.exit" not in run.stderr and len(lines) in (1, 3), run  # ours, or click's usage error
+    assert "sys.exit" not in run.stderr and len(lines) in (1, 3), run  # ours, or argparse's usage error
 
 
 @pytest.mark.parametrize("option", ["--plan-file", "--program"])

@@ -341,6 +341,17 @@ def test_tamp_solve_loads_only_its_own_command() -> None:
     assert _loaded_after(run, ("cli.compare_command", "cli.attachments_command", "experiments")) == []
 
 
+def test_a_classical_tamp_solve_loads_no_attachment_machinery_and_no_traceback_printer() -> None:
+    """Start-up: without a (:modules ...) section the attachment API is not imported, and the
+    error reporter imports traceback only for --debug."""
+    run = ("import cli.main\n"
+           "try:\n"
+           f"    cli.main.main(['solve', {GRIPPER[0]!r}, {GRIPPER[1]!r}, '--json', '--time-limit', '60'])\n"
+           "except SystemExit as end:\n"
+           "    assert end.code == 0, end.code")
+    assert _loaded_after(run, ("tamp.attachment", "tamp.modules", "tamp.registry", "traceback", "click")) == []
+
+
 # --- anytime improvement --------------------------------------------------------------------
 
 @pytest.mark.parametrize("domain, problem", [("delivery", "p02"), ("delivery", "p03"), ("gripper", "p03")])

@@ -18,9 +18,9 @@ import tomllib
 from pathlib import Path
 
 import pytest
-from click.testing import CliRunner
 
-from cli.main import main
+import helpers
+
 from tamp.planner import PlanResult, solve
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -49,9 +49,7 @@ def run(domain: Path, problem: str, resolution: int | None = None, backtracking:
 
 
 def tamp(*args: str | Path) -> tuple[int, str]:
-    result = CliRunner().invoke(main, [str(a) for a in args])
-    assert result.exception is None or isinstance(result.exception, SystemExit), result.exception
-    return result.exit_code, result.output
+    return helpers.run_tamp_in_process(*args)
 
 
 def resolution_args(resolution: int | None) -> list[str]:

@@ -10,11 +10,11 @@ import os
 from pathlib import Path
 
 import pytest
-from click.testing import CliRunner
+
+import helpers
 
 from attachments.robot.robot_state import RobotState
 from attachments.robot.workcell import Workcell
-from cli.main import main
 from tamp.registry import discover
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -39,9 +39,7 @@ def problem_text(name: str = "mine", hands: str = "left right", grasps: str = "t
 
 
 def tamp(*args: str | Path) -> tuple[int, str]:
-    result = CliRunner().invoke(main, [str(a) for a in args])
-    assert result.exception is None or isinstance(result.exception, SystemExit), result.exception
-    return result.exit_code, result.output
+    return helpers.run_tamp_in_process(*args)
 
 
 @pytest.fixture(autouse=True)
