@@ -33,8 +33,8 @@ from lab.fetcher import Fetcher
 from experiments import SetupError
 from experiments.parsers import PLANNER_COMMAND, make_parser
 from experiments.progress import RunWatcher
-from experiments.planners import (COPIED_DOMAIN, COPIED_PROBLEM, COPIES_TASK, PLANNERS, fast_downward_driver,
-                                  planner_command)
+from experiments.planners import (COPIED_DOMAIN, COPIED_PROBLEM, COPIES_TASK, PLANNERS, compile_own_bytecode,
+                                  fast_downward_driver, planner_command)
 from experiments.reports import (Findings, format_report, machine_description, records_from_properties, summarize,
                                  write_csv, write_json, write_plots)
 from experiments.suite import find_tasks, natural_key
@@ -263,6 +263,7 @@ def run_locally(config: CompareConfig) -> Findings:
 
 def run_here(experiment: Experiment) -> Path:
     """Build, run (one line per run ended), parse and fetch ``experiment`` in this process; its eval dir."""
+    compile_own_bytecode()
     with _lab_log_on_stderr():
         experiment.build()
         # Lab's local job script (its own lines, one per run started, are left out).

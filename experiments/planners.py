@@ -23,6 +23,27 @@ PLAN_FILE = "plan.txt"
 PYPERPLAN_PLAN = COPIED_PROBLEM + ".soln"
 
 
+# The packages of this project that the planner processes import.
+OWN_PACKAGES = ("tamp", "cli", "attachments", "experiments")
+
+
+def compile_own_bytecode() -> None:
+    """Byte-compile this project's packages before their processes are timed.
+
+    An installed wheel has its bytecode from the installation, as pyperplan and Fast
+    Downward's driver have.  An editable checkout gets it on first import, except under
+    PYTHONDONTWRITEBYTECODE=1, where every process would compile the modules again (about
+    60 ms on a small problem) and the comparison would time the compiler.  A folder that
+    cannot be written is left as it is.
+    """
+    import compileall
+
+    for name in OWN_PACKAGES:
+        spec = importlib.util.find_spec(name)
+        for folder in (spec.submodule_search_locations or []) if spec is not None else []:
+            compileall.compile_dir(folder, quiet=2)
+
+
 def console_script(name: str) -> Path | None:
     """The console script installed next to this Python, so the run is what a user types."""
     candidate = Path(sys.executable).parent / name
