@@ -17,7 +17,7 @@ from tamp.heuristics import HEURISTICS
 from tamp.planner import (DEFAULT_HEURISTIC, DEFAULT_SEARCH, HYBRID_SEARCH, PHASES, PlanResult, SolveMonitor,
                           json_text, solve)
 from tamp.sexpr import InputError
-from tamp.search import ENGINES
+from tamp.search import ENGINES, LAMA_ENGINES
 
 
 DESCRIPTION = """\
@@ -327,7 +327,7 @@ def statistics_block(stats: dict, package_text: dict[str, list[str]] | None = No
         ground += f" ({stats['facts']} facts, {stats['operators']} operators)"
     lines = [
         f"Search: {stats['search'] or '-'} with {stats['heuristic']}"
-        + (" and lmcount" if stats["search"] == "lama" and stats["heuristic"] != "lmcount" else ""),
+        + (" and lmcount" if stats["search"] in LAMA_ENGINES and stats["heuristic"] != "lmcount" else ""),
         f"Parse time: {_seconds(stats['parse_time'])}",
         f"Ground time: {ground}",
         f"Search time: {_seconds(stats['search_time'])}",

@@ -11,6 +11,9 @@ ratio of the two medians.
 
     python scripts/startup.py                       # the shipped gripper and blocks examples
     python scripts/startup.py --benchmarks DIR      # the first problem of each DIR/<domain>
+
+A problem counts as small, as in ``tamp compare``'s summary, when pyperplan solves it in
+less than a second; the others are left out.
 """
 
 from __future__ import annotations
@@ -28,6 +31,7 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
 from experiments.planners import compile_own_bytecode, planner_command  # noqa: E402  (after the path: runs from a checkout)
+from experiments.reports import SLOW_REFERENCE_SECONDS  # noqa: E402
 
 TIME_LIMIT = 60.0
 SHIPPED = [REPO / "pddl" / "classical" / "examples" / name for name in ("gripper", "blocks", "delivery")]
@@ -38,9 +42,14 @@ def first_problem(domain_dir: Path) -> Path | None:
     return problems[0] if problems else None
 
 
-def wall_time(command: list[str], folder: Path) -> float:
+def wall_time(command: list[str], folder: Path, timeout: float = TIME_LIMIT) -> float:
+    """Seconds from launch to exit; ``inf`` past ``timeout``."""
     started = time.perf_counter()
-    done = subprocess.run(command, cwd=folder, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        done = subprocess.run(command, cwd=folder, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                              timeout=timeout)
+    except subprocess.TimeoutExpired:
+        return float("inf")
     elapsed = time.perf_counter() - started
     if done.returncode != 0:
         raise SystemExit(f"{' '.join(command)} ended with exit {done.returncode}")
@@ -68,6 +77,11 @@ def main() -> None:
             work = Path(scratch)
             shutil.copy(folder / "domain.pddl", work / "domain.pddl")
             shutil.copy(problem, work / "problem.pddl")
+            if wall_time(planner_command("pyperplan", "domain.pddl", "problem.pddl", TIME_LIMIT), work,
+                         timeout=2 * SLOW_REFERENCE_SECONDS) > SLOW_REFERENCE_SECONDS:
+                print(f"{folder.name + '/' + problem.name:<32} (not small: pyperplan takes more than "
+                      f"{SLOW_REFERENCE_SECONDS:g} s)")
+                continue
             ours, theirs = [], []
             for _ in range(args.runs):
                 ours.append(wall_time(planner_command("tamp", "domain.pddl", "problem.pddl", TIME_LIMIT), work))

@@ -133,7 +133,7 @@ def solve(domain: str | Path, problem: str | Path, search: str | None = None,
     from tamp.grounding import GOAL_ACTION
     from tamp.heuristics import HEURISTICS, make_heuristic
     from tamp.loading import load
-    from tamp.search import ENGINES, run_engine
+    from tamp.search import ENGINES, LAMA_ENGINES, run_engine
     from tamp.sexpr import InputError
 
     if search is not None and search not in ENGINES:
@@ -195,9 +195,14 @@ def solve(domain: str | Path, problem: str | Path, search: str | None = None,
     monitor.space, monitor.setup_end = space, setup_end
     monitor.phase = "search"
     estimator = make_heuristic(heuristic, task)
-    if search == "lama" and heuristic != "lmcount":  # LAMA alternates the heuristic with the landmark count
+    if search in LAMA_ENGINES and heuristic != "lmcount":  # LAMA alternates the heuristic with the landmark count
         from tamp.heuristics.base import Alternated
-        estimator = Alternated([estimator, make_heuristic("lmcount", task)])
+        from tamp.heuristics.landmarks import LandmarkCountHeuristic
+
+        # As Fast Downward's lama-first (lmcount(..., pref=false)): the preferred operators
+        # are the other heuristic's; those of the landmarks cost a second relaxed exploration
+        # per state and, measured on depot, changed no expansion.
+        estimator = Alternated([estimator, LandmarkCountHeuristic(task, preferred_operators=False)])
     remaining = None if time_limit is None else max(0.0, time_limit - (time.perf_counter() - limit_start))
     stats = monitor.stats = SearchStatistics()
 
@@ -294,10 +299,11 @@ def _improve(first: SearchResult, space, heuristic: str, search: str, task, stat
     from tamp.anytime import improve
     from tamp.grounding import GOAL_ACTION
     from tamp.heuristics import make_heuristic
+    from tamp.search import LAMA_ENGINES
 
     left = None if remaining is None else max(0.0, remaining - (time.perf_counter() - search_start))
     deadline = Deadline(None if left is None else left * (1.0 - ANYTIME_RESERVE))
-    name = "hff" if search == "lama" and heuristic == DEFAULT_HEURISTIC else heuristic
+    name = "hff" if search in LAMA_ENGINES and heuristic == DEFAULT_HEURISTIC else heuristic
 
     def reached(result: SearchResult, improvement) -> None:
         steps = [(op.schema, *op.args) for op in result.plan if op.schema != GOAL_ACTION]

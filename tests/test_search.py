@@ -307,6 +307,33 @@ def test_the_alternating_open_list_takes_turns_and_a_boost_gives_the_preferred_q
     assert unboosted.pop()[2] == "regular"  # a zero boost changes nothing
 
 
+def test_the_type_based_queue_pops_every_entry_once_sampling_types_uniformly() -> None:
+    from tamp.search.open_list import TypeBuckets
+
+    queue = TypeBuckets(seed=7)
+    for k in range(1000):  # type (0, 0) holds 999 entries, type (1, 5) one
+        queue.push((0, 0) if k else (1, 5), (k,))
+    first = [queue.pop()[0] for _ in range(20)]
+    assert 0 in first  # one type of two: half the pops go to it until it is empty
+    rest = [queue.pop()[0] for _ in range(980)]
+    assert sorted(first + rest) == list(range(1000)) and len(queue) == 0 and not queue.kinds
+    again = TypeBuckets(seed=7)
+    for k in range(1000):
+        again.push((0, 0) if k else (1, 5), (k,))
+    assert [again.pop()[0] for _ in range(20)] == first  # its own seeded generator: deterministic
+
+
+def test_the_type_based_queue_takes_its_turn_in_the_alternation() -> None:
+    from tamp.search.open_list import PriorityAlternation, TypeBuckets
+
+    queue = PriorityAlternation([False, True], boost=1000, typed=TypeBuckets())
+    for k in range(6):
+        queue.push([k, k], (k, f"entry{k}"), preferred=False, kind=(k, 1))
+    taken = [queue.pop() for _ in range(3)]  # regular, (preferred-only is empty), type-based, regular
+    assert taken[0] == (0, "entry0") and taken[2] == (1, "entry1")
+    assert taken[1][1] in {f"entry{k}" for k in range(6)}  # a random entry of a random type
+
+
 def _loaded_after(run: str, names: tuple[str, ...]) -> list[str]:
     """Which of ``names`` are in sys.modules after the Python lines ``run``, in a fresh process."""
     code = f"import json, sys\n{run}\nprint(json.dumps(sorted(name for name in {names!r} if name in sys.modules)))\n"

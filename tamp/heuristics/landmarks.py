@@ -20,7 +20,8 @@ search tells the heuristic each transition it makes (``notify``); a state reache
 several paths keeps the landmarks accepted on all of them, as Fast Downward does.
 Preferred operators are the applicable operators that achieve a landmark all of whose
 predecessors are accepted; when none applies, the relaxed plan's applicable operators
-towards those landmarks (FF's preferred operators for that goal).
+towards those landmarks (FF's preferred operators for that goal).  LAMA's configuration
+asks for none (``preferred_operators=False``), as Fast Downward's lama-first does.
 """
 
 from __future__ import annotations
@@ -103,8 +104,9 @@ class LandmarkCountHeuristic:
     admissible = False
     path_dependent = True
 
-    def __init__(self, task: Task) -> None:
+    def __init__(self, task: Task, preferred_operators: bool = True) -> None:
         self.task = task
+        self.preferred_operators = preferred_operators
         self.graph = zhu_givan_landmarks(task)
         self.accepted: dict[int, int] = {}  # state -> landmarks accepted on the way to it
         self._relaxed = FFHeuristic(task)
@@ -145,6 +147,8 @@ class LandmarkCountHeuristic:
         missing = graph.landmarks & ~accepted
         again = accepted & graph.goals & ~state
         value = missing.bit_count() + again.bit_count()
+        if not self.preferred_operators:
+            return float(value), None
         return float(value), self._preferred(state, accepted, missing | again)
 
     def _preferred(self, state: int, accepted: int, needed: int) -> list[Operator] | None:

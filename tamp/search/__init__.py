@@ -28,6 +28,12 @@ def _lama(space: Space, heuristic: Heuristic, deadline: Deadline, stats: SearchS
     return lama.search(space, list(getattr(heuristic, "members", [heuristic])), deadline, stats)
 
 
+def _lama_typed(space: Space, heuristic: Heuristic, deadline: Deadline, stats: SearchStatistics,
+                weight: float) -> SearchResult:
+    from tamp.search import lama
+    return lama.search(space, list(getattr(heuristic, "members", [heuristic])), deadline, stats, type_based=True)
+
+
 def _astar(space: Space, heuristic: Heuristic, deadline: Deadline, stats: SearchStatistics,
           weight: float) -> SearchResult:
     from tamp.search import astar
@@ -46,9 +52,15 @@ def _dfs(space: Space, heuristic: Heuristic, deadline: Deadline, stats: SearchSt
     return dfs.search(space, heuristic, deadline, stats)
 
 
+# The engines that alternate the chosen heuristic with the landmark count.
+LAMA_ENGINES = frozenset({"lama", "lama-typed"})
+
 ENGINES: dict[str, tuple[Engine, str]] = {
     "lama": (_lama, "LAMA's first iteration: lazy greedy best-first search alternating the heuristic (default hFF) "
                     "and the landmark count, each with a preferred-operator queue, boosted on progress"),
+    "lama-typed": (_lama_typed, "lama with one more queue in its alternation: type-based exploration (Xie et al. "
+                                "2014), a random successor of a random (hFF, g) type, which leaves plateaus "
+                                "the heuristics cannot tell apart"),
     "lazy-gbfs": (_lazy, "lazy greedy best-first search with preferred operators (LAMA-style)"),
     "gbfs": (_gbfs, "eager greedy best-first search, preferred operators in a second queue taking turns (no boost, as Fast Downward)"),
     "astar": (_astar, "A*: optimal with an admissible heuristic (hmax, blind)"),

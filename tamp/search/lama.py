@@ -8,6 +8,9 @@ heuristic reaches a value better than its best so far.  Successors are queued wi
 parent's values and evaluated when taken; a state any heuristic finds a dead end is dropped.
 Path-dependent heuristics (landmark count) are told each transition before they evaluate.
 With one heuristic it is lazy greedy best-first search (``--search lazy-gbfs``).
+
+``type_based``: one more queue takes turns, type-based exploration over the first
+heuristic's value and g (``open_list.TypeBuckets``; ``--search lama-typed``).
 """
 
 from __future__ import annotations
@@ -17,18 +20,21 @@ from itertools import count
 
 from tamp.heuristics.base import Heuristic, notify
 from tamp.search.base import SOLVED, UNSOLVABLE, Deadline, SearchResult, SearchStatistics, Space, trace_back
-from tamp.search.open_list import LAZY_BOOST, PriorityAlternation
+from tamp.search.open_list import LAZY_BOOST, PriorityAlternation, TypeBuckets
 
 
-def search(space: Space, heuristics: list[Heuristic], deadline: Deadline, stats: SearchStatistics) -> SearchResult:
+def search(space: Space, heuristics: list[Heuristic], deadline: Deadline, stats: SearchStatistics,
+           type_based: bool = False) -> SearchResult:
     initial = space.initial()
     parents: dict = {}
+    depth: dict = {}  # key -> g (steps from the initial state), for the type-based queue
     key_is_symbolic = getattr(space, "key_is_symbolic", False)
     closed_symbolic: set[int] = set()
     tiebreak = count()
-    open_list = PriorityAlternation([only for _ in heuristics for only in (False, True)], LAZY_BOOST)
+    open_list = PriorityAlternation([only for _ in heuristics for only in (False, True)], LAZY_BOOST,
+                                    TypeBuckets() if type_based else None)
     # An entry: (tiebreak, parent key, parent state, operator, symbolic successor).
-    open_list.push([0.0] * 2 * len(heuristics), (next(tiebreak), None, None, None, 0), False)
+    open_list.push([0.0] * 2 * len(heuristics), (next(tiebreak), None, None, None, 0), False, (0.0, 0))
     best = [math.inf] * len(heuristics)
     while open_list:
         deadline.check()
@@ -49,6 +55,7 @@ def search(space: Space, heuristics: list[Heuristic], deadline: Deadline, stats:
         if key_is_symbolic:
             closed_symbolic.add(space.symbolic(state))
         parents[key] = (parent_key, operator, state)
+        g = depth[key] = 0 if parent_key is None else depth[parent_key] + 1
         if space.is_goal(state):
             plan, path = trace_back(key, parents, space)
             return SearchResult(SOLVED, plan, path, stats)
@@ -74,9 +81,10 @@ def search(space: Space, heuristics: list[Heuristic], deadline: Deadline, stats:
             open_list.boost()
         stats.expansions += 1
         keys = [h for h in values for _ in (0, 1)]
+        kind = (values[0], g + 1)  # the successors' type: their parent's value (lazy) and their g
         for child_operator, child_symbolic in space.candidates(state):
             if child_symbolic in closed_symbolic:
                 continue
             open_list.push(keys, (next(tiebreak), key, state, child_operator, child_symbolic),
-                           child_operator.index in preferred)
+                           child_operator.index in preferred, kind)
     return SearchResult(UNSOLVABLE, statistics=stats)
