@@ -43,30 +43,25 @@ def seconds(text: str) -> float:
 
 
 def integer_at_least(lowest: int) -> Callable[[str], int]:
-    def convert(text: str) -> int:
-        try:
-            number = int(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"'{text}' is not an integer") from None
-        if number < lowest:
-            raise argparse.ArgumentTypeError(f"{text} is smaller than the minimum {lowest}")
-        return number
-
-    convert.__name__ = "integer"
-    return convert
+    return _at_least(int, lowest, "integer")
 
 
 def number_at_least(lowest: float) -> Callable[[str], float]:
+    return _at_least(float, lowest, "number")
+
+
+def _at_least(kind: Callable[[str], float], lowest: float, noun: str) -> Callable[[str], float]:
+    """An argument type: a finite value of ``kind`` that is at least ``lowest``."""
     def convert(text: str) -> float:
         try:
-            number = float(text)
+            number = kind(text)
         except ValueError:
-            raise argparse.ArgumentTypeError(f"'{text}' is not a number") from None
+            raise argparse.ArgumentTypeError(f"'{text}' is not a valid {noun}") from None
         if not math.isfinite(number) or number < lowest:
-            raise argparse.ArgumentTypeError(f"expected a finite number >= {lowest:g}, got '{text}'")
+            raise argparse.ArgumentTypeError(f"expected {noun} >= {lowest:g}, got '{text}'")
         return number
 
-    convert.__name__ = "number"
+    convert.__name__ = noun
     return convert
 
 

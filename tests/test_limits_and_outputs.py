@@ -264,8 +264,8 @@ def test_an_attachment_module_that_runs_out_of_memory_on_import_is_out_of_memory
     assert_one_error(run, 5, "out of memory (limit 200 MB")
 
 
-@pytest.mark.parametrize("value, expected", [("5", "already uses"), ("0", "argument --memory-limit: 0 is smaller"),
-                                             ("-3", "argument --memory-limit:"), ("lots", "is not an integer"),
+@pytest.mark.parametrize("value, expected", [("5", "already uses"), ("0", "argument --memory-limit: expected integer >= 1"),
+                                             ("-3", "argument --memory-limit:"), ("lots", "is not a valid integer"),
                                              ("999999999999999", "too large")])
 def test_a_memory_limit_that_cannot_be_met_is_an_input_error(value: str, expected: str) -> None:
     run = tamp(BLOCKS / "domain.pddl", BLOCKS / "p01.pddl", "--memory-limit", value)
