@@ -10,6 +10,7 @@ import argparse
 import math
 from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 
 class UsageError(Exception):
@@ -78,6 +79,13 @@ def existing_folder(text: str) -> Path:
     if not path.is_dir():
         raise argparse.ArgumentTypeError(f"'{text}' is not a folder" if path.exists() else f"'{text}' does not exist")
     return path
+
+
+def options_of(arguments: argparse.Namespace) -> dict[str, Any]:
+    """The parsed options as the keyword arguments of the command's function: every
+    destination but the command's name, a repeatable option's values as a tuple."""
+    return {name: tuple(value) if isinstance(value, list) else value
+            for name, value in vars(arguments).items() if name != "command"}
 
 
 def choices_help(table: dict) -> str:

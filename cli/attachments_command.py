@@ -6,6 +6,7 @@ import argparse
 import json
 import sys
 
+from cli.arguments import options_of
 from cli.errors import reported_errors
 from cli.exit_codes import INPUT_ERROR
 
@@ -26,7 +27,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(arguments: argparse.Namespace) -> None:
-    list_attachments(tuple(arguments.attachment_sources), arguments.as_json, arguments.debug)
+    list_attachments(**options_of(arguments))
 
 
 def list_attachments(attachment_sources: tuple[str, ...], as_json: bool, debug: bool) -> None:

@@ -16,7 +16,7 @@ import sys
 import tempfile
 from pathlib import Path
 
-from cli.arguments import UsageError, existing_folder, folder_path, integer_at_least, number_at_least
+from cli.arguments import UsageError, existing_folder, folder_path, integer_at_least, number_at_least, options_of
 
 DEFAULT_PLANNERS = "tamp,fd,pyperplan"
 RUN_ERROR_EXIT = 1  # some run ended in an error; usage errors exit 2
@@ -94,10 +94,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(arguments: argparse.Namespace) -> None:
-    compare(arguments.bench_dir, arguments.time_limit, arguments.memory_limit, arguments.planners,
-            arguments.domains, arguments.max_problems, arguments.out_dir, arguments.repeat, arguments.jobs,
-            tuple(arguments.tamp_options), arguments.slurm, arguments.partition, arguments.qos,
-            arguments.memory_per_cpu, arguments.time_limit_per_task, arguments.slurm_setup, arguments.no_submit)
+    compare(**options_of(arguments))
 
 
 def compare(bench_dir: Path, time_limit: float, memory_limit: int | None, planners: str, domains: str | None,

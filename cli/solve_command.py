@@ -9,7 +9,7 @@ from pathlib import Path
 from typing import TextIO
 
 from cli import exit_codes, watchdog
-from cli.arguments import choices_help, integer_at_least, number_at_least, seconds
+from cli.arguments import choices_help, integer_at_least, number_at_least, options_of, seconds
 from cli.errors import reported_errors
 from cli.outputs import check_output_paths, write_plan_file
 from tamp.backtracking import BACKTRACKERS, DEFAULT_BACKTRACKING
@@ -101,12 +101,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(arguments: argparse.Namespace) -> None:
-    solve_problem(arguments.domain, arguments.problem, arguments.search, arguments.heuristic, arguments.weight,
-                  arguments.time_limit, arguments.memory_limit, arguments.plan_file, arguments.anytime,
-                  arguments.as_json, arguments.validate, arguments.quiet, tuple(arguments.attachment_sources),
-                  arguments.resolution_text, arguments.backtracking, arguments.no_geometric_backtracking,
-                  arguments.scene, arguments.render_dir, arguments.program_file,
-                  tuple(arguments.package_options), arguments.trace, arguments.debug)
+    solve_problem(**options_of(arguments))
 
 
 def solve_problem(domain: Path | None, problem: Path | None, search: str | None, heuristic: str, weight: float,

@@ -163,7 +163,7 @@ def _front_end(domain_path: str | Path, problem_path: str | Path, attachment_sou
     points at them, and such tasks are small.
     """
     domain = parse_file(domain_path, located=False, check=check)
-    if any(isinstance(part, list) and part and part[0] == MODULES for part in domain):
+    if _has_modules(domain):
         return _parse(*read_files(domain_path, problem_path, True, check), attachment_sources, check)
     _expect_define(domain, "domain")
     problem = parse_file(problem_path, located=False, check=check)
@@ -187,11 +187,16 @@ def _front_end(domain_path: str | Path, problem_path: str | Path, attachment_sou
     raise lean_error  # not reached: both readings give the same lists, so the same mistake
 
 
+def _has_modules(domain: Block) -> bool:
+    """Whether the domain has a ``(:modules ...)`` section (external predicates)."""
+    return any(isinstance(part, list) and part and part[0] == MODULES for part in domain)
+
+
 def _parse(domain: Block, problem: Block, attachment_sources: tuple[str, ...], check: Check) -> ParsedTask:
     from tamp import parsing
 
-    declarations = []
-    if any(isinstance(part, list) and part and part[0] == MODULES for part in domain):
+    declarations: list = []
+    if _has_modules(domain):
         from tamp.modules import split_modules  # (and the attachment API): classical runs need neither
 
         domain, declarations = split_modules(domain)

@@ -55,7 +55,8 @@ def search(space: Space, heuristics: list[Heuristic], deadline: Deadline, stats:
         if key_is_symbolic:
             closed_symbolic.add(space.symbolic(state))
         parents[key] = (parent_key, operator, state)
-        g = depth[key] = 0 if parent_key is None else depth[parent_key] + 1
+        if type_based:
+            g = depth[key] = 0 if parent_key is None else depth[parent_key] + 1
         if space.is_goal(state):
             plan, path = trace_back(key, parents, space)
             return SearchResult(SOLVED, plan, path, stats)
@@ -81,7 +82,8 @@ def search(space: Space, heuristics: list[Heuristic], deadline: Deadline, stats:
             open_list.boost()
         stats.expansions += 1
         keys = [h for h in values for _ in (0, 1)]
-        kind = (values[0], g + 1)  # the successors' type: their parent's value (lazy) and their g
+        # The successors' type: their parent's value (lazy) and their g.
+        kind = (values[0], g + 1) if type_based else None
         for child_operator, child_symbolic in space.candidates(state):
             if child_symbolic in closed_symbolic:
                 continue
