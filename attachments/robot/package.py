@@ -112,6 +112,9 @@ PLACE_RESOLUTION = 60
 MOVE_RESOLUTION = 48  # samples of (arm, grasp angle, placement angle[, x, y]) per move
 PICK_UP_RESOLUTION = 24  # samples of (arm, grasp angle) per pick-up: 12 angles per arm
 PUT_ON_RESOLUTION = 12  # samples of (placement angle[, x, y]) per put-on
+# The put-on's own 3 dimensions, then a handover's 5 (support_moves.PUT_ON_SAMPLE_DIMENSIONS,
+# handover.HANDOVER_SAMPLE_DIMENSIONS; the module's import would slow the start).
+PUT_ON_DIMENSIONS = 8
 SCENE_COMMENT = re.compile(r"^\s*;+\s*scene\s*:\s*(\S+)\s*$", re.IGNORECASE | re.MULTILINE)
 
 # PDDL types of the domain and the scene entries they must name.
@@ -451,17 +454,24 @@ def can_pick_up(state: RobotState, args: tuple[str, ...], cursor: Cursor) -> "Fa
     from attachments.robot.support_moves import check_pick_up
 
     (obj,) = (scene_name(state.cell.scene, arg) for arg in args)
-    return _in_robot_states(check_pick_up(state.here, state.geometry, obj, cursor.sample(), tally(state)))
+    return _in_robot_states(check_pick_up(state.here, state.geometry, obj, cursor.sample(), tally(state),
+                                          as_set_down=cursor.index == 0))
 
 
 @robot.preference("can-pick-up")
 def pick_up_preference(state: RobotState, args: tuple[str, ...], cursors: "list[Cursor]") -> list[float]:
     """Grasp angles with the object narrowest between the fingers first (a cube across its
     faces, not its diagonal); the samples stay the same, only their order changes."""
+    from attachments.robot.pose import UprightPose
     from attachments.robot.support_moves import pick_up_ratings
 
     (obj,) = (scene_name(state.cell.scene, arg) for arg in args)
-    return pick_up_ratings(state.cell, state.geometry, obj, [cursor.sample() for cursor in cursors])
+    ratings = pick_up_ratings(state.cell, state.geometry, obj, [cursor.sample() for cursor in cursors])
+    resting = state.geometry.placement(obj)
+    if isinstance(resting, UprightPose) and resting.set_down_by is not None:
+        # sample 0 takes it as the arm that set it down did (`check_pick_up`): first
+        ratings = [-1.0 if cursor.index == 0 else rating for cursor, rating in zip(cursors, ratings)]
+    return ratings
 
 
 # The hand is not an argument: the planner compares entities instead.
@@ -474,10 +484,11 @@ def is_picked_up(state: RobotState, args: tuple[str, ...], witness: "PickWitness
     return state.with_geometry(apply_pick_up(state.cell, state.geometry, witness))
 
 
-@robot.checker("can-put-on", arity=2, dimensions=3, resolution=PUT_ON_RESOLUTION)
+@robot.checker("can-put-on", arity=2, dimensions=PUT_ON_DIMENSIONS, resolution=PUT_ON_RESOLUTION)
 def can_put_on(state: RobotState, args: tuple[str, ...], cursor: Cursor) -> "Failure | Deferred":
     """The arm holding ?ob can put it on the support point or region of ?support (angle
-    u[0], spot u[1], u[2]) and go back home."""
+    u[0], spot u[1], u[2]) and go back home; or, where it cannot reach, hand it to the
+    other arm, which does (u[3:])."""
     from attachments.robot.support_moves import check_put_on
 
     scene = state.cell.scene

@@ -14,8 +14,9 @@ import math
 
 import numpy as np
 
-from attachments.robot.pose import UprightPose
-from attachments.robot.scene import RESTING_CLEARANCE, ObjectSpec, RegionSpec, Scene
+from attachments.robot.grasping import yaw_from_unit
+from attachments.robot.pose import Pose, UprightPose
+from attachments.robot.scene import RESTING_CLEARANCE, ObjectSpec, RegionSpec, Scene, SupportSpec
 from attachments.robot.state import GeometricState
 
 # Two objects standing closer than this (gap between footprints) count as
@@ -138,3 +139,13 @@ def room_taken(scene: Scene, state: GeometricState, region: str, obj: str,
         near = np.hypot(grid[:, 0] - pose.x, grid[:, 1] - pose.y) < 2.0 * obj_spec.radius + MIN_FOOTPRINT_GAP
         taken.append(float(np.count_nonzero(free & near)) / len(grid))
     return taken
+
+
+def target_on_support(support: SupportSpec, owner_pose: Pose, u: tuple[float, ...]) -> UprightPose:
+    """The object's resting pose on the support for the sample: the point, or the spot
+    (u[3], u[4]) of the rectangle, RESTING_CLEARANCE above it, turned by u[2] * 2 pi."""
+    x = support.x_range[0] + (u[3] if len(u) > 3 else 0.5) * (support.x_range[1] - support.x_range[0])
+    y = support.y_range[0] + (u[4] if len(u) > 4 else 0.5) * (support.y_range[1] - support.y_range[0])
+    pose = owner_pose * Pose.from_xyz_yaw(x, y, support.z + RESTING_CLEARANCE, yaw_from_unit(u[2]))
+    rotation = pose.rotation_matrix()
+    return UprightPose(*pose.position, math.atan2(rotation[1, 0], rotation[0, 0]))

@@ -9,7 +9,7 @@ immutable, lets states and witnesses share poses freely and hash them.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -150,18 +150,39 @@ class Pose:
 
 
 @dataclass(frozen=True)
+class SetDown:
+    """How an arm left an object where it rests: its grasp, and the arm's configuration
+    at the place pose (None until the place's IK has run).  That configuration reaches
+    the pose, so a later pick of the object the same way starts its IK there: near the
+    edge of the workspace (a low tray) few grasp angles reach, and IK started from the
+    arm's home finds none of them."""
+
+    hand: str
+    grasp: str
+    grasp_yaw: float
+    configuration: tuple[float, ...] | None = None
+
+
+@dataclass(frozen=True)
 class UprightPose:
     """Pose of an object standing upright on a surface.
 
     Cups and cans only ever rest upright, so the base centre (x, y, z) and a
     heading `yaw` about the vertical axis say everything; z is the height of
     the object's bottom face.
+
+    `set_down_by` is how an arm left it here (`SetDown`), None where the scene put it.  It
+    is a hint for the next pick, not part of where the object is: poses compare and hash
+    without it, so that states that differ only in it share their memoised answers (a
+    witness found from either holds in both) and an effect's declared dependencies stay
+    those of the pose.
     """
 
     x: float
     y: float
     z: float
     yaw: float = 0.0
+    set_down_by: SetDown | None = field(default=None, compare=False)
 
     def to_pose(self) -> Pose:
         return Pose.from_xyz_yaw(self.x, self.y, self.z, self.yaw)

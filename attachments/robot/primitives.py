@@ -46,7 +46,7 @@ from attachments.robot.finger_screen import SCREEN_MARGIN
 from attachments.robot.meshes import scene_mesh
 from attachments.robot.motion import ArmPath, SegmentChecker, interpolate_cartesian, run_rrt_connect
 from attachments.robot.placement import overlapping_object, pose_in_region, pose_on_border
-from attachments.robot.pose import Pose, UprightPose
+from attachments.robot.pose import Pose, SetDown, UprightPose
 from attachments.robot.state import Configuration, GeometricState, HeldPlacement
 from attachments.robot.witnesses import (MotionStats, MoveAwayWitness, PickGrip, PickWitness, PlaceSpot,
                                          PlaceWitness, PrimitiveStats, QueryCounters)
@@ -225,10 +225,12 @@ def check_pick(
     obj: str,
     u: tuple[float, ...],
     stats: PrimitiveStats | None = None,
+    ik_seed: Configuration | None = None,
 ) -> Failure | Deferred:
     """can-move-pick(hand, grasp, obj) for the grasp yaw u[0] * 2*pi: the
-    cheap tests now, IK, lines and the transit path in `finish(state)`."""
-    return _evaluate(stats, lambda tally: _plan_pick(cell, state, hand, grasp, obj, u, tally))
+    cheap tests now, IK, lines and the transit path in `finish(state)`.  IK at the
+    grasp starts from `ik_seed` if given (else from where the arm is)."""
+    return _evaluate(stats, lambda tally: _plan_pick(cell, state, hand, grasp, obj, u, tally, ik_seed))
 
 
 def plan_pick(
@@ -245,7 +247,8 @@ def plan_pick(
 
 
 def _plan_pick(
-    cell: Workcell, state: GeometricState, hand: str, grasp: str, obj: str, u: tuple[float, ...], tally: _Tally
+    cell: Workcell, state: GeometricState, hand: str, grasp: str, obj: str, u: tuple[float, ...], tally: _Tally,
+    ik_seed: Configuration | None = None,
 ) -> Failure | _Later:
     world = cell.world
     holding = state.held_object(hand)
@@ -272,14 +275,14 @@ def _plan_pick(
     grip = PickGrip(hand, obj, grasp, yaw, tcp_obj, finger_opening_for(grasp_spec, cell.scene.robot.finger_offset), resting)
 
     def finish(real: GeometricState, costly: _Tally) -> _Later | Failure:
-        return _finish_pick(cell, real, grip, grasp_pose, above, u, costly)
+        return _finish_pick(cell, real, grip, grasp_pose, above, u, costly, ik_seed)
 
     return _Later(grip, finish)
 
 
 def _finish_pick(
     cell: Workcell, state: GeometricState, grip: PickGrip, grasp_pose: Pose, above: Pose, u: tuple[float, ...],
-    tally: _Tally,
+    tally: _Tally, ik_seed: Configuration | None = None,
 ) -> _Later | Failure:
     world, settings, hand, obj = cell.world, cell.settings, grip.hand, grip.obj
     involved = {hand, obj}
@@ -288,7 +291,8 @@ def _finish_pick(
     q_now = state.arm(hand)
     restarts = settings.ik_restarts
     accept = _Rejections(segments)
-    q_grasp = world.solve_ik(hand, grasp_pose, q_now, restarts, rng, accept=accept, counter=tally.ik)
+    q_grasp = world.solve_ik(hand, grasp_pose, q_now if ik_seed is None else ik_seed, restarts, rng, accept=accept,
+                             counter=tally.ik)
     if q_grasp is None:
         return _blame(cell, segments, "grasp-ik", involved, accept.rejected)
     q_above = world.solve_ik(hand, above, q_grasp, restarts, rng, accept=accept, counter=tally.ik)
@@ -299,7 +303,8 @@ def _finish_pick(
         return _blame(cell, segments, "approach-line", involved)
     # Closing the fingers makes the object part of the hand; the closed hand
     # with the object must not touch anything else.
-    held = HeldPlacement(hand, grip.grasp, grip.tcp_in_object, grip.finger_opening, grip.object_pose.yaw)
+    held = HeldPlacement(hand, grip.grasp, grip.tcp_in_object, grip.finger_opening, grip.object_pose.yaw,
+                         grip.grasp_yaw)
     grasped = state.with_arm(hand, approach_line[-1]).with_object(obj, held)
     closed = tally.segments(cell, grasped, hand)
     if not closed.state_free(approach_line[-1]):
@@ -339,7 +344,8 @@ def apply_pick(state: GeometricState, witness: PickWitness | PickGrip) -> Geomet
     """is-picked: the object in hand; with the full witness also the arm at the
     grasp configuration (a partial one leaves the arm unsettled)."""
     held = HeldPlacement(
-        witness.hand, witness.grasp, witness.tcp_in_object, witness.finger_opening, witness.object_pose.yaw
+        witness.hand, witness.grasp, witness.tcp_in_object, witness.finger_opening, witness.object_pose.yaw,
+        witness.grasp_yaw,
     )
     state = state.with_object(witness.obj, held)
     if isinstance(witness, PickWitness):
@@ -515,8 +521,14 @@ def _finish_place(
 
 def apply_place(state: GeometricState, witness: PlaceWitness | PlaceSpot) -> GeometricState:
     """is-placed: the object rests at its new pose; with the full witness the
-    empty hand is just above it (at the end of the retreat)."""
-    state = state.with_object(witness.obj, witness.pose)
+    empty hand is just above it (at the end of the retreat).  The pose keeps the grasp
+    that set it down (`UprightPose.set_down_by`)."""
+    held = state.placement(witness.obj)
+    pose = witness.pose
+    if isinstance(held, HeldPlacement):
+        configuration = witness.place_configuration if isinstance(witness, PlaceWitness) else None
+        pose = replace(pose, set_down_by=SetDown(held.hand, held.grasp_name, held.grasp_yaw, configuration))
+    state = state.with_object(witness.obj, pose)
     if isinstance(witness, PlaceWitness):
         state = state.with_arm(witness.hand, witness.final_configuration)
     return state

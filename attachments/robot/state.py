@@ -25,7 +25,8 @@ class HeldPlacement:
     `tcp_in_object` is the TCP frame in the object's frame at the moment of
     grasping; `finger_opening` is the finger joint value while holding it;
     `resting_yaw` is the object's heading when it was picked up, reused when
-    a place does not sample a new heading.
+    a place does not sample a new heading; `grasp_yaw` is the grasp's turn about
+    the object's vertical axis.
     """
 
     hand: str
@@ -33,6 +34,7 @@ class HeldPlacement:
     tcp_in_object: Pose
     finger_opening: float
     resting_yaw: float
+    grasp_yaw: float
 
     def object_pose(self, tcp: Pose) -> Pose:
         """Where the object is when the TCP is at `tcp`."""

@@ -24,11 +24,13 @@ from typing import TypeVar
 
 from attachments.robot.driving import after_drive, drive_then, station_for
 from attachments.robot.grasping import grasp_width, tcp_in_object, yaw_from_unit
+from attachments.robot.handover import Part, apply_parts, check_handover_put, other_empty_hand
 from attachments.robot.meshes import scene_mesh
 from attachments.robot.pose import Pose, UprightPose
 from attachments.robot.primitives import (apply_move_hand_away, apply_pick, apply_place, check_move_hand_away,
                                           check_pick, check_place_at)
-from attachments.robot.scene import RESTING_CLEARANCE, GraspSpec, Scene, SupportSpec
+from attachments.robot.placement import target_on_support
+from attachments.robot.scene import GraspSpec, Scene, SupportSpec
 from attachments.robot.state import GeometricState
 from attachments.robot.witnesses import (MoveAwayWitness, PickGrip, PickWitness, PlaceSpot, PlaceWitness,
                                          PrimitiveStats)
@@ -70,16 +72,6 @@ def resting_on(scene: Scene, state: GeometricState, owner: str) -> tuple[str, ..
         if any(support.holds(point, RESTING_TOLERANCE) for support in scene.supports_of(owner)):
             found.append(name)
     return tuple(found)
-
-
-def target_on_support(support: SupportSpec, owner_pose: Pose, u: tuple[float, ...]) -> UprightPose:
-    """The object's resting pose on the support for the sample: the point, or the spot
-    (u[3], u[4]) of the rectangle, RESTING_CLEARANCE above it, turned by u[2] * 2 pi."""
-    x = support.x_range[0] + (u[3] if len(u) > 3 else 0.5) * (support.x_range[1] - support.x_range[0])
-    y = support.y_range[0] + (u[4] if len(u) > 4 else 0.5) * (support.y_range[1] - support.y_range[0])
-    pose = owner_pose * Pose.from_xyz_yaw(x, y, support.z + RESTING_CLEARANCE, yaw_from_unit(u[2]))
-    rotation = pose.rotation_matrix()
-    return UprightPose(*pose.position, math.atan2(rotation[1, 0], rotation[0, 0]))
 
 
 def choose(options: Sequence[T], u: float) -> tuple[T, float]:
@@ -204,13 +196,17 @@ def apply_move(state: GeometricState, witness: MoveWitness | MoveSpot) -> Geomet
 # --- pick and place apart (the RA-L blocksworld's pickup / unstack, putdown / stack) -------
 
 PICK_UP_SAMPLE_DIMENSIONS = 2  # u[0] the arm, u[1] the grasp angle
-PUT_ON_SAMPLE_DIMENSIONS = 3  # u[0] the angle about the support's z, u[1], u[2] the spot
+# u[0] the angle about the support's z, u[1], u[2] the spot; then the handover's (`handover`)
+PUT_ON_SAMPLE_DIMENSIONS = 3
 
 
 def check_pick_up(cell: Workcell, state: GeometricState, obj: str, u: tuple[float, ...],
-                  stats: PrimitiveStats | None = None) -> Failure | Deferred:
+                  stats: PrimitiveStats | None = None, as_set_down: bool = False) -> Failure | Deferred:
     """Some empty arm (u[0]) can pick `obj` from wherever it rests (grasp angle u[1]),
-    nothing resting on it: "free on top" is decided by the geometry, not by a fact."""
+    nothing resting on it: "free on top" is decided by the geometry, not by a fact.
+
+    `as_set_down`: the arm and grasp that set the object down here instead, if an arm
+    did and it is empty (`UprightPose.set_down_by`); the place reached this very pose."""
     scene = cell.scene
     source = _pickable(scene, state, obj)
     if isinstance(source, Failure):
@@ -221,6 +217,12 @@ def check_pick_up(cell: Workcell, state: GeometricState, obj: str, u: tuple[floa
         return Failure("hands-full", frozenset(scene.robot.hands))
     here = (resting.x, resting.y, resting.z)
     grasp, angle = choose(grasps, u[1])
+    again = resting.set_down_by if as_set_down else None
+    if again is not None and again.hand in empty and any(spec.name == again.grasp for spec in grasps):
+        return drive_then(cell, state, station_for(scene, here),
+                          lambda there, arrived: check_pick(there, arrived, again.hand, again.grasp, obj,
+                                                            (again.grasp_yaw / (2.0 * math.pi),), stats,
+                                                            again.configuration), stats)
 
     def pick_there(there: Workcell, arrived: GeometricState) -> Failure | Deferred:
         hand = hand_for(there, u[0], (here,), empty)
@@ -253,7 +255,9 @@ def pick_up_ratings(cell: Workcell, state: GeometricState, obj: str, samples: li
 def check_put_on(cell: Workcell, state: GeometricState, obj: str, owner: str, u: tuple[float, ...],
                  stats: PrimitiveStats | None = None) -> Failure | Deferred:
     """The arm holding `obj` can put it on a support region of `owner` (a fixed surface or
-    a movable object's top): angle u[0], spot u[1], u[2] of a rectangle."""
+    a movable object's top): angle u[0], spot u[1], u[2] of a rectangle.  Where that arm
+    cannot reach and the other is empty, the other arm takes the object over and puts it
+    there (`handover`, with the sample's further dimensions)."""
     scene = cell.scene
     destination = _destination(scene, state, obj, owner)
     if isinstance(destination, Failure):
@@ -263,10 +267,15 @@ def check_put_on(cell: Workcell, state: GeometricState, obj: str, owner: str, u:
     if hand is None:
         return Failure("not-held", frozenset({obj}))
     support, angle = choose(supports, u[0])
-    target = target_on_support(support, owner_pose, (0.0, 0.0, angle) + tuple(u[1:]))
+    target = target_on_support(support, owner_pose, (0.0, 0.0, angle) + tuple(u[1:PUT_ON_SAMPLE_DIMENSIONS]))
 
     def put_there(there: Workcell, arrived: GeometricState) -> Failure | Deferred:
-        place = check_place_at(there, arrived, hand, owner, obj, target, (0.0, 0.0) + tuple(u), stats)
+        place = check_place_at(there, arrived, hand, owner, obj, target,
+                               (0.0, 0.0) + tuple(u[:PUT_ON_SAMPLE_DIMENSIONS]), stats)
+        receiver = other_empty_hand(there, arrived, hand)
+        if isinstance(place, Failure) and place.reason == "out-of-reach" and receiver is not None:
+            return check_handover_put(there, arrived, hand, receiver, owner, obj, target,
+                                      tuple(u[PUT_ON_SAMPLE_DIMENSIONS:]), stats)
         if isinstance(place, Failure):
             return place
         assert isinstance(place, Deferred)
@@ -289,11 +298,11 @@ def _finish_put(state: GeometricState, place: Deferred, away: Deferred) -> Failu
     return _both_last_stages(placed, away, apply_place)
 
 
-def apply_put(state: GeometricState, witness: PutWitness | tuple[PlaceSpot, MoveAwayWitness]) -> GeometricState:
+def apply_put(state: GeometricState, witness: PutWitness | tuple[PlaceSpot, MoveAwayWitness] | tuple[Part, ...]
+              ) -> GeometricState:
     """The object rests at its new pose and the arm is home (with the full witness; at
-    its provisional pose otherwise)."""
-    place, away = witness
-    return apply_move_hand_away(apply_place(state, place), away)
+    its provisional pose otherwise); after a handover, both arms are."""
+    return apply_parts(state, witness)
 
 
 def apply_put_on(cell: Workcell, state: GeometricState, witness: object) -> GeometricState:

@@ -84,7 +84,7 @@ def holding_state(cell: Workcell) -> GeometricState:
     """Left hand holds cup1 (grasped from above), arm at home."""
     state = cell.initial_state()
     grasp = cell.scene.grasp("cup", "top")
-    held = HeldPlacement("left", "top", tcp_in_object(grasp, 0.3), grasp.finger_width / 2, 0.0)
+    held = HeldPlacement("left", "top", tcp_in_object(grasp, 0.3), grasp.finger_width / 2, 0.0, 0.3)
     return state.with_object("cup1", held)
 
 
@@ -190,7 +190,7 @@ def tray_cell() -> Workcell:
 def holding(cell: Workcell, hand: str, obj: str, kind: str) -> GeometricState:
     """`hand` holds `obj` (grasped from above), arms at home."""
     grasp = cell.scene.grasp(kind, "top")
-    held = HeldPlacement(hand, "top", tcp_in_object(grasp, 0.3), grasp.finger_width / 2, 0.0)
+    held = HeldPlacement(hand, "top", tcp_in_object(grasp, 0.3), grasp.finger_width / 2, 0.0, 0.3)
     return cell.initial_state().with_object(obj, held)
 
 

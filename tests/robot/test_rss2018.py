@@ -26,6 +26,7 @@ from attachments.robot.meshes import read_obj
 from attachments.robot.pose import Pose
 from attachments.robot.scene import RESTING_CLEARANCE, SceneError
 from attachments.robot.scene_xml import load_benchmark_scene
+from attachments.robot.workcell import Workcell
 from tamp.sampling import halton
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -243,6 +244,64 @@ def test_a_block_is_picked_only_free_on_top_and_put_on_a_block_or_a_tray() -> No
         assert after.arm(pick.hand) == cell.world.home(pick.hand)  # the arm is back home
         free = check_pick_up(cell, after, "block_b", (0.0, 0.0))
         assert not (isinstance(free, Failure) and free.reason == "not-clear")
+
+
+BLOCKS_G = "problem2/blocksworld_xml/blocksworldG.xml"
+
+
+def _first(check, state, count: int, dimensions: int):
+    """The first of `count` Halton samples for which `check(u)` has a full witness."""
+    from attachments.robot.primitives import eager
+
+    return next((w for n in range(count) if (w := eager(check(halton(n + 1, dimensions)), state))), None)
+
+
+@pytest.mark.rss2018
+def test_a_put_records_the_grasp_and_sample_0_takes_the_block_back_the_same_way_at_the_low_tray() -> None:
+    """The red tray is at the edge of the right arm's reach: IK from the arm's home finds
+    few grasps there, IK from the configuration that set the block down finds it again."""
+    from attachments.robot.primitives import eager
+    from attachments.robot.support_moves import apply_pick_up, apply_put, check_pick_up, check_put_on
+    from attachments.robot.witnesses import PickWitness
+
+    with Workcell(load_benchmark_as_scene(helpers.rss2018_file(BLOCKS_G))) as cell:
+        state = cell.initial_state()
+        pick = _first(lambda u: check_pick_up(cell, state, "block_g", u), state, 24, 2)
+        held = apply_pick_up(cell, state, pick)
+        assert held.held_object("right") == "block_g"  # only the right arm reaches the red tray
+        put = _first(lambda u: check_put_on(cell, held, "block_g", "red_tray", u), held, 12, 8)
+        assert put is not None and len(put) == 2  # the place and the way home, no handover
+        after = apply_put(held, put)
+        down = after.placement("block_g").set_down_by
+        assert down is not None and down.hand == "right" and down.grasp == held.placement("block_g").grasp_name
+        assert down.grasp_yaw == pytest.approx(held.placement("block_g").grasp_yaw)
+        assert down.configuration == put[0].place_configuration
+        again = eager(check_pick_up(cell, after, "block_g", (0.9, 0.9), as_set_down=True), after)
+        assert isinstance(again, PickWitness) and again.hand == "right"
+        assert again.grasp_yaw == pytest.approx(down.grasp_yaw)
+
+
+@pytest.mark.rss2018
+def test_a_block_the_holding_arm_cannot_put_on_the_far_tray_passes_to_the_other_arm_on_the_table() -> None:
+    from attachments.robot.support_moves import apply_pick_up, apply_put, check_pick_up, check_put_on, resting_on
+    from attachments.robot.witnesses import MoveAwayWitness, PickWitness, PlaceWitness
+
+    with Workcell(load_benchmark_as_scene(helpers.rss2018_file(BLOCKS_G))) as cell:
+        state = cell.initial_state()
+        held = apply_pick_up(cell, state, _first(lambda u: check_pick_up(cell, state, "block_g", u), state, 24, 2))
+        assert held.held_object("right") == "block_g"
+        put = _first(lambda u: check_put_on(cell, held, "block_g", "block_f", u), held, 12, 8)  # f: on the blue tray
+        assert put is not None
+        assert [type(part) for part in put] == [PlaceWitness, MoveAwayWitness, PickWitness, PlaceWitness,
+                                                MoveAwayWitness]
+        assert [part.hand for part in put] == ["right", "right", "left", "left", "left"]
+        assert put[0].region == "table" and put[3].region == "block_f"
+        taken, set_down = put[2].object_pose, put[0].pose
+        assert (taken.x, taken.y, taken.z, taken.yaw) == (set_down.x, set_down.y, set_down.z, set_down.yaw)
+        after = apply_put(held, put)
+        assert resting_on(cell.scene, after, "block_f") == ("block_g",)
+        assert after.arm("left") == cell.world.home("left") and after.arm("right") == cell.world.home("right")
+        assert after.placement("block_g").set_down_by.hand == "left"
 
 
 BLOCKS_DOMAIN = ROOT / "pddl" / "rss2018" / "blocksworld" / "domain.pddl"

@@ -27,7 +27,7 @@ def test_updates_return_new_states_and_share_the_rest(demo_cell: Workcell) -> No
     assert moved.arm("left") == (0.1,) * 7 and state.arm("left") == demo_cell.world.home("left")
     assert moved.objects is state.objects
     grasp = demo_cell.scene.grasp("cup", "top")
-    held = HeldPlacement("right", "top", tcp_in_object(grasp, 1.0), 0.035, 0.0)
+    held = HeldPlacement("right", "top", tcp_in_object(grasp, 1.0), 0.035, 0.0, 1.0)
     holding = moved.with_object("cup2", held)
     assert holding.held_object("right") == "cup2" and holding.held_object("left") is None
     assert [name for name, _ in holding.resting_objects()] == ["cup1"]
