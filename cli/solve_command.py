@@ -338,6 +338,12 @@ def statistics_block(stats: dict, package_text: dict[str, list[str]] | None = No
     if stats.get("plan_length") is not None:
         lines.append(f"Plan length: {stats['plan_length']} step(s).")
         lines.append(f"Plan cost: {stats['plan_cost']}")
+    turns = stats.get("goal_alternatives")
+    if turns:
+        exhausted = ", ".join(str(k) for k in turns["exhausted"]) or "none"
+        solved = f"alternative {turns['solved']} solved" if turns["solved"] else "none solved"
+        lines.append(f"Goal alternatives: {turns['alternatives']}, searched in turns: {solved} after "
+                     f"{turns['turns']} turn(s); exhausted: {exhausted}.")
     anytime = stats.get("anytime")
     if anytime:
         lines.append("Anytime plans (cost, steps, seconds into the search, weight): " + "; ".join(

@@ -13,6 +13,7 @@ satisfy them.
 
 from __future__ import annotations
 
+import copy
 from typing import Any, Protocol
 
 from tamp.attachment import CHECKER
@@ -121,6 +122,15 @@ class HybridSpace:
         effects = tuple(EffectCall(call.attachment, call.arguments(operator.args))
                         for call in self.bindings.effects.get(operator.schema, ()))
         return StepGeometry(operator.name, checkers, effects)
+
+    def for_task(self, task: Task) -> "HybridSpace":
+        """This space with another task over the same facts and operator indices (a goal
+        alternative of ``tamp.search.alternatives``): the geometry, the memo, the
+        backtracker and the initial state are shared, so answers found in one serve both."""
+        view = copy.copy(self)
+        view.task = task
+        view.generator = SuccessorGenerator(task.operators)
+        return view
 
     # --- the Space interface -------------------------------------------------------------
     def initial(self) -> HybridState:

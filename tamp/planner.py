@@ -11,10 +11,14 @@ import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from tamp.search.base import (SOLVED, TIMEOUT, UNSOLVABLE, Deadline, SearchResult, SearchStatistics,
                               SearchTimeout)
+
+if TYPE_CHECKING:
+    from tamp.heuristics.base import Heuristic
+    from tamp.task import Task
 
 DEFAULT_SEARCH = "lama"
 BUILT_IN_OPTIONS = {"scene", "render", "program"}  # set by --scene, --render, --program
@@ -134,6 +138,7 @@ def solve(domain: str | Path, problem: str | Path, search: str | None = None,
     from tamp.heuristics import HEURISTICS, make_heuristic
     from tamp.loading import load
     from tamp.search import ENGINES, LAMA_ENGINES, run_engine
+    from tamp.search.alternatives import TurnsReport, goal_operators, search_in_turns
     from tamp.sexpr import InputError
 
     if search is not None and search not in ENGINES:
@@ -194,15 +199,21 @@ def solve(domain: str | Path, problem: str | Path, search: str | None = None,
     setup_end = time.perf_counter()  # the initial (geometric) state is built: planning starts
     monitor.space, monitor.setup_end = space, setup_end
     monitor.phase = "search"
-    estimator = make_heuristic(heuristic, task)
-    if search in LAMA_ENGINES and heuristic != "lmcount":  # LAMA alternates the heuristic with the landmark count
-        from tamp.heuristics.base import Alternated
-        from tamp.heuristics.landmarks import LandmarkCountHeuristic
+    def estimator_for(task: Task) -> Heuristic:
+        estimator = make_heuristic(heuristic, task)
+        if search in LAMA_ENGINES and heuristic != "lmcount":  # LAMA alternates the heuristic with the landmark count
+            from tamp.heuristics.base import Alternated
+            from tamp.heuristics.landmarks import LandmarkCountHeuristic
 
-        # As Fast Downward's lama-first (lmcount(..., pref=false)): the preferred operators
-        # are the other heuristic's; those of the landmarks cost a second relaxed exploration
-        # per state and, measured on depot, changed no expansion.
-        estimator = Alternated([estimator, LandmarkCountHeuristic(task, preferred_operators=False)])
+            # As Fast Downward's lama-first (lmcount(..., pref=false)): the preferred operators
+            # are the other heuristic's; those of the landmarks cost a second relaxed exploration
+            # per state and, measured on depot, changed no expansion.
+            estimator = Alternated([estimator, LandmarkCountHeuristic(task, preferred_operators=False)])
+        return estimator
+
+    in_turns = hybrid and len(goal_operators(task, GOAL_ACTION)) > 1
+    estimator = None if in_turns else estimator_for(task)
+    turns = TurnsReport(0)
     remaining = None if time_limit is None else max(0.0, time_limit - (time.perf_counter() - limit_start))
     stats = monitor.stats = SearchStatistics()
 
@@ -214,10 +225,15 @@ def solve(domain: str | Path, problem: str | Path, search: str | None = None,
     if hybrid:
         space.calls.deadline = deadline
     try:
-        result = run_engine(search, space, estimator, deadline, stats, weight)
-        # A hybrid search may be run again with more effort (tamp.hybrid.HybridSpace.deepen).
-        while result.status == UNSOLVABLE and hybrid and space.deepen():
+        if in_turns:  # a disjunctive goal with attachments: its alternatives in turns
+            result = search_in_turns(space, task, GOAL_ACTION, estimator_for,
+                                     lambda view, h, limit, counts: run_engine(search, view, h, limit, counts, weight),
+                                     deadline, stats, turns)
+        else:
             result = run_engine(search, space, estimator, deadline, stats, weight)
+            # A hybrid search may be run again with more effort (tamp.hybrid.HybridSpace.deepen).
+            while result.status == UNSOLVABLE and hybrid and space.deepen():
+                result = run_engine(search, space, estimator, deadline, stats, weight)
     except SearchTimeout:
         result = SearchResult(TIMEOUT, statistics=stats)
     improvements = None
@@ -231,6 +247,8 @@ def solve(domain: str | Path, problem: str | Path, search: str | None = None,
     statistics = _statistics(monitor, end, result, len(steps) if solved else None)
     if improvements is not None:
         statistics["anytime"] = improvements
+    if in_turns:
+        statistics["goal_alternatives"] = asdict(turns)
     if result.status == TIMEOUT:
         statistics["timeout_phase"] = monitor.phase
     details: list[dict[str, Any]] = []

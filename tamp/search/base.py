@@ -70,6 +70,10 @@ class SearchTimeout(Exception):
     """Raised inside an engine when its time limit has passed."""
 
 
+class WorkExhausted(SearchTimeout):
+    """Raised inside an engine when its work budget (`Deadline.work_limit`) is spent."""
+
+
 class Deadline:
     """A cheap time-limit check: reads the clock only every ``stride`` calls.
 
@@ -86,8 +90,15 @@ class Deadline:
         self.progress = progress
         self.progress_every = progress_every
         self.next_progress = self.start + progress_every
+        # Work counted in checks (a search's steps and geometric calls), for a budget that
+        # does not depend on the machine's speed: `WorkExhausted` past `work_limit`.
+        self.work = 0
+        self.work_limit: int | None = None
 
     def check(self) -> None:
+        self.work += 1
+        if self.work_limit is not None and self.work > self.work_limit:
+            raise WorkExhausted
         self.count += 1
         if self.count < self.stride:
             return

@@ -12,6 +12,9 @@
   (like the robot's IK then RRT-Connect), each appending a line to the file of the option
   ``log``; lamp b's "ik" fails unless lamp a stands at 0.25, blaming a.  The log shows in
   which order the planner settles the stages.
+* ``gates``: a gate can be passed unless its name is in the option ``shut`` (comma
+  separated); a goal of alternatives that need different gates must turn from the one the
+  heuristic likes to one the geometry allows (``tamp.search.alternatives``).
 """
 
 from __future__ import annotations
@@ -181,3 +184,28 @@ def can_put_badly(state: Lamps, args: tuple[str, ...], cursor) -> float:
 @ranked.preference("can-put-badly")
 def too_few(state: Lamps, args: tuple[str, ...], cursors) -> list[float]:
     return [0.0]
+
+
+gates = AttachmentPackage("gates", description="gates that can be passed unless shut")
+gates.option("shut", "comma-separated gates that cannot be passed")
+
+
+@dataclass(frozen=True)
+class Gates:
+    shut: frozenset[str]
+    passed: tuple[str, ...] = ()
+
+
+@gates.initial_state
+def open_gates(context: ProblemContext) -> Gates:
+    return Gates(frozenset(name for name in context.options.get("shut", "").split(",") if name))
+
+
+@gates.checker("can-pass", arity=1, resolution=2)
+def can_pass(state: Gates, args: tuple[str, ...], cursor) -> bool | Failure:
+    return True if args[0] not in state.shut else Failure("shut", frozenset())
+
+
+@gates.effect("is-passed", arity=1, changes={0: ()})
+def is_passed(state: Gates, args: tuple[str, ...], witness: bool) -> Gates:
+    return replace(state, passed=tuple(sorted(state.passed + (args[0],))))
