@@ -20,10 +20,15 @@ class UsageError(Exception):
 
 class HelpFormatter(argparse.HelpFormatter):
     """Descriptions and epilogs keep their paragraphs (argparse's own joins them into one);
-    everything is wrapped to 100 columns."""
+    everything is wrapped to 100 columns, never inside a hyphenated name (hff-nopref)."""
 
     def __init__(self, prog: str) -> None:
         super().__init__(prog, max_help_position=32, width=100)
+
+    def _split_lines(self, text: str, width: int) -> list[str]:
+        import textwrap
+
+        return textwrap.wrap(" ".join(text.split()), width, break_on_hyphens=False)
 
     def _fill_text(self, text: str, width: int, indent: str) -> str:
         import textwrap

@@ -14,8 +14,8 @@ from cli.errors import reported_errors
 from cli.outputs import check_output_paths, write_plan_file
 from tamp.backtracking import BACKTRACKERS, DEFAULT_BACKTRACKING
 from tamp.heuristics import HEURISTICS
-from tamp.planner import (DEFAULT_HEURISTIC, DEFAULT_SEARCH, HYBRID_SEARCH, PHASES, PlanResult, SolveMonitor,
-                          json_text, solve)
+from tamp.planner import (DEFAULT_HEURISTIC, DEFAULT_SEARCH, HYBRID_HEURISTIC, HYBRID_SEARCH, PHASES, PlanResult,
+                          SolveMonitor, json_text, solve)
 from tamp.sexpr import InputError
 from tamp.search import ENGINES, LAMA_ENGINES
 
@@ -28,8 +28,9 @@ With no files, solves the built-in example (see the README).
 The default search is LAMA's first iteration: lazy greedy best-first search alternating
 the FF heuristic and the landmark count, with preferred operators, the configuration that
 solved the most IPC benchmarks measured (see the README).  Domains with attachments default
-to the seed paper's depth-first search.  For optimal plans use `--search astar --heuristic
-hmax`."""
+to the seed paper's depth-first search with the landmark count, and a goal of alternatives
+(or ...) is then searched one alternative at a time, in turns of doubling effort.  For
+optimal plans use `--search astar --heuristic hmax`."""
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -41,8 +42,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--search", default=None, choices=list(ENGINES), metavar="ENGINE",
                         help=f"Search engine [default: {DEFAULT_SEARCH}; {HYBRID_SEARCH} for domains with "
                              "attachments]. " + choices_help(ENGINES))
-    parser.add_argument("--heuristic", default=DEFAULT_HEURISTIC, choices=list(HEURISTICS), metavar="NAME",
-                        help=f"Heuristic [default: {DEFAULT_HEURISTIC}]. " + choices_help(HEURISTICS))
+    parser.add_argument("--heuristic", default=None, choices=list(HEURISTICS), metavar="NAME",
+                        help=f"Heuristic [default: {DEFAULT_HEURISTIC}; {HYBRID_HEURISTIC} for domains with "
+                             "attachments]. " + choices_help(HEURISTICS))
     parser.add_argument("--weight", default=2.0, type=number_at_least(1.0), metavar="W",
                         help="Heuristic weight w of wastar [default: 2].")
     parser.add_argument("--time-limit", type=seconds, default=None, metavar="SECONDS",
@@ -104,7 +106,7 @@ def run(arguments: argparse.Namespace) -> None:
     solve_problem(**options_of(arguments))
 
 
-def solve_problem(domain: Path | None, problem: Path | None, search: str | None, heuristic: str, weight: float,
+def solve_problem(domain: Path | None, problem: Path | None, search: str | None, heuristic: str | None, weight: float,
                   time_limit: float | None, memory_limit: int | None, plan_file: Path | None, anytime: bool,
                   as_json: bool, validate: bool, quiet: bool, attachment_sources: tuple[str, ...],
                   resolution_text: str, backtracking: str | None, no_geometric_backtracking: bool,

@@ -24,8 +24,13 @@ DEFAULT_SEARCH = "lama"
 BUILT_IN_OPTIONS = {"scene", "render", "program"}  # set by --scene, --render, --program
 HYBRID_SEARCH = "dfs"
 DEFAULT_HEURISTIC = "hff"
+# With attachments: the landmark count, which requires again a goal fact an action undid
+# (the RA-L blocksworld's towers built, taken down to make room, and built again), where
+# hFF's depth-first search wanders among block placements it cannot tell apart (README).
+HYBRID_HEURISTIC = "lmcount"
 
-__all__ = ["PlanResult", "solve", "SOLVED", "UNSOLVABLE", "TIMEOUT", "DEFAULT_SEARCH", "DEFAULT_HEURISTIC"]
+__all__ = ["PlanResult", "solve", "SOLVED", "UNSOLVABLE", "TIMEOUT", "DEFAULT_SEARCH", "DEFAULT_HEURISTIC",
+           "HYBRID_HEURISTIC"]
 
 
 @dataclass
@@ -85,7 +90,7 @@ class SolveMonitor:
     phase: str = "starting"
     start: float = field(default_factory=time.perf_counter)
     search: str | None = None
-    heuristic: str = DEFAULT_HEURISTIC
+    heuristic: str | None = None
     loaded: Any = None
     space: Any = None
     hybrid: bool = False
@@ -110,7 +115,7 @@ class SolveMonitor:
 
 
 def solve(domain: str | Path, problem: str | Path, search: str | None = None,
-          heuristic: str = DEFAULT_HEURISTIC, time_limit: float | None = None,
+          heuristic: str | None = None, time_limit: float | None = None,
           weight: float = 2.0, progress: "Callable[[str], None] | None" = None,
           attachments: tuple[str, ...] = (), resolutions: dict[str, int] | None = None,
           geometric_backtracking: bool = True, options: dict[str, str] | None = None,
@@ -120,7 +125,8 @@ def solve(domain: str | Path, problem: str | Path, search: str | None = None,
     """Load, ground and search.  Raises ``tamp.sexpr.InputError`` on bad input or options.
 
     ``search`` None picks the default: LAMA's first iteration for classical tasks, depth-first search
-    (the seed paper's progressive search) for tasks with attachments.  ``backtracking``
+    (the seed paper's progressive search) for tasks with attachments; ``heuristic`` None,
+    hFF for classical tasks and the landmark count for tasks with attachments.  ``backtracking``
     names the geometric backtracker (``tamp.backtracking``; default informed);
     ``geometric_backtracking=False`` is the older spelling of ``backtracking="off"``.
     ``deepen_resolution`` (``--resolution auto``) starts with one sample per checker and
@@ -146,7 +152,7 @@ def solve(domain: str | Path, problem: str | Path, search: str | None = None,
     backtracking = backtracking or (DEFAULT_BACKTRACKING if geometric_backtracking else "off")
     if backtracking not in BACKTRACKERS:
         raise InputError(f"unknown backtracking '{backtracking}'; choose one of {', '.join(BACKTRACKERS)}")
-    if heuristic not in HEURISTICS:
+    if heuristic is not None and heuristic not in HEURISTICS:
         raise InputError(f"unknown heuristic '{heuristic}'; choose one of {', '.join(HEURISTICS)}")
     monitor = monitor if monitor is not None else SolveMonitor()
     start = monitor.start = time.perf_counter()
@@ -172,6 +178,8 @@ def solve(domain: str | Path, problem: str | Path, search: str | None = None,
     task = loaded.task
     hybrid = loaded.bindings is not None
     search = search or (HYBRID_SEARCH if hybrid else DEFAULT_SEARCH)
+    heuristic = heuristic or (HYBRID_HEURISTIC if hybrid else DEFAULT_HEURISTIC)
+    monitor.heuristic = heuristic
     search_start = time.perf_counter()
     monitor.loaded, monitor.hybrid, monitor.search, monitor.search_start = loaded, hybrid, search, search_start
     if not hybrid and set(options or {}) - {"scene"}:

@@ -141,6 +141,10 @@ class LandmarkCountHeuristic:
         graph = self.graph
         if graph is None:
             return math.inf, None
+        # As Fast Downward's: 0 at a goal state, where landmarks reached before their
+        # parents (so never accepted) would otherwise still count and rank a detour first.
+        if self.task.is_goal(state):
+            return 0.0, None
         accepted = self.accepted.get(state)
         if accepted is None:
             accepted = self._initial(state)

@@ -52,27 +52,39 @@ def tray_plan(cans: int) -> list[tuple[str, ...]]:
     return steps
 
 
-def test_demo1_two_cups_into_red_with_the_left_arm() -> None:
-    code, answer = solve("demo1")
-    assert code == 0
-    plan = plan_of(answer)
-    assert sorted(plan) == sorted([("pick", "left", "top", "cup1"), ("place", "left", "red-left", "cup1"),
-                                   ("pick", "left", "top", "cup2"), ("place", "left", "red-left", "cup2")])
-    assert [step[0] for step in plan] == ["pick", "place", "pick", "place"]
-    assert geometry(answer)["acts"] == 4
+def moves(plan: list[tuple[str, ...]]) -> list[tuple[str, ...]]:
+    """The picks and places: the default heuristic (the landmark count) may also send an
+    empty hand home where hFF's plan leaves it (demo1: after cup1's place)."""
+    return [step for step in plan if step[0] != "move-hand-away"]
 
 
-def test_demo2_hands_cup1_over_through_grey() -> None:
-    code, answer = solve("demo2")
+@pytest.mark.parametrize("heuristic", ["default", "hff"])
+def test_demo1_two_cups_into_red_with_the_left_arm(heuristic: str) -> None:
+    code, answer = solve("demo1", *(("--heuristic", heuristic) if heuristic != "default" else ()))
     assert code == 0
     plan = plan_of(answer)
-    assert len(plan) == 7
+    assert sorted(moves(plan)) == sorted([("pick", "left", "top", "cup1"), ("place", "left", "red-left", "cup1"),
+                                          ("pick", "left", "top", "cup2"), ("place", "left", "red-left", "cup2")])
+    assert [step[0] for step in moves(plan)] == ["pick", "place", "pick", "place"]
+    assert geometry(answer)["acts"] == len(plan)
+    if heuristic == "hff":  # the paper's plan, step for step
+        assert len(plan) == 4
+
+
+@pytest.mark.parametrize("heuristic", ["default", "hff"])
+def test_demo2_hands_cup1_over_through_grey(heuristic: str) -> None:
+    code, answer = solve("demo2", *(("--heuristic", heuristic) if heuristic != "default" else ()))
+    assert code == 0
+    plan = plan_of(answer)
     cup1 = [step for step in plan if step[-1] == "cup1"]
-    assert cup1 == [("pick", "right", "top", "cup1"), ("place", "right", "grey-front", "cup1"),
-                    ("move-hand-away", "right", "cup1"), ("pick", "left", "top", "cup1"),
-                    ("place", "left", "red-left", "cup1")]
+    assert cup1[:5] == [("pick", "right", "top", "cup1"), ("place", "right", "grey-front", "cup1"),
+                        ("move-hand-away", "right", "cup1"), ("pick", "left", "top", "cup1"),
+                        ("place", "left", "red-left", "cup1")]  # the right arm must leave before the left takes it
+    assert moves(cup1[5:]) == []
     assert [step for step in plan if step[-1] == "cup2"] == [("pick", "right", "top", "cup2"),
                                                              ("place", "right", "green-right", "cup2")]
+    if heuristic == "hff":  # the paper's plan
+        assert len(plan) == 7
 
 
 def test_p1_the_cup_crosses_over_the_box_top() -> None:
@@ -141,7 +153,7 @@ def test_same_run_twice_same_plan_and_counters() -> None:
 def test_tamp_solve_without_files_runs_demo1() -> None:
     code, answer = tamp("solve")
     assert code == 0
-    assert {step[1] for step in plan_of(answer)} == {"left"} and len(answer["plan"]) == 4
+    assert {step[1] for step in plan_of(answer)} == {"left"} and len(moves(plan_of(answer))) == 4
 
 
 def test_p3_needs_geometric_backtracking() -> None:
@@ -154,10 +166,13 @@ def test_p3_needs_geometric_backtracking() -> None:
 # (#acts, #conf, #fail conf, #conf bt, #fail c bt, #sym bt) at default settings (6 x 60, seed 1).
 # The chronological figures are the seed paper's odometer as it was before informed backtracking;
 # the informed ones try each place's spots that leave the most room first (its value ordering).
+# The demos' chronological rows take hFF's order (HEURISTIC_OF): with the landmark count's, the
+# first pick tried at demo2's step 7 is one the left arm cannot reach, and the odometer then
+# runs through every sample of the 6 steps before it (README, "Solving problems").
 PINNED = {
-    ("demo1", "informed"): (4, 4, 7, 0, 0, 0),
+    ("demo1", "informed"): (5, 5, 1, 0, 0, 0),
     ("demo1", "chronological"): (4, 9, 37, 5, 30, 0),
-    ("demo2", "informed"): (7, 7, 18, 0, 0, 0),
+    ("demo2", "informed"): (8, 8, 18, 0, 0, 0),
     ("demo2", "chronological"): (7, 12, 48, 5, 30, 0),
     ("p1_box", "informed"): (5, 15, 368, 10, 300, 0),
     ("p1_box", "chronological"): (5, 10, 366, 5, 300, 0),
@@ -169,6 +184,7 @@ PINNED = {
     ("p6_tray4", "informed"): (6, 6, 0, 0, 0, 0),
     ("p6_tray4", "chronological"): (6, 6, 9, 0, 0, 0),
 }
+HEURISTIC_OF = {("demo1", "chronological"): ("--heuristic", "hff"), ("demo2", "chronological"): ("--heuristic", "hff")}
 SLOW_PINNED = {
     ("p3_tray3", "chronological"): (6, 1153, 58677, 1148, 58601, 0),
     ("p4_tray4", "chronological"): (8, 5284, 270176, 5279, 269996, 0),
@@ -182,7 +198,7 @@ def _counters(answer: dict[str, Any]) -> tuple[int, ...]:
 
 @pytest.mark.parametrize("problem, mode", sorted(PINNED), ids=[f"{p}-{m}" for p, m in sorted(PINNED)])
 def test_scenario_counters_are_pinned(problem: str, mode: str) -> None:
-    code, answer = solve(problem, "--backtracking", mode)
+    code, answer = solve(problem, "--backtracking", mode, *HEURISTIC_OF.get((problem, mode), ()))
     assert code == 0 and _counters(answer) == PINNED[problem, mode]
 
 
