@@ -373,6 +373,32 @@ def test_blocksworld_c_solves_validates_and_replays_with_the_goal_true(tmp_path:
     assert "collisions: none" in replay.stdout and "goal: holds (3 atoms)" in replay.stdout, replay.stdout
 
 
+@pytest.mark.rss2018
+@pytest.mark.slow
+def test_blocksworld_g_builds_its_tower_on_the_red_tray_handing_blocks_over_and_replays(tmp_path: Path) -> None:
+    """Seven blocks outgrow the ceiling and the left arm's reach on the blue tray: only the
+    goal's red-tray alternative works, and the blocks from the blue tray pass to the right
+    arm inside their puts."""
+    problem = helpers.rss2018_file("problem2/blocksworld_pb_G.pddl")
+    program = tmp_path / "g.py"
+    done = subprocess.run([sys.executable, "-m", "cli.main", "solve", str(BLOCKS_DOMAIN), str(problem), "--scene",
+                           str(helpers.rss2018_file(BLOCKS_G)), "--program", str(program), "--validate", "--json"],
+                          cwd=ROOT, capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr
+    result = json.loads(done.stdout)
+    assert result["statistics"]["valid"] is True
+    assert result["statistics"]["goal_alternatives"]["solved"] == 3  # (on-surface a red-tray)
+    assert "(putdown a red-tray)" in result["plan"]
+    handovers = [step for step in result["steps"]
+                 if isinstance(step["witness"], list) and len({part.get("hand") for part in step["witness"]}) == 2]
+    assert handovers and all(step["action"].startswith(("(stack", "(putdown")) for step in handovers)
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    replay = subprocess.run([sys.executable, str(program)], cwd=tmp_path, env=env, capture_output=True, text=True,
+                            timeout=900)
+    assert replay.returncode == 0, replay.stdout
+    assert "collisions: none" in replay.stdout and "goal: holds (7 atoms)" in replay.stdout, replay.stdout
+
+
 # Near contact the two models may differ: the replay's moving meshes are V-HACD parts up to
 # 3 mm off the exact surface, and its judge forgives 1 mm of depth.
 MESH_NEAR_CONTACT = 0.004
