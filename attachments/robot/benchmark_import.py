@@ -216,7 +216,7 @@ def with_free_homes(scene: Scene) -> Scene:
                          for index, station in enumerate(scene.stations))
         return replace(scene, stations=stations, robot=replace(scene.robot, arms=stations[0].arms))
     homes = {}
-    with Workcell(scene) as cell:
+    with Workcell(scene, seed=None) as cell:  # collision checks only: OMPL keeps the run's seed
         state = cell.initial_state()
         for arm in scene.robot.arms:
             free = next((q for q in HOMES if not cell.checker.in_collision(state, arm.hand, q)), None)

@@ -38,10 +38,13 @@ class Workcell:
     station, each with the arms' bases there; they share one table of each other
     (`at_station`), and closing one closes all."""
 
-    def __init__(self, scene: Scene, seed: int = 1, settings: PrimitiveSettings | None = None,
+    def __init__(self, scene: Scene, seed: int | None = 1, settings: PrimitiveSettings | None = None,
                  contact_shapes: bool = False, station: int = 0,
                  stations: dict[int, Workcell] | None = None) -> None:
-        seed_ompl(seed)
+        # seed None: a workcell for collision checks only (the benchmark importer's), which
+        # leaves OMPL's process-wide generator to the run's seed (`seed_ompl` takes one).
+        if seed is not None:
+            seed_ompl(seed)
         self.scene = scene.at_station(station)  # the robot's arms where this station puts them
         self.seed = seed
         self.settings = settings or PrimitiveSettings()

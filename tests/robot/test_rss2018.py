@@ -142,6 +142,18 @@ def test_hanoi3_solves_in_seven_moves_validates_and_replays(tmp_path: Path) -> N
     assert "goal: holds (3 atoms)" in replay.stdout, replay.stdout
 
 
+@pytest.mark.rss2018
+def test_a_benchmark_scene_runs_with_any_seed() -> None:
+    """The importer's own workcell (rule vii's collision checks) leaves OMPL's process-wide
+    seed to the run: --option seed=2 once raised "OMPL was already seeded with 1"."""
+    problem = helpers.rss2018_file("problem1/hanoi_pb_3.pddl")
+    done = subprocess.run([sys.executable, "-m", "cli.main", "solve", str(DOMAIN), str(problem), "--scene",
+                           str(helpers.rss2018_file(HANOI3)), "--option", "seed=2", "--json"],
+                          cwd=ROOT, capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    assert json.loads(done.stdout)["status"] == "solved"
+
+
 def test_an_unusable_xml_scene_is_an_input_error_naming_file_and_element(tmp_path: Path) -> None:
     scene = tmp_path / "scene.xml"
     scene.write_text("<problem><objects><obj><name>peg1</name></obj></objects></problem>")
