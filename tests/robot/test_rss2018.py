@@ -364,25 +364,31 @@ def test_a_stack_too_tall_for_the_ceiling_has_no_plan_and_without_the_ceiling_it
     assert json.loads(capped.stdout)["status"] == "unsolvable"
 
 
-@pytest.mark.rss2018
-@pytest.mark.slow
-def test_blocksworld_c_solves_validates_and_replays_with_the_goal_true(tmp_path: Path) -> None:
-    problem = helpers.rss2018_file("problem2/blocksworld_pb_C.pddl")
-    program = tmp_path / "c.py"
+def _solve_blocksworld_and_replay(tmp_path: Path, letter: str, scene: str) -> tuple[dict, str, str]:
+    """`tamp solve` of blocksworld `letter` with --program and --validate, then the program
+    replayed in a fresh process: the JSON answer, the solve's stderr, the replay's stdout."""
+    problem = helpers.rss2018_file(f"problem2/blocksworld_pb_{letter}.pddl")
+    program = tmp_path / f"{letter.lower()}.py"
     done = subprocess.run([sys.executable, "-m", "cli.main", "solve", str(BLOCKS_DOMAIN), str(problem), "--scene",
-                           str(helpers.rss2018_file(BLOCKS_C)), "--program", str(program), "--validate", "--json"],
+                           str(helpers.rss2018_file(scene)), "--program", str(program), "--validate", "--json"],
                           cwd=ROOT, capture_output=True, text=True, timeout=600)
     assert done.returncode == 0, done.stderr
-    result = json.loads(done.stdout)
-    assert result["statistics"]["valid"] is True
-    assert "(on-surface a blue-tray): the problem says it holds but robot.rests-on does not see it" in done.stderr
-    plan = [tuple(step.strip("()").split()) for step in result["plan"]]
-    assert plan[-1][0] == "stack"
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
     replay = subprocess.run([sys.executable, str(program)], cwd=tmp_path, env=env, capture_output=True, text=True,
                             timeout=900)
     assert replay.returncode == 0, replay.stdout
-    assert "collisions: none" in replay.stdout and "goal: holds (3 atoms)" in replay.stdout, replay.stdout
+    return json.loads(done.stdout), done.stderr, replay.stdout
+
+
+@pytest.mark.rss2018
+@pytest.mark.slow
+def test_blocksworld_c_solves_validates_and_replays_with_the_goal_true(tmp_path: Path) -> None:
+    result, stderr, replayed = _solve_blocksworld_and_replay(tmp_path, "C", BLOCKS_C)
+    assert result["statistics"]["valid"] is True
+    assert "(on-surface a blue-tray): the problem says it holds but robot.rests-on does not see it" in stderr
+    plan = [tuple(step.strip("()").split()) for step in result["plan"]]
+    assert plan[-1][0] == "stack"
+    assert "collisions: none" in replayed and "goal: holds (3 atoms)" in replayed, replayed
 
 
 @pytest.mark.rss2018
@@ -391,24 +397,14 @@ def test_blocksworld_g_builds_its_tower_on_the_red_tray_handing_blocks_over_and_
     """Seven blocks outgrow the ceiling and the left arm's reach on the blue tray: only the
     goal's red-tray alternative works, and the blocks from the blue tray pass to the right
     arm inside their puts."""
-    problem = helpers.rss2018_file("problem2/blocksworld_pb_G.pddl")
-    program = tmp_path / "g.py"
-    done = subprocess.run([sys.executable, "-m", "cli.main", "solve", str(BLOCKS_DOMAIN), str(problem), "--scene",
-                           str(helpers.rss2018_file(BLOCKS_G)), "--program", str(program), "--validate", "--json"],
-                          cwd=ROOT, capture_output=True, text=True, timeout=600)
-    assert done.returncode == 0, done.stderr
-    result = json.loads(done.stdout)
+    result, _, replayed = _solve_blocksworld_and_replay(tmp_path, "G", BLOCKS_G)
     assert result["statistics"]["valid"] is True
     assert result["statistics"]["goal_alternatives"]["solved"] == 3  # (on-surface a red-tray)
     assert "(putdown a red-tray)" in result["plan"]
     handovers = [step for step in result["steps"]
                  if isinstance(step["witness"], list) and len({part.get("hand") for part in step["witness"]}) == 2]
     assert handovers and all(step["action"].startswith(("(stack", "(putdown")) for step in handovers)
-    env = {**os.environ, "PYTHONPATH": str(ROOT)}
-    replay = subprocess.run([sys.executable, str(program)], cwd=tmp_path, env=env, capture_output=True, text=True,
-                            timeout=900)
-    assert replay.returncode == 0, replay.stdout
-    assert "collisions: none" in replay.stdout and "goal: holds (7 atoms)" in replay.stdout, replay.stdout
+    assert "collisions: none" in replayed and "goal: holds (7 atoms)" in replayed, replayed
 
 
 # Near contact the two models may differ: the replay's moving meshes are V-HACD parts up to
