@@ -24,7 +24,7 @@ from typing import TypeVar
 
 from attachments.robot.driving import after_drive, drive_then, station_for
 from attachments.robot.grasping import grasp_width, tcp_in_object, yaw_from_unit
-from attachments.robot.handover import Part, apply_parts, check_handover_put, other_empty_hand
+from attachments.robot.handover import Part, apply_parts, check_handover_put, home_blocker, other_empty_hand
 from attachments.robot.meshes import scene_mesh
 from attachments.robot.pose import Pose, UprightPose
 from attachments.robot.primitives import (apply_move_hand_away, apply_pick, apply_place, check_move_hand_away,
@@ -72,6 +72,18 @@ def resting_on(scene: Scene, state: GeometricState, owner: str) -> tuple[str, ..
         if any(support.holds(point, RESTING_TOLERANCE) for support in scene.supports_of(owner)):
             found.append(name)
     return tuple(found)
+
+
+def support_chain(scene: Scene, state: GeometricState, owner: str) -> frozenset[str]:
+    """`owner` and the movable objects under it down to a fixed body: what decides where
+    something put on `owner` ends up."""
+    movable = {spec.name for spec in scene.objects}
+    chain: set[str] = set()
+    current: str | None = owner
+    while current in movable and current not in chain:
+        chain.add(current)
+        current = next((other for other in movable - chain if current in resting_on(scene, state, other)), None)
+    return frozenset(chain)
 
 
 def choose(options: Sequence[T], u: float) -> tuple[T, float]:
@@ -273,12 +285,16 @@ def check_put_on(cell: Workcell, state: GeometricState, obj: str, owner: str, u:
         place = check_place_at(there, arrived, hand, owner, obj, target,
                                (0.0, 0.0) + tuple(u[:PUT_ON_SAMPLE_DIMENSIONS]), stats)
         receiver = other_empty_hand(there, arrived, hand)
+        under = support_chain(scene, arrived, owner)
+        handover_u = tuple(u[PUT_ON_SAMPLE_DIMENSIONS:])
         if isinstance(place, Failure) and place.reason == "out-of-reach" and receiver is not None:
-            return check_handover_put(there, arrived, hand, receiver, owner, obj, target,
-                                      tuple(u[PUT_ON_SAMPLE_DIMENSIONS:]), stats)
+            return check_handover_put(there, arrived, hand, receiver, owner, obj, target, handover_u, stats, under)
         if isinstance(place, Failure):
             return place
         assert isinstance(place, Deferred)
+        blocked = home_blocker(there, arrived, hand, obj, target, under)
+        if blocked is not None:
+            return blocked
         away = check_move_hand_away(there, apply_place(arrived, place.witness), hand, obj, stats)
         if isinstance(away, Failure):
             return away

@@ -316,6 +316,29 @@ def test_a_block_the_holding_arm_cannot_put_on_the_far_tray_passes_to_the_other_
         assert after.placement("block_g").set_down_by.hand == "left"
 
 
+@pytest.mark.rss2018
+def test_a_put_whose_stack_would_stand_in_the_way_of_the_arms_home_fails_blaming_the_stack() -> None:
+    """Blocksworld C: a 3-block stack at the blue tray's near edge stands where the left arm
+    rests; the put of its top block fails before any IK, blaming what it stands on."""
+    from attachments.robot.handover import home_blocker
+    from attachments.robot.pose import UprightPose
+    from attachments.robot.support_moves import support_chain
+
+    with Workcell(load_benchmark_as_scene(helpers.rss2018_file(BLOCKS_C))) as cell:
+        state = cell.initial_state()
+        for (x, y), blocked in (((0.261, 0.474), True), ((0.3, 0.6), False)):
+            stacked = state.with_object("block_a", UprightPose(x, y, -0.203)).with_object(
+                "block_b", UprightPose(x, y, -0.121))
+            under = support_chain(cell.scene, stacked, "block_b")
+            assert under == {"block_a", "block_b"}
+            failure = home_blocker(cell, stacked, "left", "block_c", UprightPose(x, y, -0.039), under)
+            if blocked:
+                assert failure is not None and failure.reason == "home-blocked"
+                assert failure.culprits == {"block_a", "block_b", "block_c", "left"}
+            else:
+                assert failure is None
+
+
 BLOCKS_DOMAIN = ROOT / "pddl" / "rss2018" / "blocksworld" / "domain.pddl"
 THREE_ON_THE_TABLE = """; Three blocks to stack on the table, no tray declared.
 (define (problem three-on-the-table)
