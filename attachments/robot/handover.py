@@ -21,7 +21,7 @@ until one passes every cheap test of the five motions.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 from attachments.robot.grasping import grasp_width, tcp_in_object, yaw_from_unit
 from attachments.robot.meshes import scene_mesh
@@ -56,15 +56,16 @@ def apply_parts(state: GeometricState, parts: Sequence[Part]) -> GeometricState:
 
 
 def home_blocker(cell: Workcell, state: GeometricState, hand: str, obj: str, target: UprightPose,
-                 under: frozenset[str]) -> Failure | None:
+                 under: Callable[[], frozenset[str]]) -> Failure | None:
     """A put's arm goes home after it: the failure, at once, if the object at `target` is in
     the way of that home (a stack built in front of the arm's base).  It blames what is hit
-    and `under`, what the target rests on: moving the stack's base is what frees it."""
+    and `under()`, what the target rests on (asked only then): moving the stack's base is
+    what frees it."""
     home = cell.world.home(hand)
     context = cell.checker.context(state.with_object(obj, target).with_arm(hand, home), hand)
     if not context.in_collision(home):
         return None
-    return Failure("home-blocked", context.colliding_entities(home) | under | {hand, obj})
+    return Failure("home-blocked", context.colliding_entities(home) | under() | {hand, obj})
 
 
 def other_empty_hand(cell: Workcell, state: GeometricState, hand: str) -> str | None:
@@ -75,9 +76,10 @@ def other_empty_hand(cell: Workcell, state: GeometricState, hand: str) -> str | 
 
 def check_handover_put(cell: Workcell, state: GeometricState, hand: str, receiver: str, owner: str, obj: str,
                        target: UprightPose, u: tuple[float, ...], stats: PrimitiveStats | None = None,
-                       under: frozenset[str] = frozenset()) -> Failure | Deferred:
+                       under: Callable[[], frozenset[str]] = frozenset) -> Failure | Deferred:
     """`hand` sets `obj` down on a spot both arms reach, `receiver` takes it from there and
-    puts it at `target` on `owner` (the module docstring); u: this part's sample."""
+    puts it at `target` on `owner` (the module docstring); u: this part's sample; `under`:
+    what the target rests on (`home_blocker`)."""
     scene = cell.scene
     exchange_supports = [support for mesh in scene.fixed_meshes for support in scene.supports_of(mesh.name)]
     if not exchange_supports:
@@ -85,7 +87,8 @@ def check_handover_put(cell: Workcell, state: GeometricState, hand: str, receive
     u = tuple(u) + (0.5,) * (HANDOVER_SAMPLE_DIMENSIONS - len(u))
     if not _may_take_to(cell, receiver, obj, target):
         return Failure("out-of-reach", frozenset({obj}))
-    blocked = home_blocker(cell, state, receiver, obj, target, under)
+    # The receiver goes home last, with the first arm home too, wherever the exchange was.
+    blocked = home_blocker(cell, state.with_arm(hand, cell.world.home(hand)), receiver, obj, target, under)
     if blocked is not None:
         return blocked
     last: Failure = Failure("no-exchange-spot", frozenset({obj}))
@@ -95,7 +98,7 @@ def check_handover_put(cell: Workcell, state: GeometricState, hand: str, receive
         support = exchange_supports[index]
         owner_pose = scene.fixed_mesh(support.owner).pose
         spot = target_on_support(support, owner_pose, (0.0, 0.0, point[3], point[1], point[2]))
-        steps = _cheap_steps(cell, state, hand, receiver, support.owner, owner, obj, spot, target, u, stats, under)
+        steps = _cheap_steps(cell, state, hand, receiver, support.owner, owner, obj, spot, target, u, stats)
         if isinstance(steps, Deferred):
             return steps
         last = steps
@@ -112,7 +115,7 @@ def _may_take_to(cell: Workcell, receiver: str, obj: str, target: UprightPose) -
 
 def _cheap_steps(cell: Workcell, state: GeometricState, hand: str, receiver: str, exchange: str, owner: str,
                  obj: str, spot: UprightPose, target: UprightPose, u: tuple[float, ...],
-                 stats: PrimitiveStats | None, under: frozenset[str]) -> Failure | Deferred:
+                 stats: PrimitiveStats | None) -> Failure | Deferred:
     """The five motions' cheap tests for one exchange spot, each in the state after the
     ones before; the Deferred that runs their costly stages in order."""
     key = (1.0, 0.0) + tuple(u)  # keys the IK's random restarts apart from the direct put's
@@ -130,9 +133,6 @@ def _cheap_steps(cell: Workcell, state: GeometricState, hand: str, receiver: str
     put = check_place_at(cell, apply_pick(exchanged, take.witness), receiver, owner, obj, target, key, stats)
     if isinstance(put, Failure):
         return put
-    blocked = home_blocker(cell, exchanged, receiver, obj, target, under)
-    if blocked is not None:
-        return blocked
     away = check_move_hand_away(cell, apply_place(apply_pick(exchanged, take.witness), put.witness), receiver,
                                 obj, stats)
     if isinstance(away, Failure):

@@ -285,7 +285,9 @@ def check_put_on(cell: Workcell, state: GeometricState, obj: str, owner: str, u:
         place = check_place_at(there, arrived, hand, owner, obj, target,
                                (0.0, 0.0) + tuple(u[:PUT_ON_SAMPLE_DIMENSIONS]), stats)
         receiver = other_empty_hand(there, arrived, hand)
-        under = support_chain(scene, arrived, owner)
+        def under() -> frozenset[str]:
+            return support_chain(scene, arrived, owner)
+
         handover_u = tuple(u[PUT_ON_SAMPLE_DIMENSIONS:])
         if isinstance(place, Failure) and place.reason == "out-of-reach" and receiver is not None:
             return check_handover_put(there, arrived, hand, receiver, owner, obj, target, handover_u, stats, under)

@@ -86,12 +86,12 @@ class Deadline:
         self.start = time.perf_counter()
         self.end = None if seconds is None else self.start + seconds
         self.stride = stride
-        self.count = 0
         self.progress = progress
         self.progress_every = progress_every
         self.next_progress = self.start + progress_every
-        # Work counted in checks (a search's steps and geometric calls), for a budget that
-        # does not depend on the machine's speed: `WorkExhausted` past `work_limit`.
+        # The checks so far (a search's steps and geometric calls): the clock is read every
+        # `stride` of them, and a budget of them does not depend on the machine's speed
+        # (`WorkExhausted` past `work_limit`).
         self.work = 0
         self.work_limit: int | None = None
 
@@ -99,10 +99,8 @@ class Deadline:
         self.work += 1
         if self.work_limit is not None and self.work > self.work_limit:
             raise WorkExhausted
-        self.count += 1
-        if self.count < self.stride:
+        if self.work % self.stride:
             return
-        self.count = 0
         now = time.perf_counter()
         if self.end is not None and now > self.end:
             raise SearchTimeout

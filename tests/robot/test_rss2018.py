@@ -331,7 +331,7 @@ def test_a_put_whose_stack_would_stand_in_the_way_of_the_arms_home_fails_blaming
                 "block_b", UprightPose(x, y, -0.121))
             under = support_chain(cell.scene, stacked, "block_b")
             assert under == {"block_a", "block_b"}
-            failure = home_blocker(cell, stacked, "left", "block_c", UprightPose(x, y, -0.039), under)
+            failure = home_blocker(cell, stacked, "left", "block_c", UprightPose(x, y, -0.039), lambda: under)
             if blocked:
                 assert failure is not None and failure.reason == "home-blocked"
                 assert failure.culprits == {"block_a", "block_b", "block_c", "left"}
