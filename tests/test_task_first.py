@@ -52,7 +52,8 @@ def test_task_first_on_demo1_fails_where_the_integrated_planner_succeeds(tmp_pat
     assert done.returncode == 1, done.stderr
     answer = json.loads(done.stdout)
     assert answer["status"] == FAILED and answer["symbolic_plan_length"] == 4
-    assert answer["failed_step"] == 3 and answer["failed_action"].startswith("(pick right")  # the far cup
+    # The right arm reaches the far cup, but not the red region on the left with it.
+    assert answer["failed_step"] == 4 and answer["failed_action"] == "(place right red-left cup2)"
     plan_file = tmp_path / "plan.txt"
     done = subprocess.run([sys.executable, "-m", "experiments.task_first", str(DOMAIN), str(ROBOT / "p2_tray2.pddl"),
                            "--plan-file", str(plan_file)], cwd=ROOT, capture_output=True, text=True, timeout=120)
@@ -83,5 +84,5 @@ def test_compare_runs_the_baseline_beside_the_integrated_planner(tmp_path: Path)
     rows = {(row["problem"], row["planner"]): row for row in csv.DictReader((out / "results.csv").open())}
     assert rows["demo1", "tamp"]["status"] == "solved"
     assert rows["demo1", "task-first"]["status"] == "failed"
-    assert "failed at step 3 (pick right" in rows["demo1", "task-first"]["note"]
+    assert "failed at step 4 (place right red-left cup2)" in rows["demo1", "task-first"]["note"]
     assert rows["p2_tray2", "task-first"]["status"] == "solved" and rows["p2_tray2", "task-first"]["valid"] == "True"

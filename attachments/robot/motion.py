@@ -348,7 +348,7 @@ def interpolate_cartesian(
     path = [tuple(q_start)]
     for k in range(1, steps + 1):
         target = interpolate_pose(start_pose, pose_goal, k / steps)
-        q = world.solve_ik(hand, target, path[-1], restarts=1, counter=ik_counter)
+        q = world.solve_ik_near(hand, target, path[-1], counter=ik_counter)
         if q is None:
             return None
         if max(abs(a - b) for a, b in zip(q, path[-1])) > MAX_JOINT_STEP_ON_LINE:

@@ -17,6 +17,7 @@ from typing import Callable
 import numpy as np
 
 from attachments.robot import quiet
+from attachments.robot.panda_ik import AnalyticArmIk
 from attachments.robot.pose import Pose, UprightPose, quaternion_angle
 from attachments.robot.quiet import pybullet  # imported with its C-level build-time line silenced
 from attachments.robot.scene import ARM_DOF, ArmSpec, BoxSpec, ObjectSpec, Scene
@@ -30,6 +31,11 @@ IK_ORIENTATION_TOLERANCE = 1e-2  # radians
 # calculateInverseKinematics stops short of the target on far-away starts.
 IK_REFINEMENTS = 5
 IK_ITERATIONS_PER_CALL = 60
+# Closed-form answers offered to a query's `accept` test at most, and how far (radians, on
+# every joint) an answer must be from a rejected one to be offered: the answers come as
+# branches swept finely, and neighbours of a configuration in collision mostly collide too.
+IK_ANSWERS_CHECKED = 12
+IK_REJECTED_RADIUS = 0.3
 
 
 @dataclass(frozen=True)
@@ -113,16 +119,20 @@ class RobotWorld:
     tests that compare FCL with PyBullet's own contact queries.
     """
 
-    def __init__(self, scene: Scene, contact_shapes: bool = False) -> None:
+    def __init__(self, scene: Scene, contact_shapes: bool = False, analytic_ik: bool = True) -> None:
         self.scene = scene
         self.contact_shapes = contact_shapes
         self.client = pybullet.connect(pybullet.DIRECT)
         self.arms: dict[str, ArmModel] = {}
+        # Per hand, the closed-form solver if the arm is a Panda (`panda_ik`), else None:
+        # `solve_ik` then restarts PyBullet's numeric solver.
+        self.analytic_ik: dict[str, AnalyticArmIk | None] = {}
         for arm_spec in scene.robot.arms:
             arm = self._load_arm(arm_spec)
             self.arms[arm.hand] = arm  # the measurements below move it by name
             arm = replace(arm, **self._measure_links(arm))
             self.arms[arm.hand] = replace(arm, reach=self._reach_model(arm))
+            self.analytic_ik[arm.hand] = self._analytic_ik(arm) if analytic_ik else None
         self.box_bodies: dict[str, int] = {box.name: self._load_box(box) for box in scene.static_boxes}
         self.object_bodies: dict[str, int] = {}
         for obj in scene.objects:
@@ -234,6 +244,14 @@ class RobotWorld:
         wrist = Pose(tuple(wrist_state[4]), tuple(wrist_state[5]))
         tcp = Pose(tuple(tcp_state[4]), tuple(tcp_state[5]))
         return ReachModel(shoulders[0], tcp.inverse() * wrist, wrist_reach)
+
+    def _analytic_ik(self, arm: ArmModel) -> AnalyticArmIk | None:
+        """The closed-form solver if this arm has a Panda's kinematics (checked on random
+        configurations from a fixed generator, so every run builds the same)."""
+        rng = np.random.default_rng(0)
+        solver = AnalyticArmIk.for_arm(arm.base, arm.lower, arm.upper, lambda q: self.tcp_pose(arm.hand, q), rng)
+        self.set_arm(arm.hand, arm.home)
+        return solver
 
     def _elbow_reach(self, arm: ArmModel) -> float:
         """The farthest the wrist can be from the shoulder, given the elbow's joint limits.
@@ -381,22 +399,78 @@ class RobotWorld:
     ) -> Configuration | None:
         """An arm configuration whose TCP is at `target`, or None.
 
-        The first attempt starts from `seed` (so answers stay close to where
-        the arm is); the others start from random configurations. Each answer
-        is verified by forward kinematics within IK_POSITION_TOLERANCE /
-        IK_ORIENTATION_TOLERANCE and must lie within the joint limits; if
-        `accept` is given (typically "collision-free") it must also pass.
-        `rng` drives the restarts and is needed when restarts > 2.
+        A Panda arm first tries PyBullet's solver from `seed` (the answer on the seed's
+        branch), then the closed-form answers (`panda_ik`), nearest to `seed` first.
+        Those that `accept` (typically "collision-free") rejects rule out their
+        neighbours within IK_REJECTED_RADIUS, and at most IK_ANSWERS_CHECKED are offered
+        to it. Only if the closed form has no answer at all (it misses some nearly
+        straight elbows) do the numeric restarts below run.
+
+        The numeric search (another arm, or the fallback): the first attempt starts from
+        `seed` (so answers stay close to where the arm is); the others start from random
+        configurations, `restarts` attempts in all. Each answer is verified by forward
+        kinematics within IK_POSITION_TOLERANCE / IK_ORIENTATION_TOLERANCE and must lie
+        within the joint limits; if `accept` is given it must also pass. `rng` drives the
+        restarts and is needed when restarts > 2.
         """
         if counter is not None:
             counter.queries += 1
-        for attempt in range(max(1, restarts)):
+        analytic = self.analytic_ik.get(hand)
+        if analytic is not None:
+            # The seed's own branch first, by the numeric solver: a pose 10 cm above a grasp
+            # is reached there by a small move, while the closed form's answer nearest to
+            # the seed, with the last joint swept in steps, can be a swivel of the arm away.
+            if counter is not None:
+                counter.restarts += 1
+            q = self._solve_from(hand, target, tuple(seed), counter)
+            if q is not None and (accept is None or accept(q)):
+                return q
+            answers = analytic.solutions(target, seed)
+            if len(answers):
+                rejected = [] if q is None else [np.array(q)]
+                return self._first_accepted(hand, target, answers, accept, counter, rejected)
+            start = 1  # the seed was tried
+        else:
+            start = 0
+        for attempt in range(start, max(1, restarts)):
             start = self._restart_configuration(hand, seed, attempt, rng)
             if counter is not None:
                 counter.restarts += 1
             q = self._solve_from(hand, target, start, counter)
             if q is not None and (accept is None or accept(q)):
                 return q
+        return None
+
+    def solve_ik_near(self, hand: str, target: Pose, seed: Configuration,
+                      counter: IkCounter | None = None) -> Configuration | None:
+        """The configuration PyBullet's solver reaches from `seed`, if its TCP is at
+        `target`: the answer on the seed's own branch, for the steps of a straight line,
+        where a jump to another branch would break the line."""
+        if counter is not None:
+            counter.queries += 1
+            counter.restarts += 1
+        return self._solve_from(hand, target, tuple(seed), counter)
+
+    def _first_accepted(self, hand: str, target: Pose, answers: np.ndarray,
+                        accept: Callable[[Configuration], bool] | None,
+                        counter: IkCounter | None, rejected: list[np.ndarray]) -> Configuration | None:
+        for answer in answers:
+            if len(rejected) >= IK_ANSWERS_CHECKED:
+                return None
+            if any(np.abs(answer - r).max() < IK_REJECTED_RADIUS for r in rejected):
+                continue
+            if counter is not None:
+                counter.restarts += 1
+            # The closed form is off by up to ~1e-3 rad with the gripper pointing down (a
+            # wrist singularity of the solver), enough to sink a held block into its support:
+            # PyBullet's solver, started there, finishes on the same branch.
+            q = self._solve_from(hand, target, tuple(float(v) for v in answer), counter)
+            if q is None:
+                rejected.append(answer)
+                continue
+            if accept is None or accept(q):
+                return q
+            rejected.append(answer)
         return None
 
     def _restart_configuration(

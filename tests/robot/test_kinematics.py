@@ -119,3 +119,70 @@ def test_ik_is_deterministic_for_a_seeded_generator(demo_cell: Workcell) -> None
     a = world.solve_ik("right", target, start, 5, np.random.default_rng(9))
     b = world.solve_ik("right", target, start, 5, np.random.default_rng(9))
     assert a is not None and a == b
+
+
+def test_panda_arms_get_the_closed_form_solver(demo_cell: Workcell) -> None:
+    world = demo_cell.world
+    assert all(world.analytic_ik[hand] is not None for hand in world.hands)
+    with RobotWorld(demo_cell.scene, analytic_ik=False) as numeric:
+        assert all(numeric.analytic_ik[hand] is None for hand in numeric.hands)
+
+
+def test_closed_form_answers_reach_the_pose_within_the_limits(demo_cell: Workcell) -> None:
+    """Every answer the closed form lists puts PyBullet's TCP (the URDF's model, not
+    frankik's) on the target; the seed's own configuration comes first (with the elbow
+    bent: nearly straight, the solver can miss the seed's branch and give others)."""
+    world = demo_cell.world
+    solver = world.analytic_ik["left"]
+    assert solver is not None
+    rng = np.random.default_rng(4)
+    for _ in range(20):
+        upper = solver.upper.copy()
+        upper[3] = -0.6
+        q = tuple(float(v) for v in rng.uniform(solver.lower, upper))
+        target = world.tcp_pose("left", q)
+        answers = solver.solutions(target, q)
+        assert len(answers)
+        assert np.abs(answers[0] - np.array(q)).max() < 1e-4
+        for answer in answers[::7]:
+            reached = world.tcp_pose("left", tuple(float(v) for v in answer))
+            assert math.dist(reached.position, target.position) <= IK_POSITION_TOLERANCE
+            assert quaternion_angle(reached.orientation, target.orientation) <= IK_ORIENTATION_TOLERANCE
+            assert world.within_limits("left", tuple(float(v) for v in answer))
+
+
+def test_closed_form_finds_what_random_restarts_miss(demo_cell: Workcell) -> None:
+    """Top-down poses near the edge of the reach (0.75-0.8 m from the shoulder): the
+    numeric solver with 6 restarts misses some that the closed form solves, and never
+    solves one the closed form misses."""
+    rng = np.random.default_rng(7)
+    world = demo_cell.world
+    shoulder = world.arms["left"].reach.shoulder
+    with RobotWorld(demo_cell.scene, analytic_ik=False) as numeric:
+        closed_only = numeric_only = 0
+        for k in range(40):
+            angle, distance = rng.uniform(-0.8, 0.8), rng.uniform(0.72, 0.8)
+            target = Pose((shoulder[0] + distance * math.cos(angle), shoulder[1] + distance * math.sin(angle),
+                           shoulder[2] - 0.35), quaternion_from_rpy(math.pi, 0.0, rng.uniform(-math.pi, math.pi)))
+            a = world.solve_ik("left", target, world.home("left"), 6, np.random.default_rng(k))
+            b = numeric.solve_ik("left", target, numeric.home("left"), 6, np.random.default_rng(k))
+            closed_only += a is not None and b is None
+            numeric_only += a is None and b is not None
+    assert closed_only > 0
+    assert numeric_only == 0
+
+
+def test_a_rejected_answer_rules_out_its_neighbours(demo_cell: Workcell) -> None:
+    world = demo_cell.world
+    target = world.tcp_pose("left", world.home("left"))
+    offered: list[tuple[float, ...]] = []
+
+    def reject(q: tuple[float, ...]) -> bool:
+        offered.append(q)
+        return False
+
+    assert world.solve_ik("left", target, world.home("left"), 6, np.random.default_rng(0), accept=reject) is None
+    assert 1 <= len(offered) <= 12
+    for i, a in enumerate(offered):
+        for b in offered[:i]:
+            assert max(abs(x - y) for x, y in zip(a, b)) >= 0.3 - 1e-9

@@ -174,7 +174,7 @@ PINNED = {
     ("demo1", "chronological"): (4, 9, 37, 5, 30, 0),
     ("demo2", "informed"): (8, 8, 18, 0, 0, 0),
     ("demo2", "chronological"): (7, 12, 48, 5, 30, 0),
-    ("p1_box", "informed"): (5, 15, 368, 10, 300, 0),
+    ("p1_box", "informed"): (5, 15, 366, 10, 300, 0),
     ("p1_box", "chronological"): (5, 10, 366, 5, 300, 0),
     ("p2_tray2", "informed"): (4, 4, 0, 0, 0, 0),
     ("p2_tray2", "chronological"): (4, 53, 2550, 50, 2490, 0),
@@ -186,8 +186,8 @@ PINNED = {
 }
 HEURISTIC_OF = {("demo1", "chronological"): ("--heuristic", "hff"), ("demo2", "chronological"): ("--heuristic", "hff")}
 SLOW_PINNED = {
-    ("p3_tray3", "chronological"): (6, 1153, 58677, 1148, 58601, 0),
-    ("p4_tray4", "chronological"): (8, 5284, 270176, 5279, 269996, 0),
+    ("p3_tray3", "chronological"): (6, 1183, 60447, 1178, 60371, 0),
+    ("p4_tray4", "chronological"): (8, 5416, 277478, 5411, 277298, 0),
 }
 
 
@@ -258,14 +258,16 @@ def test_package_options_are_checked_and_listed() -> None:
 
 
 def test_the_seed_option_is_the_environment_variable() -> None:
-    by_option = tamp("solve", DOMAIN, PDDL / "p6_tray4.pddl", "--option", "seed=3")[1]
+    by_option = tamp("solve", DOMAIN, PDDL / "p1_box.pddl", "--option", "seed=3")[1]
     env = {**os.environ, "TAMP_ROBOT_SEED": "3"}
-    done = subprocess.run([sys.executable, "-m", "cli.main", "solve", str(DOMAIN), str(PDDL / "p6_tray4.pddl"),
+    done = subprocess.run([sys.executable, "-m", "cli.main", "solve", str(DOMAIN), str(PDDL / "p1_box.pddl"),
                            "--json"], cwd=ROOT, env=env, capture_output=True, text=True, timeout=120)
     def paths(answer: dict[str, Any]) -> list:  # the witnesses without their timing counters
         return [(step["cursor_index"], {k: v for k, v in step["witness"].items() if k != "counters"})
                 for step in answer["steps"]]
     by_variable = json.loads(done.stdout)
     assert paths(by_variable) == paths(by_option)
-    default = tamp("solve", DOMAIN, PDDL / "p6_tray4.pddl")[1]  # seed 1: other IK restarts and paths
+    # Seed 1: another RRT-Connect path (P1 has one query that needs it; IK answers do not
+    # depend on the seed where the closed form or the seed's own branch gives them).
+    default = tamp("solve", DOMAIN, PDDL / "p1_box.pddl")[1]
     assert paths(default) != paths(by_option)
