@@ -36,7 +36,9 @@ The rules (also in attachments/robot/README.md):
 (iv) Placements.  An object's stable placement must be upright (identity rotation, axis
     z): it rests with its frame on a support region of the support the action names
     (`SupportSpec`, in that support's frame): on a point at a sampled angle, on a
-    rectangle at a sampled x, y and angle; RESTING_CLEARANCE above it.
+    rectangle at a sampled x, y and angle; RESTING_CLEARANCE above it.  A region's height
+    is that of its object's mesh surface over it, if that lies within SURFACE_SLACK
+    above the region (or inside it, for a box region): `resting_height`.
 (v) Stacks.  What rests on an object moves with it (`lifted_poses`: an object printed
     closer than RESTING_CLEARANCE above its support's region is raised to it, and what
     rests on it with it); the Hanoi predicates never move an object something rests on.
@@ -80,8 +82,8 @@ from attachments.robot.meshes import TriangleMesh, scene_mesh
 from attachments.robot.pose import Pose, UprightPose
 from attachments.robot.scene import (RESTING_CLEARANCE, ArmSpec, GraspSpec, MeshBodySpec, ObjectSpec, RobotSpec,
                                      Scene, SceneError, StationSpec, SupportSpec)
-from attachments.robot.scene_xml import (BenchmarkObject, BenchmarkScene, load_benchmark_scene, pose_on_support,
-                                         support_tree, world_poses)
+from attachments.robot.scene_xml import (BenchmarkObject, BenchmarkScene, SupportRegion, load_benchmark_scene,
+                                         pose_on_support, support_tree, world_poses)
 from attachments.robot.wide_hand import wide_hand_urdf
 
 URDF = "franka_panda/panda.urdf"
@@ -112,6 +114,10 @@ UPRIGHT_TOLERANCE = 1e-3
 SEPARATION_GRID = 0.01  # metres: rule (viii)'s grid of spots
 SEPARATION_GAP = 0.01  # metres: rule (viii)'s room between the moved object and the others
 SAME_LEVEL = 0.01  # metres: objects whose bases are this close in height stand side by side
+# Rule (iv): a support region lies at most this far (metres) under the surface it is
+# drawn on, and that surface is sought at this many points along each side of it.
+SURFACE_SLACK = 0.005
+FOOTPRINT_SAMPLES = 5
 
 # Panda TCP axes in the PR2 gripper frame: columns x, y, z (see rule iii).
 PR2_TO_PANDA = np.array([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]])
@@ -128,7 +134,7 @@ def import_benchmark(bench: BenchmarkScene) -> Scene:
     poses = lifted_poses(bench)
     for obj in bench.objects:
         where = f"{shown}: obj {obj.name!r}"
-        supports.extend(_supports(obj, where))
+        supports.extend(_supports(obj))
         if not obj.moveable:
             fixed.append(MeshBodySpec(obj.name, obj.mesh_path, obj.pose))
             continue
@@ -145,9 +151,12 @@ def import_benchmark(bench: BenchmarkScene) -> Scene:
     robot, stations = place_robot(bench)
     robot = with_fingertips(robot, grasps, shown)
     objects = separated(objects, supports, fixed, shown)
+    below = support_tree(bench)
+    stacking = tuple((obj.name, under) for obj in bench.fixed_objects
+                     if (under := below[obj.name]) is not None and not bench.object(under).moveable)
     scene = Scene(name=bench.name, path=bench.path, robot=robot, tables=(), obstacles=(),
                   objects=tuple(objects), regions=(), grasps=tuple(grasps), fixed_meshes=tuple(fixed),
-                  supports=tuple(supports), stations=stations)
+                  supports=tuple(supports), stations=stations, fixed_stacking=stacking)
     return with_free_homes(scene)
 
 
@@ -270,7 +279,8 @@ def lifted_poses(bench: BenchmarkScene) -> dict[str, Pose]:
         relative = pose_on_support(bench, obj.name)
         if below is None or relative is None or not bench.object(below).supports:
             continue
-        floor = min(region.low[2] for region in bench.object(below).supports) + RESTING_CLEARANCE
+        floor = min(resting_height(bench.object(below), region) for region in bench.object(below).supports) \
+            + RESTING_CLEARANCE
         if relative.position[2] < floor:
             raised = Pose((relative.position[0], relative.position[1], floor), relative.orientation)
             moved[obj.name] = world_poses(bench, moved)[below] * raised
@@ -285,14 +295,44 @@ def upright(pose: Pose, where: str) -> UprightPose:
     return UprightPose(*pose.position, math.atan2(rotation[1, 0], rotation[0, 0]))
 
 
-def _supports(obj: BenchmarkObject, where: str) -> list[SupportSpec]:
+def _supports(obj: BenchmarkObject) -> list[SupportSpec]:
+    return [SupportSpec(obj.name, (region.low[0], region.high[0]), (region.low[1], region.high[1]),
+                        resting_height(obj, region)) for region in obj.supports]
+
+
+def resting_height(obj: BenchmarkObject, region: SupportRegion) -> float:
+    """Rule (iv)'s height of a support region, in its object's frame: the highest point
+    of the object's mesh over the region's footprint between the region's bottom and
+    SURFACE_SLACK above its top, else its bottom.  The files put some regions under the
+    surface they are drawn on (blocksworld's trays 1 mm, its cubes 0.3 mm), and an object
+    set down RESTING_CLEARANCE above such a region would sit closer to the surface than
+    the carried object's safety margin (`mesh_collision.HELD_MESH_MARGIN`).  A region
+    that is a box (zmin < zmax, the dividers of problem 4) so gets the surface inside it."""
+    mesh = scene_mesh(obj.mesh_path)
+    xs = np.linspace(region.low[0], region.high[0], FOOTPRINT_SAMPLES)
+    ys = np.linspace(region.low[1], region.high[1], FOOTPRINT_SAMPLES)
+    points = np.array([(x, y) for x in xs for y in ys])
+    heights = surface_heights(mesh, points)
+    inside = heights[(heights >= region.low[2] - 1e-9) & (heights <= region.high[2] + SURFACE_SLACK)]
+    return float(max(inside.max(initial=region.low[2]), region.low[2]))
+
+
+def surface_heights(mesh: TriangleMesh, points: np.ndarray) -> np.ndarray:
+    """The heights at which vertical lines through `points` (n, 2) cross the mesh's
+    triangles, all of them (a line through an edge counts for both triangles)."""
+    a, b, c = (mesh.vertices[mesh.triangles[:, k]] for k in range(3))
     found = []
-    for region in obj.supports:
-        if region.low[2] != region.high[2]:
-            raise SceneError(f"{where}: sssp: only flat regions (zmin = zmax) are supported")
-        found.append(SupportSpec(obj.name, (region.low[0], region.high[0]), (region.low[1], region.high[1]),
-                                 region.low[2]))
-    return found
+    for point in points:
+        # Barycentric coordinates of the point in each triangle's xy projection.
+        v0, v1, v2 = b[:, :2] - a[:, :2], c[:, :2] - a[:, :2], point - a[:, :2]
+        det = v0[:, 0] * v1[:, 1] - v1[:, 0] * v0[:, 1]
+        upright = np.abs(det) > 1e-12  # a vertical triangle has no height over a point
+        safe = np.where(upright, det, 1.0)
+        u = (v2[:, 0] * v1[:, 1] - v1[:, 0] * v2[:, 1]) / safe
+        v = (v0[:, 0] * v2[:, 1] - v2[:, 0] * v0[:, 1]) / safe
+        hit = upright & (u >= -1e-9) & (v >= -1e-9) & (u + v <= 1.0 + 1e-9)
+        found.append((a[hit, 2] + u[hit] * (b[hit, 2] - a[hit, 2]) + v[hit] * (c[hit, 2] - a[hit, 2])))
+    return np.concatenate(found) if found else np.zeros(0)
 
 
 def _check_placements(obj: BenchmarkObject, where: str) -> None:
@@ -372,8 +412,13 @@ def place_robot(bench: BenchmarkScene) -> tuple[RobotSpec, tuple[StationSpec, ..
                 groups.append(([obj], place_arms(bench, [obj], driving=True, check_reach=False)))
             except SceneError as error:
                 raise SceneError(f"{error} (and no one placement reaches every support: {first_error})") from None
-    stations = tuple(StationSpec(f"station{index + 1}", arms, tuple(member.name for member in members))
-                     for index, (members, arms) in enumerate(groups))
+    # Groups placed alike (problem 4's target pads and the table they lie on) are one station.
+    merged: dict[tuple[float, ...], tuple[tuple[ArmSpec, ...], list[str]]] = {}
+    for members, arms in groups:
+        where = tuple(round(v, 6) for arm in arms for v in (*arm.base.position, *arm.base.orientation))
+        merged.setdefault(where, (arms, []))[1].extend(member.name for member in members)
+    stations = tuple(StationSpec(f"station{index + 1}", arms, tuple(serves))
+                     for index, (arms, serves) in enumerate(merged.values()))
     return _robot(stations[0].arms), stations
 
 
@@ -408,7 +453,7 @@ def place_arms(bench: BenchmarkScene, owners: list[BenchmarkObject], driving: bo
                              f"{WRIST_REACH:.3f} m (to the wrist above it) from both shoulders wherever the robot "
                              f"stands: the supports span {depth:.1f} m x {width:.1f} m")
         x_0 = max(x_0, x - math.sqrt(room))
-    x_0 = min(x_0, _clear_of_supports(owners, yaw, shoulders_y, z_s, driving))
+    x_0 = min(x_0, _clear_of_supports(_with_what_they_stand_on(bench, owners), yaw, shoulders_y, z_s, driving))
     for x, y, z in local if check_reach else ():
         reach = min(math.dist((x_0, s, z_s), (x, y, z + WRIST_ABOVE_SUPPORT)) for s in shoulders_y)
         if reach > MAX_WRIST_REACH:
@@ -423,11 +468,27 @@ def place_arms(bench: BenchmarkScene, owners: list[BenchmarkObject], driving: bo
     return tuple(arms)
 
 
+def _with_what_they_stand_on(bench: BenchmarkScene, owners: list[BenchmarkObject]) -> list[BenchmarkObject]:
+    """`owners` and the fixed objects under them (problem 4's target pads lie on a table,
+    whose edge is nearer the robot than theirs)."""
+    support = support_tree(bench)
+    found = list(owners)
+    for obj in owners:
+        below = support[obj.name]
+        while below is not None:
+            under = bench.object(below)
+            if not under.moveable and under not in found:
+                found.append(under)
+            below = support[below]
+    return found
+
+
 def _clear_of_supports(owners: list[BenchmarkObject], yaw: float, shoulders_y: tuple[float, ...], z_s: float,
                        driving: bool = False) -> float:
     """The largest shoulder x (robot frame) that keeps each arm's base column (BASE_RADIUS
     round the arm's axis, from its base up to the shoulder) BASE_RADIUS in front of every
-    fixed object of `owners` (those with the support regions served), by their bounding boxes.
+    fixed object of `owners` (those with the support regions served and what they stand
+    on), by their bounding boxes.
     A `driving` robot's column reaches down to the floor (its base drives on it) and stands
     DRIVE_GAP further back."""
     cos, sin = math.cos(yaw), math.sin(yaw)

@@ -510,12 +510,17 @@ def is_put_on(state: RobotState, args: tuple[str, ...], witness: "PutWitness") -
 @robot.observer("rests-on", arity=2)
 def rests_on(state: RobotState, args: tuple[str, ...]) -> bool:
     """?x rests on a support region of ?y in the scene (a surface, a block's top): the
-    initial (on-surface ?x ?y) and (on ?x ?y) of the RA-L blocksworld."""
+    initial (on-surface ?x ?y) and (on ?x ?y) of the RA-L blocksworld.  Of two fixed
+    supports that both hold ?x, one lying on the other (a target pad on its table), only
+    the upper one counts: ?x has one support, which a pick-up then takes it off."""
     from attachments.robot.support_moves import resting_on
 
     scene = state.cell.scene
     obj, owner = (scene_name(scene, arg) for arg in args)
-    return obj in resting_on(scene, state.geometry, owner)
+    if obj not in resting_on(scene, state.geometry, owner):
+        return False
+    return not any(scene.lies_on(upper, owner) and obj in resting_on(scene, state.geometry, upper)
+                   for upper, _ in scene.fixed_stacking)
 
 
 @robot.observer("free-on-top", arity=1)

@@ -250,6 +250,19 @@ class Scene:
     # Where the robot's base may stand (`benchmark_import` rule (ix)): () for a base that
     # never moves; else station 0 is where it starts, and `robot.arms` are station 0's.
     stations: tuple[StationSpec, ...] = ()
+    # (fixed object, the fixed object it lies on), from the file's attachments: supports
+    # on supports (problem 4's target pads lie on tables).
+    fixed_stacking: tuple[tuple[str, str], ...] = ()
+
+    def lies_on(self, upper: str, lower: str) -> bool:
+        """Whether fixed object `upper` lies on `lower`, directly or on something that does."""
+        below = dict(self.fixed_stacking)
+        current = below.get(upper)
+        while current is not None:
+            if current == lower:
+                return True
+            current = below.get(current)
+        return False
 
     def at_station(self, index: int) -> Scene:
         """The scene with the arms where station `index` puts them (itself without stations)."""

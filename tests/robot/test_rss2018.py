@@ -590,3 +590,104 @@ def test_an_object_printed_where_another_stands_is_moved_to_the_nearest_free_spo
     assert 0.3 <= second.initial_pose.x <= 0.6 and -0.2 <= second.initial_pose.y <= 0.2
     assert second.initial_pose.z == pytest.approx(0.5)
     assert "obj 'cube2' stands where another object does (at 0.450, 0.000); it is moved to" in capsys.readouterr().err
+
+
+def _slab_obj(x: tuple[float, float], y: tuple[float, float], z: tuple[float, float]) -> str:
+    """An OBJ box (12 triangles) over x, y and z."""
+    corners = [(a, b, c) for c in z for b in y for a in x]
+    faces = [(1, 2, 4), (1, 4, 3), (5, 7, 8), (5, 8, 6), (1, 5, 6), (1, 6, 2),
+             (3, 4, 8), (3, 8, 7), (1, 3, 7), (1, 7, 5), (2, 6, 8), (2, 8, 4)]
+    return "".join(f"v {a} {b} {c}\n" for a, b, c in corners) + "".join(f"f {i} {j} {k}\n" for i, j, k in faces)
+
+
+def test_a_region_drawn_just_under_its_surface_is_raised_to_it_and_a_box_region_gets_the_surface_inside(
+        tmp_path: Path) -> None:
+    """Rule (iv): a tray whose top is 1 mm over its sssp rests things on the top; a pole
+    standing far out of its sssp keeps the sssp; a divider's box sssp gets its top."""
+    from attachments.robot.benchmark_import import resting_height
+
+    meshes = tmp_path / "meshes"
+    meshes.mkdir()
+    (meshes / "tray.obj").write_text(_slab_obj((-0.3, 0.1), (-0.1, 0.4), (0.0, 0.001)))
+    (meshes / "pole.obj").write_text(_slab_obj((-0.01, 0.01), (-0.01, 0.01), (0.0, 0.2)))
+    (meshes / "divider.obj").write_text(_slab_obj((-0.5, 0.5), (-0.02, 0.02), (0.0, 0.15)))
+
+    def region(x: tuple[float, float], y: tuple[float, float], z: tuple[float, float]) -> str:
+        return (f"<sssp><xmin>{x[0]}</xmin><xmax>{x[1]}</xmax><ymin>{y[0]}</ymin><ymax>{y[1]}</ymax>"
+                f"<zmin>{z[0]}</zmin><zmax>{z[1]}</zmax></sssp>")
+
+    objects = "".join(
+        f"<obj><name>{name}</name><geom>{name}.obj</geom><pose>1 0 0 0  0 1 0 0  0 0 1 0</pose>"
+        f"<moveable>false</moveable>{sssp}</obj>"
+        for name, sssp in [("tray", region((-0.3, 0.0), (0.0, 0.3), (0.0, 0.0))),
+                           ("pole", region((0.0, 0.0), (0.0, 0.0), (0.0, 0.0))),
+                           ("divider", region((-0.5, 0.5), (-0.02, 0.02), (0.0, 0.2)))])
+    (tmp_path / "xml").mkdir()
+    path = tmp_path / "xml" / "scene.xml"
+    path.write_text(f"<problem><objects>{objects}</objects></problem>")
+    bench = load_benchmark_scene(path)
+    heights = {obj.name: resting_height(obj, obj.supports[0]) for obj in bench.objects}
+    assert heights == pytest.approx({"tray": 0.001, "pole": 0.0, "divider": 0.15})
+
+
+PAD_SCENE = """<problem><objects>
+<obj><name>stick_blue1</name><geom>stick_blue.obj</geom>
+ <pose>1 0 0 2.0  0 1 0 0.1  0 0 1 0.767</pose><moveable>true</moveable>
+ <grasps><gc type="side"><template>1 0 0 0  0 1 0 0  0 0 1 0.12</template><axis>0 0 1</axis></gc></grasps>
+ <sop><template>1 0 0 0 1 0 0 0 1</template><axis>0 0 1</axis><distance>0</distance></sop></obj>
+<obj><name>target_blue1</name><geom>pad.obj</geom><pose>1 0 0 2.0  0 1 0 0.1  0 0 1 0.766</pose>
+ <moveable>false</moveable>
+ <sssp><xmin>0</xmin><xmax>0</xmax><ymin>0</ymin><ymax>0</ymax><zmin>0.001</zmin><zmax>0.001</zmax></sssp>
+ <attachments><name>stick_blue1</name></attachments></obj>
+""" + "".join(f"""<obj><name>target_blue{k}</name><geom>pad.obj</geom><pose>1 0 0 1.97  0 1 0 {y}  0 0 1 0.766</pose>
+ <moveable>false</moveable>
+ <sssp><xmin>0</xmin><xmax>0</xmax><ymin>0</ymin><ymax>0</ymax><zmin>0.001</zmin><zmax>0.001</zmax></sssp></obj>
+""" for k, y in ((2, 0.4), (3, -0.2), (4, -0.5))) + """<obj><name>split1</name><geom>split.obj</geom>
+ <pose>0 -1 0 2.2  1 0 0 0  0 0 1 0.767</pose><moveable>false</moveable>
+ <sssp><xmin>-0.75</xmin><xmax>0.75</xmax><ymin>-0.025</ymin><ymax>0.025</ymax><zmin>0</zmin><zmax>0.2</zmax></sssp></obj>
+<obj><name>table1</name><geom>table.obj</geom><pose>0 -1 0 2.2  1 0 0 0  0 0 1 0</pose><moveable>false</moveable>
+ <sssp><xmin>-0.75</xmin><xmax>0.75</xmax><ymin>-0.35</ymin><ymax>0.35</ymax><zmin>0.767</zmin><zmax>0.767</zmax></sssp>
+ <attachments><name>target_blue1</name><name>target_blue2</name><name>target_blue3</name><name>target_blue4</name>
+ <name>split1</name></attachments></obj>
+<obj><name>table2</name><geom>table.obj</geom><pose>1 0 0 1.0  0 1 0 -2.1  0 0 1 0</pose><moveable>false</moveable>
+ <sssp><xmin>-0.75</xmin><xmax>0.75</xmax><ymin>-0.35</ymin><ymax>0.35</ymax><zmin>0.767</zmin><zmax>0.767</zmax></sssp>
+ </obj>
+</objects></problem>
+"""
+
+
+@pytest.mark.rss2018
+def test_a_stick_on_a_pad_on_a_table_rests_on_the_pad_only_and_the_robot_stands_clear_of_the_table(
+        tmp_path: Path) -> None:
+    """Problem 4's layout: target pads and a divider (whose sssp is a box) lie on a table, a
+    stick on a pad (a second table far off makes the robot drive between stations).  The scene shows
+    the stick on the pad and not on the table too (else a pick-up from the table would
+    leave it on the pad, symbolically), and the station for the pad keeps the robot's
+    base clear of the table the pad lies on, so that it can drive away."""
+    meshes = tmp_path / "nonmono_meshes"
+    meshes.mkdir()
+    for name in ("stick_blue.obj", "table.obj"):
+        (meshes / name).write_text(helpers.rss2018_file(f"problem3/clutter_meshes/{name}").read_text())
+    (meshes / "pad.obj").write_text(_slab_obj((-0.03, 0.03), (-0.03, 0.03), (0.0, 0.001)))
+    (meshes / "split.obj").write_text(_slab_obj((-0.8, 0.7), (-0.025, 0.025), (0.0, 0.2)))
+    scene = tmp_path / "nonmono.xml"
+    scene.write_text(PAD_SCENE)
+    problem = tmp_path / "pad.pddl"
+    problem.write_text("(define (problem pad) (:domain clutter)\n"
+                       " (:objects table1 bt1 - surface bs1 - objs)\n"
+                       " (:init (on-surface bs1 bt1) (arm-empty))\n"
+                       " (:goal (and (on-surface bs1 table1) (arm-empty))))\n")
+    done = subprocess.run([sys.executable, "-m", "cli.main", "solve", str(CLUTTER_DOMAIN), str(problem), "--scene",
+                           str(scene), "--json"], cwd=ROOT, capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    assert "the scene is followed" not in done.stderr
+    answer = json.loads(done.stdout)
+    assert answer["plan"] == ["(pickup bs1 bt1)", "(putdown bs1 table1)"]
+    cell = Workcell.from_scene_file(scene)
+    table = next(spec for spec in cell.scene.fixed_meshes if spec.name == "table1")
+    corners = [table.pose.transform_point(tuple(v)) for v in read_obj(meshes / "table.obj").vertices.tolist()]
+    nearest_edge = min(x for x, _, _ in corners)
+    station = next(station for station in cell.scene.stations if "target_blue1" in station.serves)
+    assert all(arm.base.position[0] < nearest_edge for arm in station.arms)
+    assert cell.scene.lies_on("target_blue1", "table1") and not cell.scene.lies_on("table1", "target_blue1")
+    cell.close()
