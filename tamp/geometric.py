@@ -183,6 +183,25 @@ def entity_values(geometry: Any) -> Mapping[str, Hashable] | None:
                                 f"{raised_text(error)}") from error
 
 
+def entity_mapper(geometry: Any) -> Callable[[str], str | None] | None:
+    """The state's map from problem objects to its entity names (``entity_of``), if it has
+    one; the package's errors in it end the run as an attachment failure."""
+    entity_of = getattr(geometry, "entity_of", None)
+    if not callable(entity_of):
+        return None
+
+    def mapped(name: str) -> str | None:
+        try:
+            return entity_of(name)
+        except PASSED_THROUGH:
+            raise
+        except BaseException as error:
+            raise AttachmentFailure(f"the geometric state's entity_of({name!r}) ({type(geometry).__name__}) "
+                                    f"{raised_text(error)}") from error
+
+    return mapped
+
+
 @dataclass
 class Memo:
     """Memoised checker answers: exact ones, and failures by their explanations.

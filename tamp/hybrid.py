@@ -20,7 +20,7 @@ from tamp.attachment import CHECKER
 from tamp.binding import Bindings
 from tamp.geometric import (AttachmentFailure, CheckerCall, EffectCall, Failure, GeometricCalls,
                             GeometricStatistics, HybridState, StepGeometry, Success, TraceEvent,
-                            check_hashable)
+                            check_hashable, entity_mapper)
 from tamp.successors import SuccessorGenerator
 from tamp.task import Operator, Task
 
@@ -64,6 +64,8 @@ class HybridSpace:
         self._build_geometry()
         check_hashable(initial_geometry, "the initial-state builder")
         self.initial_state = HybridState(task.init, initial_geometry)
+        # The entities that the failures of the last `realize` blamed (`blamed_entities`).
+        self.last_blamed: frozenset[str] = frozenset()
 
     def _build_geometry(self) -> None:
         self.geometry_of = [self._operator_geometry(op) for op in self.task.operators]
@@ -147,12 +149,16 @@ class HybridSpace:
         indices = list(range(spec.resolution))
         if self.backtracker is not None and self.backtracker.orders_values:
             indices = self.calls.preferred(spec, parent.geometry, indices)
+        blamed: set[str] = set()
         for index in indices:
             outcome = self.calls.attempt(spec, parent.geometry, index, step, backtracking=False)
             if isinstance(outcome, Success):
                 child = HybridState(symbolic, self.calls.apply(spec, parent.geometry, outcome.witness),
                                     parent, operator, index if spec.checkers else -1, outcome.witness)
                 break
+            if outcome.culprits is not None:
+                blamed |= outcome.culprits
+        self.last_blamed = frozenset(blamed)
         if child is None:
             if self.backtracker is None or not spec.checkers:
                 return None
@@ -166,6 +172,21 @@ class HybridSpace:
                 child = fixed
         self.statistics.partial_plans += 1
         return child
+
+    def blamed_entities(self, state: HybridState, operator: Operator) -> frozenset[str]:
+        """The entities that the failures of ``operator``'s last realisation in ``state``
+        blamed, other than those its own arguments stand for (`tamp.search.dfs` acts on
+        them); none where the geometric state does not map objects to entities
+        (``entity_of``)."""
+        entity_of = entity_mapper(state.geometry)
+        if entity_of is None or not self.last_blamed:
+            return frozenset()
+        return self.last_blamed - {entity_of(arg) for arg in operator.args}
+
+    def acts_on(self, state: HybridState, operator: Operator, entities: frozenset[str]) -> bool:
+        """Whether one of ``operator``'s arguments stands for one of ``entities``."""
+        entity_of = entity_mapper(state.geometry)
+        return entity_of is not None and any(entity_of(arg) in entities for arg in operator.args)
 
     def goal_holds(self, state: HybridState) -> bool:
         """Whether every goal checker succeeds at some index in ``state`` (not counted)."""

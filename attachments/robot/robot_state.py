@@ -61,6 +61,19 @@ class RobotState:
             found[BASE_ENTITY] = self.geometry.station
         return found
 
+    def entity_of(self, name: str) -> str | None:
+        """The entity a problem object stands for (a hand, a movable object; the benchmark
+        scenes' names by import rule ii: rs2 -> stick_red2), None for anything else: the
+        planner tells by it which actions act on what a failure blamed."""
+        from attachments.robot.benchmark_import import match_name
+
+        if name in self.cell.scene.robot.hands:
+            return name
+        return match_name(name, self._movable_names())
+
+    def _movable_names(self) -> tuple[str, ...]:
+        return tuple(spec.name for spec in self.cell.scene.objects)
+
     def with_geometry(self, geometry: GeometricState) -> RobotState:
         """The same workcell with a new geometric component (what every effect returns)."""
         return RobotState(self.cell, geometry, self.tally)

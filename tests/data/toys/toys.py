@@ -15,6 +15,11 @@
 * ``gates``: a gate can be passed unless its name is in the option ``shut`` (comma
   separated); a goal of alternatives that need different gates must turn from the one the
   heuristic likes to one the geometry allows (``tamp.search.alternatives``).
+* ``crates``: one hand picks crates from spots and drops them on spots; the option
+  ``guards`` (``spot>guard,...``) makes every pick from and drop on a spot fail while a
+  crate stands on its guard spot, blaming that crate (a stick in front of the one to
+  pick, sticks beside the target): the depth-first search must act on the blamed crate
+  first (``tamp.search.dfs``).
 """
 
 from __future__ import annotations
@@ -209,3 +214,60 @@ def can_pass(state: Gates, args: tuple[str, ...], cursor) -> bool | Failure:
 @gates.effect("is-passed", arity=1, changes={0: ()})
 def is_passed(state: Gates, args: tuple[str, ...], witness: bool) -> Gates:
     return replace(state, passed=tuple(sorted(state.passed + (args[0],))))
+
+
+crates = AttachmentPackage("crates", description="crates that guard spots")
+crates.option("guards", "comma-separated spot>guard pairs: a crate on guard blocks the spot")
+
+
+@dataclass(frozen=True)
+class Crates:
+    guards: tuple[tuple[str, str], ...]
+    where: tuple[tuple[str, str], ...]  # crate -> spot ("" while held), sorted
+
+    def entities(self) -> dict[str, str]:
+        return dict(self.where)
+
+    def entity_of(self, name: str) -> str | None:
+        return name if name in dict(self.where) else None
+
+    def blocker(self, spot: str) -> str | None:
+        for guarded, guard in self.guards:
+            if guarded == spot:
+                return next((crate for crate, at in self.where if at == guard), None)
+        return None
+
+    def moved(self, crate: str, spot: str) -> "Crates":
+        return replace(self, where=tuple(sorted({**dict(self.where), crate: spot}.items())))
+
+
+@crates.initial_state
+def crates_where_the_problem_puts_them(context: ProblemContext) -> Crates:
+    guards = tuple(tuple(pair.split(">")) for pair in context.options.get("guards", "").split(",") if pair)
+    where = tuple(sorted((atom[1], atom[2]) for atom in context.init if atom[0] == "at"))
+    return Crates(guards, where)  # type: ignore[arg-type]
+
+
+@crates.checker("can-pick", arity=1, resolution=1)
+def can_pick(state: Crates, args: tuple[str, ...], cursor) -> bool | Failure:
+    blocker = state.blocker(dict(state.where)[args[0]])
+    return True if blocker is None else Failure("guarded", frozenset({args[0], blocker}))
+
+
+@crates.effect("is-picked", arity=1, changes={0: ()})
+def is_picked(state: Crates, args: tuple[str, ...], witness: bool) -> Crates:
+    return state.moved(args[0], "")
+
+
+@crates.checker("can-drop", arity=2, resolution=1)
+def can_drop(state: Crates, args: tuple[str, ...], cursor) -> bool | Failure:
+    occupant = next((crate for crate, at in state.where if at == args[1]), None)
+    if occupant is not None:
+        return Failure("occupied", frozenset({args[0], occupant}))
+    blocker = state.blocker(args[1])
+    return True if blocker is None else Failure("guarded", frozenset({args[0], blocker}))
+
+
+@crates.effect("is-dropped", arity=2, changes={0: ()})
+def is_dropped(state: Crates, args: tuple[str, ...], witness: bool) -> Crates:
+    return state.moved(args[0], args[1])
