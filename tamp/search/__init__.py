@@ -65,7 +65,7 @@ ENGINES: dict[str, tuple[Engine, str]] = {
     "gbfs": (_gbfs, "eager greedy best-first search, preferred operators in a second queue taking turns (no boost, as Fast Downward)"),
     "astar": (_astar, "A*: optimal with an admissible heuristic (hmax, blind)"),
     "wastar": (_wastar, "weighted A*: f = g + w*h (w from --weight)"),
-    "dfs": (_dfs, "depth-first search, successors tried best heuristic value first"),
+    "dfs": (_dfs, "depth-first search, successors tried best heuristic value first; when the best one's geometry fails blaming other objects, the actions on those come next"),
 }
 
 
