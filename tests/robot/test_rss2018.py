@@ -387,13 +387,14 @@ def test_a_stack_too_tall_for_the_ceiling_has_no_plan_and_without_the_ceiling_it
     assert json.loads(capped.stdout)["status"] == "unsolvable"
 
 
-def _solve_blocksworld_and_replay(tmp_path: Path, letter: str, scene: str) -> tuple[dict, str, str]:
+def _solve_blocksworld_and_replay(tmp_path: Path, letter: str, scene: str, *options: str) -> tuple[dict, str, str]:
     """`tamp solve` of blocksworld `letter` with --program and --validate, then the program
     replayed in a fresh process: the JSON answer, the solve's stderr, the replay's stdout."""
     problem = helpers.rss2018_file(f"problem2/blocksworld_pb_{letter}.pddl")
     program = tmp_path / f"{letter.lower()}.py"
     done = subprocess.run([sys.executable, "-m", "cli.main", "solve", str(BLOCKS_DOMAIN), str(problem), "--scene",
-                           str(helpers.rss2018_file(scene)), "--program", str(program), "--validate", "--json"],
+                           str(helpers.rss2018_file(scene)), "--program", str(program), "--validate", "--json",
+                           *options],
                           cwd=ROOT, capture_output=True, text=True, timeout=600)
     assert done.returncode == 0, done.stderr
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
@@ -412,6 +413,21 @@ def test_blocksworld_c_solves_validates_and_replays_with_the_goal_true(tmp_path:
     plan = [tuple(step.strip("()").split()) for step in result["plan"]]
     assert plan[-1][0] == "stack"
     assert "collisions: none" in replayed and "goal: holds (3 atoms)" in replayed, replayed
+
+
+@pytest.mark.rss2018
+@pytest.mark.slow
+@pytest.mark.parametrize("seed", ["2", "3"])
+def test_blocksworld_c_and_f_are_solved_with_other_seeds_too(tmp_path: Path, seed: str) -> None:
+    """With six random IK restarts, seed 2 timed out on C and F at 60 s and seed 3 was slow:
+    near the edge of the reach whether IK found an answer was luck.  The closed-form IK and
+    the support heights on the trays' surfaces make the plans the same as seed 1's."""
+    for letter, scene, steps in (("C", BLOCKS_C, 6), ("F", "problem2/blocksworld_xml/blocksworldF.xml", 22)):
+        result, _, replayed = _solve_blocksworld_and_replay(tmp_path, letter, scene, "--option", f"seed={seed}",
+                                                           "--time-limit", "120")
+        assert result["statistics"]["valid"] is True
+        assert len(result["plan"]) == steps
+        assert "collisions: none" in replayed and "goal: holds" in replayed, replayed
 
 
 @pytest.mark.rss2018
