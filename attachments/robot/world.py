@@ -429,10 +429,10 @@ class RobotWorld:
             if len(answers):
                 rejected = [] if q is None else [np.array(q)]
                 return self._first_accepted(hand, target, answers, accept, counter, rejected)
-            start = 1  # the seed was tried
+            first_attempt = 1  # the seed was tried
         else:
-            start = 0
-        for attempt in range(start, max(1, restarts)):
+            first_attempt = 0
+        for attempt in range(first_attempt, max(1, restarts)):
             start = self._restart_configuration(hand, seed, attempt, rng)
             if counter is not None:
                 counter.restarts += 1
@@ -461,9 +461,9 @@ class RobotWorld:
                 continue
             if counter is not None:
                 counter.restarts += 1
-            # The closed form is off by up to ~1e-3 rad with the gripper pointing down (a
-            # wrist singularity of the solver), enough to sink a held block into its support:
-            # PyBullet's solver, started there, finishes on the same branch.
+            # The closed form is off by up to ~1e-3 rad with the gripper pointing down (near
+            # a singularity of the solver): PyBullet's solver, started at the answer, refines
+            # it on the same branch, and forward kinematics verifies it.
             q = self._solve_from(hand, target, tuple(float(v) for v in answer), counter)
             if q is None:
                 rejected.append(answer)
