@@ -168,23 +168,30 @@ def drive_then(cell: Workcell, state: GeometricState, end: int,
         return _after_homing(action, cell)
 
     def finish(real: GeometricState) -> Failure | Deferred:
+        # The action's next stage (its IK and lines, where the drive ends) before the arms'
+        # paths home: the drive's end state does not depend on those paths, and an action
+        # that fails there would make them wasted RRT work.
+        outcome = action.finish(apply_drive(real, drive.witness, cell))
+        if isinstance(outcome, Failure):
+            return _after_homing(outcome, cell)
         driven = drive.finish(real)
         if isinstance(driven, Failure):
             return driven
-        return _then(cell, driven, action, real)
+        return _with_drive(cell, driven, outcome)
 
     return Deferred(driven_witness(drive.witness, action.witness), finish)
 
 
-def _then(cell: Workcell, driven: DriveWitness, action: Deferred, real: GeometricState) -> object:
-    """The action's next stage in the state after the drive, with the drive in front."""
-    outcome = action.finish(apply_drive(real, driven, cell))
+def _with_drive(cell: Workcell, driven: DriveWitness, outcome: object) -> object:
+    """The action's stage `outcome` with the drive in front; its later stages run in the
+    state after the drive."""
     if isinstance(outcome, Failure):
         return _after_homing(outcome, cell)
     if outcome is None:
         return outcome
     if isinstance(outcome, Deferred):
-        return Deferred(driven_witness(driven, outcome.witness), lambda later: _then(cell, driven, outcome, later))
+        return Deferred(driven_witness(driven, outcome.witness),
+                        lambda later: _with_drive(cell, driven, outcome.finish(apply_drive(later, driven, cell))))
     return driven_witness(driven, outcome)
 
 
