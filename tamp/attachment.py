@@ -31,7 +31,9 @@ the more an attachment says about its geometry; all of it is optional:
   ``None`` (or plain ``None`` as the checker's answer) means "unknown": every earlier
   choice is a suspect;
 * a state may expose its entities: a method ``entities() -> Mapping[str, Hashable]`` giving
-  the value of each named part (an arm's configuration, an object's pose);
+  the value of each named part (an arm's configuration, an object's pose), and a method
+  ``entity_of(name) -> str | None`` giving the entity a problem object stands for (the
+  depth-first search then acts first on the objects a failure blamed, `tamp.search.dfs`);
 * an effect may declare what it changes: ``changes={position: reads}`` maps the argument
   positions whose entities it sets to the argument positions whose old entities the new value
   is computed from (beside the action's own sample), or to ``None`` when the new value may

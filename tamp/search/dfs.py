@@ -83,14 +83,14 @@ def search(space: Space, heuristic: Heuristic, deadline: Deadline, stats: Search
 
 def _act_on_blamed(space: Space, heuristic: Heuristic, stack: list, blamed: frozenset[str], branched: set[tuple],
                    stats: SearchStatistics) -> bool:
-    """After a successor of the newest state could not be made, blaming other objects (a
-    stick in front of the one to pick, sticks next to the spot to put one on): its
+    """After a successor of the newest state could not be made, blaming other objects (an
+    object in the way of the one to take, objects beside the spot to put it on): its
     untried successors that act on them go first, and after them a marker (operator None)
-    that, when reached, branches from an ancestor.  If it has none (the arm holds the
-    green stick; only an arm that is empty could move the blue one), the branch comes at
-    once.  Why: the heuristic sees only the symbolic goal, and moving an object that
-    already stands where the goal wants it looks like a step back (the RA-L problem 4,
-    non-monotonic).  True when a branch was pushed."""
+    that, when reached, branches from an ancestor.  If it has none (what the newest state
+    holds must be put down before anything else moves), the branch comes at once.  Why:
+    the heuristic sees only the symbolic goal, and moving an object that already stands
+    where the goal wants it looks like a step back (non-monotonic problems).  True when a
+    branch was pushed."""
     _, state, pending, _ = stack[-1]
 
     def acting(item: tuple) -> bool:
