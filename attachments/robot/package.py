@@ -496,6 +496,16 @@ def can_put_on(state: RobotState, args: tuple[str, ...], cursor: Cursor) -> "Fai
     return _in_robot_states(check_put_on(state.here, state.geometry, obj, owner, cursor.sample(), tally(state)))
 
 
+@robot.preference("can-put-on")
+def put_on_preference(state: RobotState, args: tuple[str, ...], cursors: "list[Cursor]") -> list[float]:
+    """Spots with the most room round them first (`support_moves.put_on_ratings`)."""
+    from attachments.robot.support_moves import put_on_ratings
+
+    scene = state.cell.scene
+    obj, owner = (scene_name(scene, arg) for arg in args)
+    return put_on_ratings(state.here, state.geometry, obj, owner, [cursor.sample() for cursor in cursors])
+
+
 @robot.effect("is-put-on", arity=2)
 def is_put_on(state: RobotState, args: tuple[str, ...], witness: "PutWitness") -> RobotState:
     """?ob rests on ?support; the empty arm is back home (the base at the station it drove

@@ -264,6 +264,45 @@ def pick_up_ratings(cell: Workcell, state: GeometricState, obj: str, samples: li
     return ratings
 
 
+# Metres: a put-on sample's clearance counts up to this (farther neighbours do not matter).
+CLEARANCE_CAP = 0.1
+# A region with room for at least this many of the object's footprints is roomy: there its
+# put-on samples keep clear of neighbours; a smaller one (a tray) keeps the samples' order.
+ROOMY_FOOTPRINTS = 100
+
+
+def put_on_ratings(cell: Workcell, state: GeometricState, obj: str, owner: str,
+                   samples: list[tuple[float, ...]]) -> list[float]:
+    """The put-on samples' order of preference (`package.put_on_preference`).  On a roomy
+    region (ROOMY_FOOTPRINTS: the RA-L clutter tables, 1.05 m2 for 2.8 cm sticks), the spots
+    farthest from every other resting object first (their footprints' gap, up to
+    CLEARANCE_CAP): beside a neighbour the fingers and the arm meet it, and later picks of
+    either may fail, so such a spot is tried last.  Problem 4 is solved so (93 s); without
+    it the search finds a free spot on its tables in 1 of 12 samples or none, and uses the
+    other sticks' target pads instead.  On a small region (a blocksworld tray, 9
+    footprints) the order stays: spreading the blocks there made G take 118 s instead of 9.
+    The samples stay the same."""
+    scene = cell.scene
+    destination = _destination(scene, state, obj, owner)
+    if isinstance(destination, Failure):
+        return [0.0] * len(samples)
+    supports, owner_pose = destination
+    spec = scene.object(obj)
+    footprint = math.pi * spec.radius ** 2
+    if all((support.x_range[1] - support.x_range[0]) * (support.y_range[1] - support.y_range[0])
+           < ROOMY_FOOTPRINTS * footprint for support in supports):
+        return [0.0] * len(samples)
+    others = [(scene.object(name), pose) for name, pose in state.resting_objects() if name not in (obj, owner)]
+    ratings = []
+    for u in samples:
+        support, angle = choose(supports, u[0])
+        target = target_on_support(support, owner_pose, (0.0, 0.0, angle) + tuple(u[1:PUT_ON_SAMPLE_DIMENSIONS]))
+        gaps = [math.hypot(target.x - pose.x, target.y - pose.y) - spec.radius - other.radius
+                for other, pose in others if abs(pose.z - target.z) < spec.height + other.height]
+        ratings.append(-min([CLEARANCE_CAP, *gaps]))
+    return ratings
+
+
 def check_put_on(cell: Workcell, state: GeometricState, obj: str, owner: str, u: tuple[float, ...],
                  stats: PrimitiveStats | None = None) -> Failure | Deferred:
     """The arm holding `obj` can put it on a support region of `owner` (a fixed surface or

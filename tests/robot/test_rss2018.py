@@ -707,3 +707,32 @@ def test_a_stick_on_a_pad_on_a_table_rests_on_the_pad_only_and_the_robot_stands_
     assert all(arm.base.position[0] < nearest_edge for arm in station.arms)
     assert cell.scene.lies_on("target_blue1", "table1") and not cell.scene.lies_on("table1", "target_blue1")
     cell.close()
+
+
+@pytest.mark.rss2018
+def test_put_on_samples_keep_clear_of_neighbours_on_a_roomy_table_and_keep_their_order_on_a_tray() -> None:
+    """`put_on_ratings`: on clutter's table (room for hundreds of sticks) the spots with the
+    widest gap to the other sticks come first; on blocksworld's tray (room for about nine
+    blocks) every sample is rated alike, so the order stays."""
+    import math
+
+    from attachments.robot.placement import target_on_support
+    from attachments.robot.support_moves import CLEARANCE_CAP, PUT_ON_SAMPLE_DIMENSIONS, put_on_ratings
+
+    cell = Workcell.from_scene_file(helpers.rss2018_file("problem3/clutter.xml"))
+    state = cell.initial_state()
+    samples = [halton(k + 1, 8) for k in range(12)]
+    ratings = put_on_ratings(cell, state, "stick_blue1", "table1", samples)
+    (support,) = cell.scene.supports_of("table1")
+    owner = next(spec.pose for spec in cell.scene.fixed_meshes if spec.name == "table1")
+    spec = cell.scene.object("stick_blue1")
+    for u, rating in zip(samples, ratings):
+        target = target_on_support(support, owner, (0.0, 0.0, u[0]) + tuple(u[1:PUT_ON_SAMPLE_DIMENSIONS]))
+        gaps = [math.hypot(target.x - pose.x, target.y - pose.y) - spec.radius - cell.scene.object(name).radius
+                for name, pose in state.resting_objects() if name != "stick_blue1"]
+        assert rating == pytest.approx(-min(CLEARANCE_CAP, *gaps))
+    assert len(set(ratings)) > 1
+    cell.close()
+    blocks = Workcell.from_scene_file(helpers.rss2018_file(BLOCKS_C))
+    assert put_on_ratings(blocks, blocks.initial_state(), "block_a", "blue_tray", samples) == [0.0] * 12
+    blocks.close()
