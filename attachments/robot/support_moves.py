@@ -264,6 +264,13 @@ def pick_up_ratings(cell: Workcell, state: GeometricState, obj: str, samples: li
     return ratings
 
 
+def put_on_target(supports: Sequence[SupportSpec], owner_pose: Pose, u: tuple[float, ...]) -> UprightPose:
+    """Where put-on sample u sets the object down: the support region and angle u[0], the
+    spot u[1], u[2] of a rectangle."""
+    support, angle = choose(supports, u[0])
+    return target_on_support(support, owner_pose, (0.0, 0.0, angle) + tuple(u[1:PUT_ON_SAMPLE_DIMENSIONS]))
+
+
 # Metres: a put-on sample's clearance counts up to this (farther neighbours do not matter).
 CLEARANCE_CAP = 0.1
 # A region with room for at least this many of the object's footprints is roomy: there its
@@ -277,11 +284,11 @@ def put_on_ratings(cell: Workcell, state: GeometricState, obj: str, owner: str,
     region (ROOMY_FOOTPRINTS: the RA-L clutter tables, 1.05 m2 for 2.8 cm sticks), the spots
     farthest from every other resting object first (their footprints' gap, up to
     CLEARANCE_CAP): beside a neighbour the fingers and the arm meet it, and later picks of
-    either may fail, so such a spot is tried last.  Problem 4 is solved so (93 s); without
-    it the search finds a free spot on its tables in 1 of 12 samples or none, and uses the
-    other sticks' target pads instead.  On a small region (a blocksworld tray, 9
-    footprints) the order stays: spreading the blocks there made G take 118 s instead of 9.
-    The samples stay the same."""
+    either may fail, so such a spot is tried last.  Problem 4 is solved so (80 steps, 90 s);
+    without it the search finds a free spot on its tables in 1 of 12 samples or none, and
+    uses the other sticks' target pads instead.  On a small region (a blocksworld tray, 9
+    footprints) the order stays: spreading the blocks there gave G a plan of 160 steps
+    instead of 36.  The samples stay the same."""
     scene = cell.scene
     destination = _destination(scene, state, obj, owner)
     if isinstance(destination, Failure):
@@ -295,8 +302,7 @@ def put_on_ratings(cell: Workcell, state: GeometricState, obj: str, owner: str,
     others = [(scene.object(name), pose) for name, pose in state.resting_objects() if name not in (obj, owner)]
     ratings = []
     for u in samples:
-        support, angle = choose(supports, u[0])
-        target = target_on_support(support, owner_pose, (0.0, 0.0, angle) + tuple(u[1:PUT_ON_SAMPLE_DIMENSIONS]))
+        target = put_on_target(supports, owner_pose, u)
         gaps = [math.hypot(target.x - pose.x, target.y - pose.y) - spec.radius - other.radius
                 for other, pose in others if abs(pose.z - target.z) < spec.height + other.height]
         ratings.append(-min([CLEARANCE_CAP, *gaps]))
@@ -317,8 +323,7 @@ def check_put_on(cell: Workcell, state: GeometricState, obj: str, owner: str, u:
     hand = next((hand for hand in scene.robot.hands if state.held_object(hand) == obj), None)
     if hand is None:
         return Failure("not-held", frozenset({obj}))
-    support, angle = choose(supports, u[0])
-    target = target_on_support(support, owner_pose, (0.0, 0.0, angle) + tuple(u[1:PUT_ON_SAMPLE_DIMENSIONS]))
+    target = put_on_target(supports, owner_pose, u)
 
     def put_there(there: Workcell, arrived: GeometricState) -> Failure | Deferred:
         place = check_place_at(there, arrived, hand, owner, obj, target,

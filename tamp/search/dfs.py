@@ -92,14 +92,11 @@ def _act_on_blamed(space: Space, heuristic: Heuristic, stack: list, blamed: froz
     where the goal wants it looks like a step back (non-monotonic problems).  True when a
     branch was pushed."""
     _, state, pending, _ = stack[-1]
-
-    def acting(item: tuple) -> bool:
-        return item[0] is not None and space.acts_on(state, item[0], blamed)
-
-    front = [item for item in pending if acting(item)]
-    if not front:
+    acting = [item[0] is not None and space.acts_on(state, item[0], blamed) for item in pending]
+    if not any(acting):
         return _branch_from_ancestor(space, heuristic, stack, blamed, branched, stats)
-    pending[:] = front + [(None, blamed, math.inf)] + [item for item in pending if not acting(item)]
+    pending[:] = ([item for item, acts in zip(pending, acting) if acts] + [(None, blamed, math.inf)]
+                  + [item for item, acts in zip(pending, acting) if not acts])
     return False
 
 

@@ -716,18 +716,17 @@ def test_put_on_samples_keep_clear_of_neighbours_on_a_roomy_table_and_keep_their
     blocks) every sample is rated alike, so the order stays."""
     import math
 
-    from attachments.robot.placement import target_on_support
-    from attachments.robot.support_moves import CLEARANCE_CAP, PUT_ON_SAMPLE_DIMENSIONS, put_on_ratings
+    from attachments.robot.support_moves import CLEARANCE_CAP, put_on_ratings, put_on_target
 
     cell = Workcell.from_scene_file(helpers.rss2018_file("problem3/clutter.xml"))
     state = cell.initial_state()
     samples = [halton(k + 1, 8) for k in range(12)]
     ratings = put_on_ratings(cell, state, "stick_blue1", "table1", samples)
-    (support,) = cell.scene.supports_of("table1")
+    supports = cell.scene.supports_of("table1")
     owner = next(spec.pose for spec in cell.scene.fixed_meshes if spec.name == "table1")
     spec = cell.scene.object("stick_blue1")
     for u, rating in zip(samples, ratings):
-        target = target_on_support(support, owner, (0.0, 0.0, u[0]) + tuple(u[1:PUT_ON_SAMPLE_DIMENSIONS]))
+        target = put_on_target(supports, owner, u)
         gaps = [math.hypot(target.x - pose.x, target.y - pose.y) - spec.radius - cell.scene.object(name).radius
                 for name, pose in state.resting_objects() if name != "stick_blue1"]
         assert rating == pytest.approx(-min(CLEARANCE_CAP, *gaps))
