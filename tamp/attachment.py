@@ -34,6 +34,12 @@ the more an attachment says about its geometry; all of it is optional:
   the value of each named part (an arm's configuration, an object's pose), and a method
   ``entity_of(name) -> str | None`` giving the entity a problem object stands for (the
   depth-first search then acts first on the objects a failure blamed, `tamp.search.dfs`);
+* a state may say which of its differences do not matter to what can follow: a method
+  ``search_key() -> Hashable``.  Two states with the same facts and equal search keys are
+  one state to the search, which enters only the first it reaches (the robot package leaves
+  out the arms' configurations: every action plans its own path from wherever the arms
+  are).  Without it the whole state is the key, so a search may enter the same facts and
+  placements again and again, once per configuration the arms were left in;
 * an effect may declare what it changes: ``changes={position: reads}`` maps the argument
   positions whose entities it sets to the argument positions whose old entities the new value
   is computed from (beside the action's own sample), or to ``None`` when the new value may

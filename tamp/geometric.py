@@ -183,6 +183,22 @@ def entity_values(geometry: Any) -> Mapping[str, Hashable] | None:
                                 f"{raised_text(error)}") from error
 
 
+def search_key(geometry: Any) -> Hashable:
+    """What of the state tells it apart from others for duplicate detection: its
+    ``search_key()`` if it has one, else the state itself; the package's errors in it end
+    the run as an attachment failure."""
+    key_of = getattr(geometry, "search_key", None)
+    if not callable(key_of):
+        return geometry
+    try:
+        return key_of()
+    except PASSED_THROUGH:
+        raise
+    except BaseException as error:
+        raise AttachmentFailure(f"the geometric state's search_key() ({type(geometry).__name__}) "
+                                f"{raised_text(error)}") from error
+
+
 def entity_mapper(geometry: Any) -> Callable[[str], str | None] | None:
     """The state's map from problem objects to its entity names (``entity_of``), if it has
     one; the package's errors in it end the run as an attachment failure."""

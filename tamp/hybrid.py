@@ -20,7 +20,7 @@ from tamp.attachment import CHECKER
 from tamp.binding import Bindings
 from tamp.geometric import (AttachmentFailure, CheckerCall, EffectCall, Failure, GeometricCalls,
                             GeometricStatistics, HybridState, StepGeometry, Success, TraceEvent,
-                            check_hashable, entity_mapper)
+                            check_hashable, entity_mapper, search_key)
 from tamp.successors import SuccessorGenerator
 from tamp.task import Operator, Task
 
@@ -102,6 +102,24 @@ class HybridSpace:
             self.statistics.passes += 1
             return True
         return False
+
+    def effort(self) -> str:
+        """The effort the next search makes, for progress messages: the backtracking budget
+        and the checkers' resolutions."""
+        budget = getattr(self.backtracker, "budget", None)
+        parts = [] if budget is None else [f"a backtracking budget of {budget}"]
+        resolutions = sorted({self._resolution(attachment, predicate)
+                              for predicate, attachment in self.bindings.attachments.items()
+                              if attachment.kind == CHECKER})
+        if resolutions:
+            parts.append("resolution " + "/".join(str(r) for r in resolutions))
+        return ", ".join(parts) or "the same effort"
+
+    def effort_cut(self) -> str:
+        """What the last search left unexplored, for progress messages."""
+        if self.statistics.episodes_cut:
+            return f"{self.statistics.episodes_cut} backtracking episodes so far stopped at their budget"
+        return "the resolution was below its maximum"
 
     def _below_maxima(self) -> bool:
         return any(2 ** self.level < self._maximum(attachment, predicate)
@@ -201,7 +219,8 @@ class HybridSpace:
 
     @staticmethod
     def key(state: HybridState) -> tuple[int, Any]:
-        return state.symbolic, state.geometry
+        """The facts and what of the geometry tells states apart (``search_key``)."""
+        return state.symbolic, search_key(state.geometry)
 
     def plan_of(self, state: HybridState) -> tuple[list[Operator], list[HybridState]]:
         path = []

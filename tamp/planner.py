@@ -241,6 +241,10 @@ def solve(domain: str | Path, problem: str | Path, search: str | None = None,
             result = run_engine(search, space, estimator, deadline, stats, weight)
             # A hybrid search may be run again with more effort (tamp.hybrid.HybridSpace.deepen).
             while result.status == UNSOLVABLE and hybrid and space.deepen():
+                if progress is not None:  # a long run says why it starts again
+                    progress(f"[{time.perf_counter() - limit_start:7.1f} s] no plan in pass "
+                             f"{space.statistics.passes - 1}, a search in which {space.effort_cut()}: "
+                             f"searching again with {space.effort()}")
                 result = run_engine(search, space, estimator, deadline, stats, weight)
     except SearchTimeout:
         result = SearchResult(TIMEOUT, statistics=stats)

@@ -310,3 +310,33 @@ def test_contradictory_backtracking_options_are_an_input_error() -> None:
                            str(TRAYS / "tight-2.pddl"), "--backtracking", "informed", "--no-geometric-backtracking"],
                           capture_output=True, text=True, cwd=ROOT, timeout=60)
     assert done.returncode == 2 and "contradicts" in done.stderr
+
+
+def test_a_sample_that_leads_where_a_failed_one_led_is_not_followed_again(tmp_path: Path) -> None:
+    """d1 (radius 2) fills the tray [0, 4] exactly: every sample puts it at 2, where d2 cannot
+    go.  The episode for d2 jumps to d1, whose other samples lead to the same state with d1
+    (d2's culprit) where it was, so d2 is not tried again after any of them."""
+    from attachments.trays import initial_state
+    from tamp.attachment import ProblemContext
+    from tamp.backtracking.informed import InformedBacktracker
+    from tamp.hybrid import HybridSpace
+    from tamp.loading import load
+
+    scene = tmp_path / "full.toml"
+    scene.write_text('[trays.t1]\nlower = [0.0]\nupper = [4.0]\n[discs.d1]\nradius = 2.0\n'
+                     '[discs.d2]\nradius = 0.5\n[discs.d3]\nradius = 0.5\n')
+    domain, problem = TRAYS / "domain.pddl", TRAYS / "tight-3.pddl"
+    loaded = load(domain, problem)
+    context = ProblemContext(domain, problem, loaded.objects, loaded.init_atoms, loaded.goal_atoms,
+                             {"scene": str(scene)})
+    space = HybridSpace(loaded.task, loaded.bindings, initial_state(context), {"can-place": 4},
+                        InformedBacktracker(budget=None), trace=True)
+    operators = {op.name: op for op in loaded.task.operators}
+    place_d1, place_d2 = operators["(place d1 t1)"], operators["(place d2 t1)"]
+    first = space.realize(space.initial(), place_d1, place_d1.apply(space.initial().symbolic))
+    assert first is not None
+    assert space.realize(first, place_d2, place_d2.apply(first.symbolic)) is None
+    backtracking = [(e.step, e.index, e.success) for e in space.trace if e.backtracking]
+    # d2's four failures again (from the memo), then d1's other samples, each a dead end.
+    assert backtracking == [(2, 0, False), (2, 1, False), (2, 2, False), (2, 3, False),
+                            (1, 1, True), (1, 2, True), (1, 3, True)]

@@ -121,7 +121,7 @@ APART_CLEARANCE = 1e-3 + 2 * SAFETY_BAND
 APART_SAMPLES = (9, 36, 72, 360)
 
 
-def _fcl_transform(pose: Pose) -> fcl.Transform:
+def fcl_transform(pose: Pose) -> fcl.Transform:
     x, y, z, w = pose.orientation
     return fcl.Transform((w, x, y, z), pose.position)
 
@@ -428,7 +428,7 @@ class CollisionChecker:
         self._resting_bodies: dict[tuple[str, UprightPose], FixedBody] = {}
         # The tables and obstacles, fixed in every context.
         self.static_bodies = tuple(
-            FixedBody(box.name, fcl.CollisionObject(geometry, _fcl_transform(pose)), (), box=(np.array(pose.position), np.array(box.size) / 2.0),
+            FixedBody(box.name, fcl.CollisionObject(geometry, fcl_transform(pose)), (), box=(np.array(pose.position), np.array(box.size) / 2.0),
                       solid=Solid("box", np.array(box.size) / 2.0), frame=pose_matrix(pose))
             for box in scene.static_boxes
             for geometry, pose in [self.box_geometries[box.name]]
@@ -484,7 +484,7 @@ class CollisionChecker:
         axis = centre.rotation_matrix()[:, 2]
         radius, half_height = self.object_radii[name], self.object_half_heights[name]
         half = np.abs(axis) * half_height + radius * np.sqrt(np.maximum(0.0, 1.0 - axis * axis))
-        obj = fcl.CollisionObject(self.object_geometries[name], _fcl_transform(centre))
+        obj = fcl.CollisionObject(self.object_geometries[name], fcl_transform(centre))
         solid = Solid("cylinder", np.array([radius, half_height]))
         return FixedBody(name, obj, entities, box=(np.array(centre.position), half), solid=solid, frame=pose_matrix(centre))
 
@@ -512,7 +512,7 @@ class CollisionChecker:
                 frame = frames[shape.link_index]
                 centres, radii = shape.cover_arrays
                 spheres = (centres @ frame.rotation_matrix().T + np.array(frame.position), radii)
-                obj = fcl.CollisionObject(shape.geometry, _fcl_transform(frame))
+                obj = fcl.CollisionObject(shape.geometry, fcl_transform(frame))
                 found.append(FixedBody(f"{hand}/{shape.link_name}", obj, (hand,), spheres=spheres, solid=shape.solid, frame=pose_matrix(frame)))
             if len(self._arm_bodies) >= CONTEXT_CACHE_SIZE:
                 self._arm_bodies.clear()
@@ -555,7 +555,7 @@ class CollisionChecker:
         first_arm = next(iter(self.world.arms.values()))
         parent = _shaped_parents(first_arm, {shape.link_index for shape in self.link_shapes})
         frames = self.link_frames(first_arm.hand, first_arm.home, self.world.finger_open)
-        objects = [fcl.CollisionObject(shape.geometry, _fcl_transform(frames[shape.link_index])) for shape in self.link_shapes]
+        objects = [fcl.CollisionObject(shape.geometry, fcl_transform(frames[shape.link_index])) for shape in self.link_shapes]
         pairs = []
         for i, a in enumerate(self.link_shapes):
             for j in range(i + 1, len(self.link_shapes)):
@@ -1201,11 +1201,11 @@ class ArmCollisionContext:
         configuration q, with PyBullet's link frames."""
         frames = self.checker.link_frames(self.hand, q, self.finger_opening)
         for shape, obj in zip(self.checker.link_shapes, self.link_objects):
-            obj.setTransform(_fcl_transform(frames[shape.link_index]))
+            obj.setTransform(fcl_transform(frames[shape.link_index]))
         if self.held is not None:
             name, placement, obj = self.held
             tcp_link = self.checker.world.arms[self.hand].tcp_link
-            obj.setTransform(_fcl_transform(self._object_centre(name, placement.object_pose(frames[tcp_link]))))
+            obj.setTransform(fcl_transform(self._object_centre(name, placement.object_pose(frames[tcp_link]))))
         return frames
 
     def _managers(self) -> tuple[fcl.DynamicAABBTreeCollisionManager, fcl.DynamicAABBTreeCollisionManager]:

@@ -29,7 +29,7 @@ import fcl
 import numpy as np
 
 from attachments.robot.benchmark_import import BASE_RADIUS
-from attachments.robot.collision import _convex_geometry, _fcl_transform
+from attachments.robot.collision import _convex_geometry, fcl_transform
 from attachments.robot.link_geometry import convex_hull
 from attachments.robot.mesh_collision import fcl_shape
 from attachments.robot.meshes import scene_mesh
@@ -232,7 +232,7 @@ def _first_obstacle(cell: Workcell, state: GeometricState, path: tuple[BasePose,
     fixed, tables = _obstacles(scene, state)
     against = [(upper, fixed, _manager(fixed))] + [(column, tables, _manager(tables)) for column in columns]
     for pose in checked_poses(path):
-        transform = _fcl_transform(base_frame(pose))
+        transform = fcl_transform(base_frame(pose))
         for moving, named, manager in against:
             moving.setTransform(transform)
             data = fcl.CollisionData(request=fcl.CollisionRequest())
@@ -297,14 +297,14 @@ def _obstacles(scene: Scene, state: GeometricState) -> tuple[list[tuple[str, fcl
     served = {owner for station in scene.stations for owner in station.serves}
     fixed, tables = [], []
     for body in scene.fixed_meshes:
-        obj = fcl.CollisionObject(_mesh_shape(body.mesh_path), _fcl_transform(body.pose))
+        obj = fcl.CollisionObject(_mesh_shape(body.mesh_path), fcl_transform(body.pose))
         fixed.append((body.name, obj))
         if body.name in served:
             tables.append((body.name, obj))
     for name, placement in state.resting_objects():
         assert isinstance(placement, UprightPose)
         shape = _mesh_shape(scene.object(name).mesh_path)
-        fixed.append((name, fcl.CollisionObject(shape, _fcl_transform(placement.to_pose()))))
+        fixed.append((name, fcl.CollisionObject(shape, fcl_transform(placement.to_pose()))))
     return fixed, tables
 
 

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import fcl
 
-from attachments.robot.collision import CollisionChecker
+from attachments.robot.collision import CollisionChecker, fcl_transform
 from attachments.robot.pose import Pose, UprightPose
 from attachments.robot.state import GeometricState
 from attachments.robot.world import IK_ORIENTATION_TOLERANCE, IK_POSITION_TOLERANCE
@@ -96,7 +96,7 @@ class FingerScreen:
             links = self._part_objects[(hand, opening)]
             if not placed:
                 for link, part in zip(links, parts):
-                    link.setTransform(_fcl_transform(tcp * part.in_tcp))
+                    link.setTransform(fcl_transform(tcp * part.in_tcp))
                 placed = True
             for link in links:
                 result = fcl.CollisionResult()
@@ -115,10 +115,6 @@ class FingerScreen:
             centre = pose.to_pose() * Pose((0.0, 0.0, height / 2.0))
             if len(self._targets) >= TARGET_CACHE_SIZE:
                 self._targets.clear()
-            found = self._targets[key] = (centre, fcl.CollisionObject(geometry, _fcl_transform(centre)))
+            found = self._targets[key] = (centre, fcl.CollisionObject(geometry, fcl_transform(centre)))
         return found
 
-
-def _fcl_transform(pose: Pose) -> fcl.Transform:
-    x, y, z, w = pose.orientation
-    return fcl.Transform((w, x, y, z), pose.position)

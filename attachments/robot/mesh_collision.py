@@ -20,7 +20,7 @@ from __future__ import annotations
 import fcl
 import numpy as np
 
-from attachments.robot.collision import ArmCollisionContext, CollisionChecker, FixedBody, _fcl_transform
+from attachments.robot.collision import ArmCollisionContext, CollisionChecker, FixedBody, fcl_transform
 from attachments.robot.meshes import TriangleMesh, fcl_convex_hull, fcl_mesh, is_nearly_convex, scene_mesh
 from attachments.robot.pose import Pose
 from attachments.robot.state import GeometricState
@@ -93,5 +93,5 @@ class MeshArmCollisionContext(ArmCollisionContext):
 def _static_mesh_body(name: str, mesh: TriangleMesh, pose: Pose) -> FixedBody:
     points = mesh.vertices @ pose.rotation_matrix().T + np.array(pose.position)
     low, high = points.min(axis=0), points.max(axis=0)
-    obj = fcl.CollisionObject(fcl_shape(mesh), _fcl_transform(pose))
+    obj = fcl.CollisionObject(fcl_shape(mesh), fcl_transform(pose))
     return FixedBody(name, obj, (), box=((low + high) / 2.0, (high - low) / 2.0))

@@ -120,6 +120,48 @@ def scene_mesh(path: Path) -> TriangleMesh:
     return read_obj(path)
 
 
+# How far a solid of revolution's vertices may stray from their height's circle, and
+# how deep its facets may cut into it (the sagitta of its widest gap between vertices):
+# the RA-L Hanoi discs are 12-gons, whose sides lie up to 2.7 mm inside their circle.
+REVOLUTION_TOLERANCE = 0.003
+
+
+def is_solid_of_revolution(mesh: TriangleMesh, tolerance: float = REVOLUTION_TOLERANCE) -> bool:
+    """Whether turning the mesh about its frame's z axis leaves it where it was, to within
+    `tolerance`: at every height its vertices lie on circles about the axis (or on the
+    axis; a disc's cavity for its peg is a second circle), each ring's vertices spaced
+    finely enough that the facets between them stay within `tolerance` of it.
+
+    A Hanoi disc is such a solid, so its heading about its peg changes nothing, and states
+    that differ only in it are the same state to the search (`RobotState.search_key`).
+    Only the vertices are looked at, which is enough for the prisms and lathe shapes that
+    scenes use: faces joining vertices of different circles would be a strange mesh.
+    """
+    vertices = np.asarray(mesh.vertices, dtype=float)
+    if len(vertices) == 0:
+        return False
+    radii = np.hypot(vertices[:, 0], vertices[:, 1])
+    angles = np.arctan2(vertices[:, 1], vertices[:, 0])
+    levels = np.round(vertices[:, 2] / tolerance).astype(np.int64)
+    for level in np.unique(levels):
+        at = np.flatnonzero(levels == level)
+        at = at[radii[at] > tolerance]  # vertices on the axis turn onto themselves
+        if len(at) == 0:
+            continue
+        at = at[np.argsort(radii[at])]
+        # Rings: runs of radii with no step larger than the tolerance between neighbours.
+        starts = np.flatnonzero(np.diff(radii[at]) > tolerance) + 1
+        for ring in np.split(at, starts):
+            radius = radii[ring]
+            if radius.max() - radius.min() > tolerance:
+                return False
+            turned = np.sort(angles[ring])
+            gaps = np.diff(np.concatenate([turned, turned[:1] + 2 * np.pi]))
+            if radius.max() * (1 - np.cos(gaps.max() / 2)) > tolerance:
+                return False
+    return True
+
+
 def _vertex(where: str, fields: list[str]) -> tuple[float, float, float]:
     if len(fields) not in (3, 4, 6):
         raise SceneError(f"{where}: a vertex needs x y z (then optionally w, or r g b), got {len(fields)} numbers")

@@ -16,9 +16,10 @@ Plan outputs read `state.cell.scene` and `state.geometry`; keep those names.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING
 
+from attachments.robot.pose import UprightPose
 from attachments.robot.state import GeometricState
 from attachments.robot.witnesses import PrimitiveStats
 
@@ -54,12 +55,39 @@ class RobotState:
         """Each hand's configuration and each movable object's placement, by name, and
         where the base stands (BASE_ENTITY) if it can drive.
 
-        Failures name these entities as culprits; the planner compares their values.
+        Failures name these entities as culprits; the planner compares their values.  A
+        resting object that looks the same at every heading has its heading left out, as
+        in `search_key`: a failure it was blamed for holds at every heading.
         """
-        found: dict[str, object] = {**dict(self.geometry.arms), **dict(self.geometry.objects)}
+        found: dict[str, object] = {**dict(self.geometry.arms), **dict(self._placements())}
         if self.cell.scene.stations:
             found[BASE_ENTITY] = self.geometry.station
         return found
+
+    def search_key(self) -> tuple[int, int, tuple]:
+        """The workcell, the base's station and every object's placement (held ones by
+        hand and grasp), not the arms' configurations, and without the heading of a
+        resting object that looks the same at every heading (`Workcell.turn_free`).
+
+        An arm is left wherever its last action ended, and every action plans its own
+        path from there (RRT-Connect), so two states that differ only in where the arms
+        were left offer the same actions.  Likewise a Hanoi disc turned about its peg.
+        Without this the search entered the same towers again once per configuration and
+        heading: Hanoi with 5 discs, which its geometry makes impossible, never ran out
+        of states.  (The checks still see the true configurations and headings; an arm
+        blamed for a failure sends geometric backtracking to the choice that left it there,
+        as before.)
+        """
+        return self.cell_id, self.geometry.station, self._placements()
+
+    def _placements(self) -> tuple[tuple[str, object], ...]:
+        """The objects' placements, a turn-free resting object's at heading 0."""
+        turn_free = self.cell.turn_free
+        if not turn_free:
+            return self.geometry.objects
+        return tuple((name, replace(placement, yaw=0.0))
+                     if name in turn_free and isinstance(placement, UprightPose) else (name, placement)
+                     for name, placement in self.geometry.objects)
 
     def entity_of(self, name: str) -> str | None:
         """The entity a problem object stands for (a hand, a movable object; the benchmark

@@ -158,6 +158,10 @@ def check_move(cell: Workcell, state: GeometricState, obj: str, owner: str, u: t
         return Failure("base-elsewhere", frozenset())  # a move has no drive: use pick and put apart
     hand = hand_for(cell, u[0], (here, there))
     target = target_on_support(support, owner_pose, (u[0], u[1], place_angle) + tuple(u[3:]))
+    # Where the object goes is known before the pick: a spot it cannot take blames only what is there.
+    other = cell.overlap_screen.overlapping_object(state, obj, target)
+    if other is not None:
+        return Failure("object-overlap", frozenset({other}))
     pick = check_pick(cell, state, hand, grasp.name, obj, (grasp_angle,), stats)
     if isinstance(pick, Failure):
         return pick

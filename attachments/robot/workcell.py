@@ -9,13 +9,16 @@ no planning state (that is the `GeometricState`).
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from attachments.robot.collision import CollisionChecker
 from attachments.robot.finger_screen import FingerScreen
 from attachments.robot.mesh_collision import MeshCollisionChecker
+from attachments.robot.meshes import is_solid_of_revolution, scene_mesh
 from attachments.robot.motion import MotionSettings, seed_ompl
+from attachments.robot.overlap_screen import OverlapScreen
 from attachments.robot.scene import Scene, load_scene_file
 from attachments.robot.state import GeometricState, initial_state
 from attachments.robot.world import RobotWorld
@@ -54,6 +57,7 @@ class Workcell:
         meshes = scene.fixed_meshes or any(obj.mesh_path is not None for obj in scene.objects)
         self.checker = MeshCollisionChecker(self.world) if meshes else CollisionChecker(self.world)
         self.finger_screen = FingerScreen(self.checker)
+        self.overlap_screen = OverlapScreen(self.scene)
         # The workcells of the scene's other stations (`Scene.stations`), shared by all of them.
         self._stations = stations if stations is not None else {}
         self._stations[station] = self
@@ -62,6 +66,13 @@ class Workcell:
         first = self._stations[min(self._stations)]
         self.drive_corridors: dict[tuple[int, int, tuple[object, ...]], str | None] = (
             first.drive_corridors if first is not self else {})
+
+    @functools.cached_property
+    def turn_free(self) -> frozenset[str]:
+        """The movable objects that look the same at every heading: upright cylinders, and
+        meshes that are solids of revolution about their axis (`is_solid_of_revolution`)."""
+        return frozenset(spec.name for spec in self.scene.objects
+                         if spec.mesh_path is None or is_solid_of_revolution(scene_mesh(spec.mesh_path)))
 
     def at_station(self, index: int) -> Workcell:
         """The workcell with the robot's base at station `index` (built on first use):

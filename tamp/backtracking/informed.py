@@ -24,8 +24,14 @@ deferred parts (IK, motion plans) are settled, oldest first and each in the stat
 action really happens, before a sequence is accepted; one that fails counts as a failed
 sample of its position.
 
-Assumption (documented in the attachment API): the set of entities an action changes does
-not depend on the sample it took, and a failure's culprits are sufficient for it.
+A position's sample that leads where one of its earlier samples led when the rest of the
+chain failed (the same search key, ``tamp.attachment``, and the same values of the entities
+those failures blamed) is passed over: the rest would fail again.  A Hanoi disc set down on
+its peg at another heading is such a sample.
+
+Assumptions (documented in the attachment API): the set of entities an action changes does
+not depend on the sample it took, a failure's culprits are sufficient for it, and what a
+state's search key leaves out does not change what can follow.
 """
 
 from __future__ import annotations
@@ -34,7 +40,7 @@ from collections.abc import Mapping
 from typing import Any
 
 from tamp.backtracking.chain import Chain
-from tamp.geometric import Failure, GeometricCalls, HybridState, Success, entity_values
+from tamp.geometric import Failure, GeometricCalls, HybridState, Success, entity_values, search_key
 from tamp.task import Operator
 
 
@@ -116,6 +122,13 @@ class Episode:
         self.conflicts: dict[int, set[int]] = {k: set() for k in self.geometric}
         self.tried: dict[int, set[int]] = {k: set() for k in self.geometric}
         self.kept: dict[int, int] = {}  # the sample that last worked for a position: tried first
+        # The entities the failures at a position (and those merged into it) blamed; None
+        # once one failure could not say.
+        self.blamed: dict[int, set[str] | None] = {k: set() for k in self.geometric}
+        # Where a position's earlier samples led when the rest of the chain failed from there:
+        # the blamed entities, and the state's search key and those entities' values after it.
+        # A sample that leads to the same again fails again (`_is_dead_end`).
+        self.dead_ends: dict[int, list[tuple[tuple[str, ...], Any]]] = {k: [] for k in self.geometric}
         for k in self.geometric[:-1]:
             self.tried[k].add(chain.indices[k])
             self.kept[k] = chain.indices[k]
@@ -128,6 +141,7 @@ class Episode:
         # With every effect declared, provenance depends on the actions only, not on the samples.
         self.static = all(changes is not None for changes in self.declared[:-1])
         self.known: dict[tuple[str, int], frozenset[int]] = {}
+        self.seen_changes: dict[int, tuple[Any, Any, Changes | None]] = {}  # k -> (before, after, changes)
 
     def run(self) -> HybridState | None:
         if len(self.geometric) < 2:
@@ -152,6 +166,7 @@ class Episode:
                 return None
             target = max(conflict)
             self.conflicts[target] |= conflict - {target}
+            self._note_dead_end(target, self.blamed[current])
             if any(target < k < current for k in self.geometric):
                 self.calls.statistics.backjumps += 1
             self._forget_after(target)
@@ -168,6 +183,8 @@ class Episode:
             outcome = chain.attempt(self.calls, k, index, backtracking=True, complete=False)
             if isinstance(outcome, Success):
                 chain.assign(self.calls, k, index, outcome)
+                if self._is_dead_end(k):
+                    continue  # it leads where an earlier sample led, and the rest of the chain failed from there
                 self.kept[k] = index
                 self._note_outcome(k, index, outcome, None)
                 self.first_changed = min(self.first_changed, k)
@@ -266,12 +283,47 @@ class Episode:
             if position > k:
                 self.tried[position] = set()
                 self.conflicts[position] = set()
+                self.blamed[position] = set()
+                self.dead_ends[position] = []
                 self.pending.pop(position, None)
                 self.settled.pop(position, None)
+
+    # --- dead ends ----------------------------------------------------------------------------
+    def _note_dead_end(self, target: int, blamed: set[str] | None) -> None:
+        """The rest of the chain failed after ``target``'s current sample, for failures that
+        blamed ``blamed``: remember where that sample led."""
+        merged = self.blamed[target]
+        self.blamed[target] = None if merged is None or blamed is None else merged | blamed
+        if blamed is None or target == self.chain.last:
+            return
+        names = tuple(sorted(blamed))
+        key = self._outcome_key(target, names)
+        if key is not None:
+            self.dead_ends[target].append((names, key))
+
+    def _is_dead_end(self, k: int) -> bool:
+        """Whether position k's newly assigned sample leads where one of its dead ends did.
+
+        The failures after it depend on the blamed entities' values (a failure's culprits
+        decide it) and otherwise on the state as far as its search key tells it apart (what
+        a package leaves out of the key does not change what can follow, the attachment
+        API).  So a sample that leads to equal values of both fails again: the Hanoi disc
+        put down at another heading about the same peg, with the arm left elsewhere.
+        """
+        return any(self._outcome_key(k, names) == key for names, key in self.dead_ends[k])
+
+    def _outcome_key(self, k: int, names: tuple[str, ...]) -> Any:
+        state = self.chain.before[k + 1]
+        values = _entities(self.calls, state) if names else {}
+        if values is None:
+            return None
+        return search_key(state), tuple(values.get(name) for name in names)
 
     # --- explanations -----------------------------------------------------------------------
     def _explain(self, k: int, failure: Failure) -> set[int]:
         """The earlier positions whose choices can change the outcome of this failure at k."""
+        blamed = self.blamed[k]
+        self.blamed[k] = None if blamed is None or failure.culprits is None else blamed | failure.culprits
         if failure.culprits is None:
             return {p for p in self.geometric if p < k}
         found: set[int] = set()
@@ -310,10 +362,17 @@ class Episode:
         declared = self.declared[k]
         if declared is not None:
             return declared
-        before, after = _entities(self.calls, self.chain.before[k]), _entities(self.calls, self.chain.before[k + 1])
-        if before is None or after is None:
-            return None
-        return {name: None for name in set(before) | set(after) if before.get(name) != after.get(name)}
+        # Provenance asks this for every culprit of every failure, while the states around k
+        # seldom change: the answer is kept until one of them does.
+        states = self.chain.before[k], self.chain.before[k + 1]
+        seen = self.seen_changes.get(k)
+        if seen is not None and seen[0] is states[0] and seen[1] is states[1]:
+            return seen[2]
+        before, after = _entities(self.calls, states[0]), _entities(self.calls, states[1])
+        changes = None if before is None or after is None else \
+            {name: None for name in set(before) | set(after) if before.get(name) != after.get(name)}
+        self.seen_changes[k] = (states[0], states[1], changes)
+        return changes
 
 
 def _stage(success: Success) -> int:

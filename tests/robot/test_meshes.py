@@ -16,7 +16,8 @@ import pytest
 import helpers
 from attachments.robot import link_geometry, meshes
 from attachments.robot.meshes import (TriangleMesh, convexity, fcl_convex_hull, fcl_mesh, is_nearly_convex,
-                                      pybullet_movable_shape, pybullet_static_shape, read_obj, write_obj)
+                                      is_solid_of_revolution, pybullet_movable_shape, pybullet_static_shape, read_obj,
+                                      write_obj)
 from attachments.robot.pose import Pose
 from attachments.robot.quiet import pybullet
 from attachments.robot.scene import SceneError
@@ -227,6 +228,33 @@ def test_a_nearly_convex_mesh_needs_no_decomposition(tmp_path: Path, client: int
     assert touches(client, pybullet_static_shape(cube, client), 0.0, (0.5, 0.5, 0.5), radius=0.1)
 
 
+def ring_prism(sides: int, radius: float, height: float = 0.1, hole: float | None = None,
+               turn: float = 0.0) -> TriangleMesh:
+    """A prism over a regular polygon about the z axis (vertices only matter here), with
+    optionally a second, inner ring of the same polygon (a disc's cavity)."""
+    radii = [radius] + ([hole] if hole is not None else [])
+    vertices = [(r * np.cos(turn + 2 * np.pi * k / sides), r * np.sin(turn + 2 * np.pi * k / sides), z)
+                for z in (0.0, height) for r in radii for k in range(sides)]
+    return TriangleMesh(vertices=np.array(vertices), triangles=np.array([(0, 1, 2)]), source="prism")
+
+
+def test_a_fine_polygon_prism_is_a_solid_of_revolution_and_a_box_is_not() -> None:
+    assert is_solid_of_revolution(ring_prism(36, 0.07))
+    assert is_solid_of_revolution(ring_prism(12, 0.08, hole=0.025))  # the Hanoi discs: 12-gons, 2.7 mm sagitta
+    assert not is_solid_of_revolution(ring_prism(6, 0.05))  # sides 6.7 mm inside the circle
+    assert not is_solid_of_revolution(ring_prism(4, 0.02 * np.sqrt(2), turn=np.pi / 4))  # a 4 cm square prism
+    assert not is_solid_of_revolution(ring_prism(12, 0.08, hole=0.025), tolerance=0.001)
+
+
+def test_a_ring_off_the_axis_or_of_two_radii_is_no_solid_of_revolution() -> None:
+    shifted = ring_prism(36, 0.05)
+    moved = TriangleMesh(vertices=shifted.vertices + np.array([0.01, 0.0, 0.0]), triangles=shifted.triangles)
+    assert not is_solid_of_revolution(moved)
+    oval = ring_prism(36, 0.05)
+    squashed = TriangleMesh(vertices=oval.vertices * np.array([1.0, 0.9, 1.0]), triangles=oval.triangles)
+    assert not is_solid_of_revolution(squashed)
+
+
 # --- the benchmark's meshes ----------------------------------------------------------------------
 
 MESH_FOLDERS = ("problem1/hanoi_meshes", "problem2/blocksworld_meshes", "problem3/clutter_meshes")
@@ -258,6 +286,14 @@ def test_benchmark_mesh_sizes_as_read_by_hand() -> None:
     for k, radius in zip(range(1, 7), (0.03, 0.04, 0.05, 0.06, 0.07, 0.08)):
         assert benchmark_mesh(f"cylinder{k}").bounds == ((-radius, -radius, 0.0), (radius, radius, 0.125))
     assert benchmark_mesh("rod").bounds == ((-0.015, -0.015, 0.0), (0.015, 0.015, 0.06))
+
+
+@pytest.mark.rss2018
+def test_the_hanoi_discs_alone_are_solids_of_revolution() -> None:
+    for folder in MESH_FOLDERS:
+        for path in sorted(helpers.rss2018_file(folder).glob("*.obj")):
+            assert is_solid_of_revolution(read_obj(path)) == (path.stem.startswith("cylinder") or path.stem == "rod"), \
+                path.name
     low, high = benchmark_mesh("cubeA").bounds
     assert np.allclose(np.subtract(high, low), 0.08) and low[2] == pytest.approx(0.000286)
     assert benchmark_mesh("stick_red").bounds == ((-0.02, -0.02, 0.0), (0.02, 0.02, 0.2))

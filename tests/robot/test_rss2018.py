@@ -349,6 +349,46 @@ THREE_ON_THE_TABLE = """; Three blocks to stack on the table, no tray declared.
 """
 
 
+@pytest.mark.rss2018
+def test_the_overlap_screen_names_a_resting_disc_that_a_spot_cuts_into() -> None:
+    """Disc1 (3 cm) set down beside disc3 (5 cm), at its height: 5 cm from its axis it cuts
+    3 cm into it, 8.5 cm from it the two stand 5 mm apart; where disc2 stands it
+    cuts into disc2, and on top of disc1's old spot it only touches what is below."""
+    from attachments.robot.pose import UprightPose
+
+    with Workcell(load_benchmark_as_scene(helpers.rss2018_file(HANOI3))) as cell:
+        state = cell.initial_state()
+        bottom, middle = state.placement("disc3"), state.placement("disc2")
+        screen = cell.overlap_screen
+        # (disc2's handle reaches down beside disc3, so either may be named first)
+        assert screen.overlapping_object(state, "disc1", UprightPose(bottom.x + 0.05, bottom.y, bottom.z)) in {
+            "disc2", "disc3"}
+        assert screen.overlapping_object(state, "disc1", UprightPose(bottom.x + 0.085, bottom.y, bottom.z)) is None
+        assert screen.overlapping_object(state, "disc1", UprightPose(middle.x, middle.y, middle.z)) == "disc2"
+        assert screen.overlapping_object(state, "disc1", state.placement("disc1")) is None  # itself: not in the way
+        on_top = state.placement("disc1")
+        assert screen.overlapping_object(state, "disc2", UprightPose(on_top.x, on_top.y, on_top.z + 0.125)) is None
+
+
+@pytest.mark.rss2018
+@pytest.mark.slow
+def test_hanoi_with_a_peg_too_close_for_the_two_largest_discs_has_no_plan(tmp_path: Path) -> None:
+    """Hanoi 3 with peg2 moved to 8.1 cm from the others, less than the two largest discs need
+    (5 + 4 cm): the largest can never leave peg1, and the search says so ("no plan exists")
+    once it has run out of states, as on the benchmark's own Hanoi 5 and 6."""
+    source = helpers.rss2018_file(HANOI3).read_text()
+    peg2 = "1.000 0.000 0.000 0.850 0.000 1.000 0.000 0.000 0.000 0.000 1.000 0.100"
+    assert peg2 in source
+    (tmp_path / "xml").mkdir()
+    (tmp_path / "hanoi_meshes").symlink_to(helpers.rss2018_file("problem1/hanoi_meshes"), target_is_directory=True)
+    scene = tmp_path / "xml" / "close.xml"
+    scene.write_text(source.replace(peg2, peg2.replace("0.850", "0.780")))
+    problem = helpers.rss2018_file("problem1/hanoi_pb_3.pddl")
+    done = subprocess.run([sys.executable, "-m", "cli.main", "solve", str(DOMAIN), str(problem), "--scene", str(scene),
+                           "--json", "--time-limit", "600"], cwd=ROOT, capture_output=True, text=True, timeout=900)
+    assert done.returncode == 3, done.stderr  # the search space exhausted: no plan exists
+    assert json.loads(done.stdout)["status"] == "unsolvable"
+
 def _table_only_scene(folder: Path, ceiling: bool) -> Path:
     """Blocksworld C's scene with every block on the table (the trays stay, undeclared),
     with or without its ceiling; the meshes beside the XML's folder, as distributed."""

@@ -48,3 +48,22 @@ def test_unknown_names_raise(demo_cell: Workcell) -> None:
         state.arm("middle")
     with pytest.raises(KeyError):
         state.with_object("teapot", UprightPose(0, 0, 0))
+
+
+def test_the_search_key_leaves_out_the_arms_and_a_cylinders_heading(demo_cell: Workcell) -> None:
+    """Two states that differ only in where the arms were left, or in how an upright
+    cylinder is turned, are one state to the search; a moved or held cup is not."""
+    from attachments.robot.robot_state import RobotState
+
+    start = demo_cell.initial_state()
+    key = RobotState(demo_cell, start).search_key()
+    assert demo_cell.turn_free == {"cup1", "cup2"}
+    assert RobotState(demo_cell, start.with_arm("left", (0.1,) * 7)).search_key() == key
+    cup = start.placement("cup1")
+    turned = start.with_object("cup1", dataclasses.replace(cup, yaw=cup.yaw + 1.0))
+    assert turned != start and RobotState(demo_cell, turned).search_key() == key
+    moved = start.with_object("cup1", dataclasses.replace(cup, x=cup.x + 0.05))
+    assert RobotState(demo_cell, moved).search_key() != key
+    grasp = demo_cell.scene.grasp("cup", "top")
+    held = start.with_object("cup2", HeldPlacement("right", "top", tcp_in_object(grasp, 1.0), 0.035, 0.0, 1.0))
+    assert RobotState(demo_cell, held).search_key() != key
