@@ -13,12 +13,12 @@ import contextlib
 import io
 import itertools
 from collections.abc import Iterator
-from dataclasses import dataclass
 
 from fast_downward.translate import build_model, instantiate, normalize, pddl, pddl_to_prolog
 from fast_downward.translate.pddl.conditions import QuantifiedCondition
 
 from tamp.parsing import use_translator_options
+from tamp.records import Record
 from tamp.sexpr import Check, no_deadline
 from tamp.task import ConditionalEffect, Operator, Task, mask
 
@@ -239,9 +239,11 @@ def relaxed_model(task: pddl.Task, check: Check = no_deadline) -> list:
     return queue.queue
 
 
-@dataclass
-class _Goal:
-    goal: "list[pddl.Literal] | None"  # None: the goal contradicts the static facts
+class _Goal(Record):
+    _fields = ("goal",)
+
+    def __init__(self, goal: "list[pddl.Literal] | None") -> None:
+        self.goal = goal  # None: the goal contradicts the static facts
 
 
 def instantiated(task: pddl.Task, model: list, fluent_facts: set, check: Check = no_deadline) -> Iterator:

@@ -15,10 +15,10 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Union
 
+from tamp.records import Record
 from tamp.sexpr import (MAX_NESTING, Block, Check, InputError, collector_paused, no_deadline, parse_file,
                         recursion_room)
 
@@ -32,23 +32,32 @@ if TYPE_CHECKING:
 MODULES = ":modules"
 
 
-@dataclass
-class LoadTimes:
-    parse: float = 0.0
-    ground: float = 0.0
+class LoadTimes(Record):
+    _fields = ("parse", "ground")
+
+    def __init__(self, parse: float = 0.0, ground: float = 0.0) -> None:
+        self.parse = parse
+        self.ground = ground
 
 
-@dataclass
-class LoadedTask:
-    task: "Task"
-    domain: Block  # without its (:modules ...) section
-    problem: Block
-    times: LoadTimes = field(default_factory=LoadTimes)
-    bindings: "Bindings | None" = None  # set when the domain declares external predicates
-    objects: dict[str, str] = field(default_factory=dict)  # object name -> type name
-    init_atoms: frozenset[tuple[str, ...]] = frozenset()
-    goal_atoms: frozenset[tuple[str, ...]] = frozenset()
-    goal_alternatives: tuple[frozenset[tuple[str, ...]], ...] = ()
+class LoadedTask(Record):
+    _fields = ("task", "domain", "problem", "times", "bindings", "objects", "init_atoms", "goal_atoms",
+               "goal_alternatives")
+
+    def __init__(self, task: "Task", domain: Block, problem: Block, times: LoadTimes | None = None,
+                 bindings: "Bindings | None" = None, objects: dict[str, str] | None = None,
+                 init_atoms: frozenset[tuple[str, ...]] = frozenset(),
+                 goal_atoms: frozenset[tuple[str, ...]] = frozenset(),
+                 goal_alternatives: tuple[frozenset[tuple[str, ...]], ...] = ()) -> None:
+        self.task = task
+        self.domain = domain  # without its (:modules ...) section
+        self.problem = problem
+        self.times = LoadTimes() if times is None else times
+        self.bindings = bindings  # set when the domain declares external predicates
+        self.objects: dict[str, str] = {} if objects is None else objects  # object name -> type name
+        self.init_atoms = init_atoms
+        self.goal_atoms = goal_atoms
+        self.goal_alternatives = goal_alternatives
 
 
 def read_files(domain_path: str | Path, problem_path: str | Path, located: bool = True,
@@ -142,16 +151,22 @@ def load(domain_path: str | Path, problem_path: str | Path, attachment_sources: 
                       front.bindings, front.objects, front.init_atoms, front.goal_atoms, front.goal_alternatives)
 
 
-@dataclass
-class ParsedTask:
-    fd_task: "pddl.Task"
-    domain: Block
-    problem: Block
-    bindings: "Bindings | None"
-    objects: dict[str, str]
-    init_atoms: frozenset[tuple[str, ...]]
-    goal_atoms: frozenset[tuple[str, ...]]
-    goal_alternatives: tuple[frozenset[tuple[str, ...]], ...] = ()
+class ParsedTask(Record):
+    _fields = ("fd_task", "domain", "problem", "bindings", "objects", "init_atoms", "goal_atoms",
+               "goal_alternatives")
+
+    def __init__(self, fd_task: "pddl.Task", domain: Block, problem: Block, bindings: "Bindings | None",
+                 objects: dict[str, str], init_atoms: frozenset[tuple[str, ...]],
+                 goal_atoms: frozenset[tuple[str, ...]],
+                 goal_alternatives: tuple[frozenset[tuple[str, ...]], ...] = ()) -> None:
+        self.fd_task = fd_task
+        self.domain = domain
+        self.problem = problem
+        self.bindings = bindings
+        self.objects = objects
+        self.init_atoms = init_atoms
+        self.goal_atoms = goal_atoms
+        self.goal_alternatives = goal_alternatives
 
 
 def _front_end(domain_path: str | Path, problem_path: str | Path, attachment_sources: tuple[str, ...],

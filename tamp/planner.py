@@ -9,10 +9,10 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable
-from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from tamp.records import Record, as_dict
 from tamp.search.base import (SOLVED, TIMEOUT, UNSOLVABLE, Deadline, SearchResult, SearchStatistics,
                               SearchTimeout)
 
@@ -33,18 +33,24 @@ __all__ = ["PlanResult", "solve", "SOLVED", "UNSOLVABLE", "TIMEOUT", "DEFAULT_SE
            "HYBRID_HEURISTIC"]
 
 
-@dataclass
-class PlanResult:
-    status: str
-    plan: list[tuple[str, ...]] = field(default_factory=list)  # (action, arg, ...) per step
-    cost: int | None = None
-    statistics: dict[str, Any] = field(default_factory=dict)
-    search_result: SearchResult | None = None
-    details: list[dict[str, Any]] = field(default_factory=list)  # per step: cursor index and witness (hybrid)
-    # Per attachment package with statistics: its figures (statistics["packages"]) as lines to print.
-    package_text: dict[str, list[str]] = field(default_factory=dict)
-    # The initial atoms of observed fluents (tamp.observation), when the domain has any.
-    observed: dict[str, frozenset[tuple[str, ...]]] | None = None
+class PlanResult(Record):
+    _fields = ("status", "plan", "cost", "statistics", "search_result", "details", "package_text", "observed")
+
+    def __init__(self, status: str, plan: list[tuple[str, ...]] | None = None, cost: int | None = None,
+                 statistics: dict[str, Any] | None = None, search_result: SearchResult | None = None,
+                 details: list[dict[str, Any]] | None = None, package_text: dict[str, list[str]] | None = None,
+                 observed: dict[str, frozenset[tuple[str, ...]]] | None = None) -> None:
+        self.status = status
+        self.plan: list[tuple[str, ...]] = [] if plan is None else plan  # (action, arg, ...) per step
+        self.cost = cost
+        self.statistics: dict[str, Any] = {} if statistics is None else statistics
+        self.search_result = search_result
+        # Per step: cursor index and witness (hybrid).
+        self.details: list[dict[str, Any]] = [] if details is None else details
+        # Per attachment package with statistics: its figures (statistics["packages"]) as lines to print.
+        self.package_text: dict[str, list[str]] = {} if package_text is None else package_text
+        # The initial atoms of observed fluents (tamp.observation), when the domain has any.
+        self.observed = observed
 
     def plan_lines(self) -> list[str]:
         return ["(" + " ".join(step) + ")" for step in self.plan]
@@ -77,8 +83,7 @@ PHASES = {
 }
 
 
-@dataclass
-class SolveMonitor:
+class SolveMonitor(Record):
     """How far a run of ``solve`` has got, readable from another thread.
 
     The command line's watchdog (``cli.watchdog``) reads it when the time limit has passed
@@ -87,17 +92,24 @@ class SolveMonitor:
     written).  ``solve`` fills it in; the caller may set ``phase`` for its own later steps.
     """
 
-    phase: str = "starting"
-    start: float = field(default_factory=time.perf_counter)
-    search: str | None = None
-    heuristic: str | None = None
-    loaded: Any = None
-    space: Any = None
-    hybrid: bool = False
-    stats: SearchStatistics | None = None
-    search_start: float | None = None
-    setup_end: float | None = None
-    result: "PlanResult | None" = None
+    _fields = ("phase", "start", "search", "heuristic", "loaded", "space", "hybrid", "stats", "search_start",
+               "setup_end", "result")
+
+    def __init__(self, phase: str = "starting", start: float | None = None, search: str | None = None,
+                 heuristic: str | None = None, loaded: Any = None, space: Any = None, hybrid: bool = False,
+                 stats: SearchStatistics | None = None, search_start: float | None = None,
+                 setup_end: float | None = None, result: "PlanResult | None" = None) -> None:
+        self.phase = phase
+        self.start: float = time.perf_counter() if start is None else start
+        self.search = search
+        self.heuristic = heuristic
+        self.loaded = loaded
+        self.space = space
+        self.hybrid = hybrid
+        self.stats = stats
+        self.search_start = search_start
+        self.setup_end = setup_end
+        self.result = result
 
     def snapshot(self) -> "PlanResult":
         """What is known now, as a result with status ``timeout``; the plan too, if one was found."""
@@ -256,7 +268,7 @@ def solve(domain: str | Path, problem: str | Path, search: str | None = None,
     if improvements is not None:
         statistics["anytime"] = improvements
     if in_turns:
-        statistics["goal_alternatives"] = asdict(turns)
+        statistics["goal_alternatives"] = as_dict(turns)
     if result.status == TIMEOUT:
         statistics["timeout_phase"] = monitor.phase
     details: list[dict[str, Any]] = []
@@ -268,6 +280,8 @@ def solve(domain: str | Path, problem: str | Path, search: str | None = None,
                                 "cursor_index": state.index if state.index >= 0 else None,
                                 "witness": to_jsonable(state.witness)})
         if trace:
+            from dataclasses import asdict  # the trace's events are tamp.geometric's dataclasses
+
             statistics["trace"] = [asdict(event) for event in space.trace or []]
     planned = PlanResult(result.status, steps, result.cost if solved else None, statistics, result, details,
                          _package_text(space if hybrid else None, statistics), prepared.get("observed"))
@@ -297,7 +311,7 @@ def _statistics(monitor: SolveMonitor, end: float, result: SearchResult | None, 
         "total_time": round(end - monitor.start, 6),
         "facts": len(task.facts) if task is not None else None,
         "operators": len(task.operators) if task is not None else None,
-        **asdict(stats),
+        **as_dict(stats),
         "plan_length": plan_length if solved else None,
         "plan_cost": result.cost if solved else None,
         "unit_cost": not task.has_action_costs if task is not None else None,
@@ -485,6 +499,8 @@ def _observed_init(front, domain: Path, problem: Path, resolutions: dict[str, in
                                  if hasattr(atom, "predicate") and atom.predicate != "=")
     observed = {predicate: frozenset(atom[1:] for atom in front.init_atoms if atom[0] == predicate)
                 for predicate in front.bindings.observers}
+    from dataclasses import replace  # a ProblemContext of tamp.attachment
+
     return geometry, replace(context, init=front.init_atoms), observed
 
 
@@ -606,15 +622,16 @@ def to_jsonable(value: Any) -> Any:
     JSON has no NaN or infinity: a non-finite float becomes the string ``"NaN"``,
     ``"Infinity"`` or ``"-Infinity"`` (``NON_FINITE``), so the output always parses.
     """
-    import dataclasses
-
     if value is None or isinstance(value, bool | str):
         return value
     if isinstance(value, int):
         return int(value)
     if isinstance(value, float):
         return float(value) if math.isfinite(value) else NON_FINITE[repr(float(value))]
-    if dataclasses.is_dataclass(value) and not isinstance(value, type):
+    # dataclasses.is_dataclass's test, without importing dataclasses when no value is one.
+    if not isinstance(value, type) and hasattr(type(value), "__dataclass_fields__"):
+        import dataclasses
+
         return {f.name: to_jsonable(getattr(value, f.name)) for f in dataclasses.fields(value)}
     if isinstance(value, dict):
         return {str(k): to_jsonable(v) for k, v in value.items()}

@@ -8,18 +8,33 @@ search and heuristics live elsewhere.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from tamp.records import FrozenRecord, Record
 
 
-@dataclass(frozen=True, slots=True, eq=False)
-class ConditionalEffect:
-    """Adds ``add_facts`` and deletes ``delete_facts`` when ``pre_facts`` hold and no fact of ``neg_facts`` does."""
+class ConditionalEffect(FrozenRecord):
+    """Adds ``add_facts`` and deletes ``delete_facts`` when ``pre_facts`` hold and no fact of ``neg_facts`` does.
 
+    Compares and hashes by identity, as its operator does."""
+
+    _fields = ("pre_facts", "neg_facts", "add_facts", "delete_facts")
+    __slots__ = (*_fields, "_masks")
     pre_facts: tuple[int, ...]
     neg_facts: tuple[int, ...]
     add_facts: tuple[int, ...]
     delete_facts: tuple[int, ...]
-    _masks: "tuple[int, int, int, int] | None" = field(default=None, init=False, repr=False)
+    _masks: "tuple[int, int, int, int] | None"  # made on first use (fact_masks)
+
+    def __init__(self, pre_facts: tuple[int, ...], neg_facts: tuple[int, ...], add_facts: tuple[int, ...],
+                 delete_facts: tuple[int, ...]) -> None:
+        set_field = object.__setattr__
+        set_field(self, "pre_facts", pre_facts)
+        set_field(self, "neg_facts", neg_facts)
+        set_field(self, "add_facts", add_facts)
+        set_field(self, "delete_facts", delete_facts)
+        set_field(self, "_masks", None)
+
+    __eq__ = object.__eq__
+    __hash__ = object.__hash__
 
     masks = property(lambda self: fact_masks(self))
     pre = property(lambda self: fact_masks(self)[0])
@@ -28,8 +43,7 @@ class ConditionalEffect:
     delete = property(lambda self: fact_masks(self)[3])
 
 
-@dataclass(frozen=True, slots=True, eq=False)
-class Operator:
+class Operator(FrozenRecord):
     """A ground action.  ``schema`` and ``args`` name it as in the PDDL file.
 
     Operators compare and hash by identity: a task holds each one once.
@@ -40,6 +54,9 @@ class Operator:
     where a search touches a few thousand operators.
     """
 
+    _fields = ("index", "schema", "args", "cost", "pre_facts", "neg_facts", "add_facts", "delete_facts",
+               "conditional")
+    __slots__ = (*_fields, "_masks")
     index: int
     schema: str
     args: tuple[str, ...]
@@ -48,8 +65,26 @@ class Operator:
     neg_facts: tuple[int, ...]
     add_facts: tuple[int, ...]
     delete_facts: tuple[int, ...]
-    conditional: tuple[ConditionalEffect, ...] = ()
-    _masks: "tuple[int, int, int, int] | None" = field(default=None, init=False, repr=False)
+    conditional: tuple[ConditionalEffect, ...]
+    _masks: "tuple[int, int, int, int] | None"  # made on first use (fact_masks)
+
+    def __init__(self, index: int, schema: str, args: tuple[str, ...], cost: int, pre_facts: tuple[int, ...],
+                 neg_facts: tuple[int, ...], add_facts: tuple[int, ...], delete_facts: tuple[int, ...],
+                 conditional: tuple[ConditionalEffect, ...] = ()) -> None:
+        set_field = object.__setattr__
+        set_field(self, "index", index)
+        set_field(self, "schema", schema)
+        set_field(self, "args", args)
+        set_field(self, "cost", cost)
+        set_field(self, "pre_facts", pre_facts)
+        set_field(self, "neg_facts", neg_facts)
+        set_field(self, "add_facts", add_facts)
+        set_field(self, "delete_facts", delete_facts)
+        set_field(self, "conditional", conditional)
+        set_field(self, "_masks", None)
+
+    __eq__ = object.__eq__
+    __hash__ = object.__hash__
 
     @property
     def name(self) -> str:
@@ -78,10 +113,11 @@ class Operator:
         return (state & ~delete) | add
 
 
-@dataclass(slots=True)
-class Task:
+class Task(Record):
     """A ground planning task.  ``goal_neg`` holds facts that must be false at the goal."""
 
+    __slots__ = _fields = ("name", "facts", "init", "goal", "goal_neg", "operators", "goal_facts",
+                           "has_action_costs", "objects")
     name: str
     facts: list[str]
     init: int
@@ -89,8 +125,21 @@ class Task:
     goal_neg: int
     operators: list[Operator]
     goal_facts: tuple[int, ...]
-    has_action_costs: bool = False
-    objects: list[str] = field(default_factory=list)
+    has_action_costs: bool
+    objects: list[str]
+
+    def __init__(self, name: str, facts: list[str], init: int, goal: int, goal_neg: int, operators: list[Operator],
+                 goal_facts: tuple[int, ...], has_action_costs: bool = False, objects: list[str] | None = None
+                 ) -> None:
+        self.name = name
+        self.facts = facts
+        self.init = init
+        self.goal = goal
+        self.goal_neg = goal_neg
+        self.operators = operators
+        self.goal_facts = goal_facts
+        self.has_action_costs = has_action_costs
+        self.objects = [] if objects is None else objects
 
     def is_goal(self, state: int) -> bool:
         return state & self.goal == self.goal and not state & self.goal_neg

@@ -27,19 +27,24 @@ asks for none (``preferred_operators=False``), as Fast Downward's lama-first doe
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 from tamp.heuristics.relaxation import FFHeuristic
+from tamp.records import FrozenRecord
 from tamp.task import Operator, Task, bits
 
 
-@dataclass(frozen=True)
-class LandmarkGraph:
+class LandmarkGraph(FrozenRecord):
     """Fact landmarks (a bitset over facts) and, per landmark fact, its predecessors."""
 
+    __slots__ = _fields = ("landmarks", "parents", "goals")
     landmarks: int
     parents: dict[int, int]  # landmark fact -> bitset of the landmarks ordered before it
     goals: int  # the goal facts (all landmarks)
+
+    def __init__(self, landmarks: int, parents: dict[int, int], goals: int) -> None:
+        object.__setattr__(self, "landmarks", landmarks)
+        object.__setattr__(self, "parents", parents)
+        object.__setattr__(self, "goals", goals)
 
     @property
     def facts(self) -> list[int]:

@@ -19,10 +19,10 @@ than a search for it alone would.
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, replace
 from typing import Any
 
 from tamp.heuristics.base import Heuristic
+from tamp.records import Record, replace
 from tamp.search.base import SOLVED, UNSOLVABLE, Deadline, SearchResult, SearchStatistics, WorkExhausted
 from tamp.task import Operator, Task, mask
 
@@ -32,15 +32,18 @@ BLOCKED = "<another goal alternative is searched>"
 Engine = Callable[[Any, Heuristic, Deadline, SearchStatistics], SearchResult]
 
 
-@dataclass
-class TurnsReport:
+class TurnsReport(Record):
     """What the turns did, for the statistics: the alternatives, which one was solved
     (1-based, in the problem's order), how many turns ran, the exhausted ones."""
 
-    alternatives: int
-    solved: int | None = None
-    turns: int = 0
-    exhausted: tuple[int, ...] = ()
+    _fields = ("alternatives", "solved", "turns", "exhausted")
+
+    def __init__(self, alternatives: int, solved: int | None = None, turns: int = 0,
+                 exhausted: tuple[int, ...] = ()) -> None:
+        self.alternatives = alternatives
+        self.solved = solved
+        self.turns = turns
+        self.exhausted = exhausted
 
 
 def goal_operators(task: Task, goal_action: str) -> list[Operator]:

@@ -10,9 +10,9 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable, Hashable, Iterable, Iterator
-from dataclasses import dataclass, field
 from typing import Any, Protocol
 
+from tamp.records import Record
 from tamp.task import Operator
 
 SOLVED = "solved"
@@ -43,23 +43,29 @@ class Space(Protocol):
     def key(self, state: Any) -> Hashable: ...
 
 
-@dataclass
-class SearchStatistics:
-    expansions: int = 0
-    generations: int = 0
-    evaluations: int = 0
-    reopenings: int = 0
-    dead_ends: int = 0
-    unrealized: int = 0  # candidates whose successor could not be made
-    backtracks: int = 0  # symbolic backtracks of depth-first search
+class SearchStatistics(Record):
+    _fields = ("expansions", "generations", "evaluations", "reopenings", "dead_ends", "unrealized", "backtracks")
+
+    def __init__(self, expansions: int = 0, generations: int = 0, evaluations: int = 0, reopenings: int = 0,
+                 dead_ends: int = 0, unrealized: int = 0, backtracks: int = 0) -> None:
+        self.expansions = expansions
+        self.generations = generations
+        self.evaluations = evaluations
+        self.reopenings = reopenings
+        self.dead_ends = dead_ends
+        self.unrealized = unrealized  # candidates whose successor could not be made
+        self.backtracks = backtracks  # symbolic backtracks of depth-first search
 
 
-@dataclass
-class SearchResult:
-    status: str
-    plan: list[Operator] = field(default_factory=list)
-    states: list[Any] = field(default_factory=list)  # the states along the plan, initial state first
-    statistics: SearchStatistics = field(default_factory=SearchStatistics)
+class SearchResult(Record):
+    _fields = ("status", "plan", "states", "statistics")
+
+    def __init__(self, status: str, plan: list[Operator] | None = None, states: list[Any] | None = None,
+                 statistics: SearchStatistics | None = None) -> None:
+        self.status = status
+        self.plan: list[Operator] = [] if plan is None else plan
+        self.states: list[Any] = [] if states is None else states  # along the plan, initial state first
+        self.statistics = SearchStatistics() if statistics is None else statistics
 
     @property
     def cost(self) -> int:
