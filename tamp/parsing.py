@@ -198,17 +198,39 @@ def parse_task(domain: Block, problem: Block, check: Check | None = None) -> pdd
         return _parse_task(domain, problem, check)
 
 
+# The translator's defaults, ``_translator_defaults()``, written out: building its argument
+# parser costs 5 to 15 ms of a small run (it imports shutil, and argparse looks up the
+# translation of every help text).  tests/test_grounding.py checks that they are the
+# translator's; an option missing here (a newer translator's) is looked up in its parser.
+TRANSLATOR_DEFAULTS = {
+    "domain": "domain.pddl", "problem": "problem.pddl", "generate_relaxed_task": False,
+    "use_partial_encoding": True, "invariant_generation_max_candidates": 100000, "sas_file": "output.sas",
+    "invariant_generation_max_time": 300, "add_implied_preconditions": False, "filter_unreachable_facts": True,
+    "reorder_variables": True, "filter_unimportant_vars": True, "keep_no_ops": False, "dump_task": False,
+    "layer_strategy": "min", "condition_normalization_strategy": "dnf",
+}
+
+
+class _TranslatorOptions(argparse.Namespace):
+    """``TRANSLATOR_DEFAULTS``; an attribute they lack comes from the translator's own parser."""
+
+    def __getattr__(self, name: str) -> object:
+        if name.startswith("__"):  # copy, pickle and the like probe for special methods
+            raise AttributeError(name)
+        return getattr(_translator_defaults(), name)
+
+
 def use_translator_options(keep_no_ops: bool) -> None:
     """Set the translator's options (a module global it reads) to its defaults, with or
-    without ``--keep-no-ops``.  Building its argument parser is a noticeable part of a small
-    run, so the defaults are parsed once and copied."""
-    chosen = argparse.Namespace(**vars(_translator_defaults()))
+    without ``--keep-no-ops``."""
+    chosen = _TranslatorOptions(**TRANSLATOR_DEFAULTS)
     chosen.keep_no_ops = keep_no_ops
     options.options = chosen
 
 
 @functools.cache
 def _translator_defaults() -> argparse.Namespace:
+    """The defaults as the translator's argument parser gives them (slow: see ``TRANSLATOR_DEFAULTS``)."""
     return options.parse_args(["domain.pddl", "problem.pddl"])
 
 

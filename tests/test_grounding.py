@@ -253,6 +253,24 @@ def test_no_ops_are_dropped_and_kept_on_request() -> None:
     assert set(_our_names(kept)) == expected.reachable
 
 
+def test_written_out_translator_defaults_are_the_translators() -> None:
+    """``tamp.parsing.TRANSLATOR_DEFAULTS`` spares a run the translator's argument parser; they
+    must stay what that parser gives (update them with the translator)."""
+    from tamp import parsing
+
+    assert parsing.TRANSLATOR_DEFAULTS == vars(parsing._translator_defaults())
+    parsing.use_translator_options(True)
+    from fast_downward.translate import options
+
+    assert vars(options.options) == {**parsing.TRANSLATOR_DEFAULTS, "keep_no_ops": True}
+    # An option the list lacks (as a newer translator's would be) comes from the translator's parser.
+    fewer = parsing._TranslatorOptions(**{name: value for name, value in parsing.TRANSLATOR_DEFAULTS.items()
+                                          if name != "layer_strategy"})
+    assert fewer.layer_strategy == "min"
+    with pytest.raises(AttributeError):
+        fewer.no_such_option  # noqa: B018
+
+
 def test_action_without_effects_loads_in_a_fresh_process() -> None:
     """Fast Downward's parser asks its global options about effect-free actions like (rest);
     a new process has none set until grounding, which once made ``tamp solve`` crash."""
