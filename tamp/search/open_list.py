@@ -13,7 +13,6 @@ unique counter, so ties break first-in first-out and runs are deterministic.
 from __future__ import annotations
 
 import heapq
-import random
 
 EAGER_BOOST = 0
 LAZY_BOOST = 1000
@@ -62,6 +61,8 @@ class TypeBuckets:
         self.buckets: dict[tuple, list[tuple]] = {}
         self.kinds: list[tuple] = []  # the types with entries, for a uniform choice
         self.size = 0
+        import random  # here: only --search lama-typed needs it, and it is 1.5 ms of start-up
+
         self.random = random.Random(seed)
 
     def __len__(self) -> int:
