@@ -50,8 +50,8 @@ def build_parser(command: str | None) -> tuple[argparse.ArgumentParser, argparse
         if name == command:
             chosen = commands.add_parser(name, help=summary, epilog=EXIT_CODES_HELP, formatter_class=HelpFormatter)
             importlib.import_module(module_name).add_arguments(chosen)
-        else:
-            commands.add_parser(name, help=summary)
+        else:  # never printed; our formatter has a fixed width, argparse's imports shutil (3 ms) to find one
+            commands.add_parser(name, help=summary, formatter_class=HelpFormatter)
     return parser, chosen
 
 
