@@ -416,3 +416,20 @@ def test_anytime_is_refused_for_a_domain_with_attachments() -> None:
     done = _cli(str(REPO / "pddl" / "robot" / "domain.pddl"), str(REPO / "pddl" / "robot" / "demo1.pddl"),
                 "--anytime")
     assert done.returncode == 2 and "--anytime improves plans of classical tasks" in done.stderr
+
+
+def test_a_classical_tamp_solve_imports_no_module_it_does_not_use(tmp_path: Path) -> None:
+    """Start-up (issue 10): `tamp solve` on a classical task, as `tamp compare` runs it, imports
+    neither dataclasses (with inspect, ast, dis and tokenize, about 10 ms; ``tamp.records``), nor
+    shutil (argparse's default help formatter and the translator's argument parser bring it,
+    ``tamp.parsing.TRANSLATOR_DEFAULTS``), nor random (only the type-based queue needs it)."""
+    plan_file = tmp_path / "plan.txt"
+    run = ("import cli.main\n"
+           "try:\n"
+           f"    cli.main.main(['solve', {GRIPPER[0]!r}, {GRIPPER[1]!r}, '--json', '--plan-file', {str(plan_file)!r},"
+           " '--time-limit', '60'])\n"
+           "except SystemExit as end:\n"
+           "    assert end.code == 0, end.code")
+    unused = ("dataclasses", "inspect", "ast", "dis", "tokenize", "shutil", "random")
+    assert _loaded_after(run, unused) == []
+    assert plan_file.read_text().startswith("(")
