@@ -39,8 +39,10 @@ class _Version(argparse.Action):
         parser.exit()
 
 
-def build_parser(command: str | None) -> tuple[argparse.ArgumentParser, argparse.ArgumentParser | None]:
-    """The top-level parser, with the full options of ``command`` only (the others are listed)."""
+def build_parser(command: str | None, others: bool = True
+                 ) -> tuple[argparse.ArgumentParser, argparse.ArgumentParser | None]:
+    """The top-level parser, with the full options of ``command`` only (the others are listed,
+    unless ``others`` is False: each parser costs start-up, see ``main``)."""
     parser = argparse.ArgumentParser(prog="tamp", description=DESCRIPTION, epilog=EXIT_CODES_HELP,
                                      formatter_class=HelpFormatter)
     parser.add_argument("--version", action=_Version)
@@ -50,7 +52,7 @@ def build_parser(command: str | None) -> tuple[argparse.ArgumentParser, argparse
         if name == command:
             chosen = commands.add_parser(name, help=summary, epilog=EXIT_CODES_HELP, formatter_class=HelpFormatter)
             importlib.import_module(module_name).add_arguments(chosen)
-        else:  # never printed; our formatter has a fixed width, argparse's imports shutil (3 ms) to find one
+        elif others:  # never printed; our formatter has a fixed width, argparse's imports shutil (3 ms) to find one
             commands.add_parser(name, help=summary, formatter_class=HelpFormatter)
     return parser, chosen
 
@@ -67,7 +69,10 @@ def main(argv: Sequence[str] | None = None) -> None:
     argv = list(argv)
     # The top level takes no option with a value, so the first word not an option is the command.
     command = next((word for word in argv if not word.startswith("-")), None)
-    parser, chosen = build_parser(command if command in COMMANDS else None)
+    # With the command first, the top level reads nothing else: it never prints its help or
+    # the list of commands, so the others' parsers (a millisecond of start-up) are left out.
+    known = command if command in COMMANDS else None
+    parser, chosen = build_parser(known, others=known is None or argv[0] != known)
     if not argv:
         parser.print_help()
         sys.exit(2)
