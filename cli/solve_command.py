@@ -178,7 +178,9 @@ def solve_problem(domain: Path | None, problem: Path | None, search: str | None,
             code = exit_codes.INTERNAL_ERROR  # a plan we print must be valid: this is a bug
     if guard is not None:
         guard.finished(code)
-    sys.exit(code)
+    # Attachment packages and unified-planning (--validate) get the collector's last pass; a run
+    # whose loading did not finish may have imported attachment packages.
+    watchdog.end_process(code, collect_garbage=monitor.loaded is None or monitor.hybrid or validate)
 
 
 def _start_watchdog(time_limit: float | None, monitor: SolveMonitor, as_json: bool, quiet: bool,

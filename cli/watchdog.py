@@ -19,6 +19,7 @@ inside a test runner that calls the command in its own process.
 
 from __future__ import annotations
 
+import gc
 import os
 import sys
 import threading
@@ -43,6 +44,22 @@ def allow_hard_exit() -> None:
 
 def hard_exit_allowed() -> bool:
     return _hard_exit
+
+
+def end_process(code: int, collect_garbage: bool) -> None:
+    """``sys.exit(code)``; on a real command line (``allow_hard_exit``) and unless
+    ``collect_garbage``, after ``gc.freeze()``.
+
+    At exit the interpreter runs the cycle collector over every object still alive, which
+    costs 5 to 10 ms of a small run's whole-process time (issue 10); frozen objects are left
+    alone.  All that is lost is the finalizers of objects in reference cycles, which Python
+    does not promise at exit anyway: exit handlers run, streams are flushed and the exit
+    code is the same.  The caller asks for ``collect_garbage`` when code it does not own ran
+    (an attachment package, unified-planning), whose finalizers might matter.
+    """
+    if _hard_exit and not collect_garbage:
+        gc.freeze()
+    sys.exit(code)
 
 
 def process_start() -> float | None:

@@ -8,6 +8,7 @@ domain in ``tests/data/misbehaving/``): ``--option mode=MODE`` says where it mis
 
 from __future__ import annotations
 
+import gc
 import json
 import math
 import os
@@ -471,3 +472,30 @@ def test_to_jsonable_converts_every_non_finite_float() -> None:
     assert to_jsonable(value) == {"a": "NaN", "b": ["Infinity", "-Infinity", 1.5], "3": ["NaN", 2.0],
                                   "c": "Infinity", "d": 7, "e": True, "f": None}
     assert strict_json(json_text(value)) == to_jsonable(value)
+
+
+def _exit_state_after(*args: object) -> str:
+    """What an exit handler sees at the end of ``tamp solve ARGS`` run as a program: whether
+    the collector was frozen (``cli.watchdog.end_process``), and the exit code."""
+    code = ("import atexit, gc, sys\n"
+            "atexit.register(lambda: print('frozen' if gc.get_freeze_count() else 'collected'))\n"
+            f"sys.argv = ['tamp', 'solve', *{[str(arg) for arg in args]!r}]\n"
+            "from cli.main import main\n"
+            "main()\n")
+    done = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, timeout=120)
+    return f"{done.stdout.splitlines()[-1]} {done.returncode}"
+
+
+def test_a_classical_run_leaves_the_last_garbage_collection_out_and_still_runs_exit_handlers() -> None:
+    """Start-up (issue 10): the collector's pass at exit is a noticeable part of a small run;
+    a classical run skips it (exit handlers still run, the exit code is kept), a run with
+    attachments (code tamp does not own) keeps it, as does a call of ``main`` from Python."""
+    assert _exit_state_after(BLOCKS / "domain.pddl", BLOCKS / "p01.pddl", "--quiet") == "frozen 0"
+    assert _exit_state_after(DOMAIN, ONE, "--attachments", PACKAGE, "--option", "mode=ok", "--quiet") == "collected 0"
+    from cli import watchdog
+
+    assert not watchdog.hard_exit_allowed()  # here, in the test runner: end_process only exits
+    frozen = gc.get_freeze_count()
+    with pytest.raises(SystemExit) as ended:
+        watchdog.end_process(3, collect_garbage=False)
+    assert ended.value.code == 3 and gc.get_freeze_count() == frozen
