@@ -155,14 +155,13 @@ class Episode:
                     return self.chain.rebuild(self.first_changed)
                 current = failed
                 if not exhausted:  # a deferred part failed: that position tries its next sample
+                    if self._over_budget():  # settling is where the costly failures are
+                        return None
                     continue
             conflict = self.conflicts[current]
             if not conflict:
                 return None
-            if self.budget is not None and (
-                    self.calls.statistics.costly_failures - self.costly_at_start > self.budget
-                    or self.attempts > ATTEMPTS_PER_BUDGET * self.budget):
-                self.cut = True
+            if self._over_budget():
                 return None
             target = max(conflict)
             self.conflicts[target] |= conflict - {target}
@@ -171,6 +170,18 @@ class Episode:
                 self.calls.statistics.backjumps += 1
             self._forget_after(target)
             current = target
+
+    def _over_budget(self) -> bool:
+        """Whether the episode has spent its budget (then it is cut).  Looked at after every
+        jump and after every failed deferred part: a position whose samples pass their cheap
+        tests and fail one after the other in settling can spend many times the budget
+        before it runs out of samples (on the RA-L problem 4, 4526 costly failures where 17
+        were allowed)."""
+        if self.budget is not None and (
+                self.calls.statistics.costly_failures - self.costly_at_start > self.budget
+                or self.attempts > ATTEMPTS_PER_BUDGET * self.budget):
+            self.cut = True
+        return self.cut
 
     # --- moving along the chain -------------------------------------------------------------
     def _try_values(self, k: int) -> bool:

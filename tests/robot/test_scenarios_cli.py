@@ -174,7 +174,7 @@ PINNED = {
     ("demo1", "chronological"): (4, 9, 37, 5, 30, 0),
     ("demo2", "informed"): (8, 8, 18, 0, 0, 0),
     ("demo2", "chronological"): (7, 12, 48, 5, 30, 0),
-    ("p1_box", "informed"): (5, 15, 366, 10, 300, 0),
+    ("p1_box", "informed"): (5, 15, 307, 10, 241, 0),  # 366 and 300 before the budget was looked at in settling
     ("p1_box", "chronological"): (5, 10, 366, 5, 300, 0),
     ("p2_tray2", "informed"): (4, 4, 0, 0, 0, 0),
     ("p2_tray2", "chronological"): (4, 53, 2550, 50, 2490, 0),
