@@ -169,53 +169,37 @@ class Success:
 Outcome = Success | Failure
 
 
+def _state_code(geometry: Any, shown: str, call: Callable[[], Any]) -> Any:
+    """``call()``, a method of the package's geometric state: like a checker, it may not end
+    the run with its own error, which becomes an attachment failure naming ``shown``."""
+    try:
+        return call()
+    except PASSED_THROUGH:
+        raise
+    except BaseException as error:
+        raise AttachmentFailure(f"the geometric state's {shown} ({type(geometry).__name__}) "
+                                f"{raised_text(error)}") from error
+
+
 def entity_values(geometry: Any) -> Mapping[str, Hashable] | None:
     """The state's named entities, if it exposes them."""
     entities = getattr(geometry, "entities", None)
-    if not callable(entities):
-        return None
-    try:
-        return entities()
-    except PASSED_THROUGH:
-        raise
-    except BaseException as error:  # the package's own code, like a checker: it may not end the run either
-        raise AttachmentFailure(f"the geometric state's entities() ({type(geometry).__name__}) "
-                                f"{raised_text(error)}") from error
+    return _state_code(geometry, "entities()", entities) if callable(entities) else None
 
 
 def search_key(geometry: Any) -> Hashable:
     """What of the state tells it apart from others for duplicate detection: its
-    ``search_key()`` if it has one, else the state itself; the package's errors in it end
-    the run as an attachment failure."""
+    ``search_key()`` if it has one, else the state itself."""
     key_of = getattr(geometry, "search_key", None)
-    if not callable(key_of):
-        return geometry
-    try:
-        return key_of()
-    except PASSED_THROUGH:
-        raise
-    except BaseException as error:
-        raise AttachmentFailure(f"the geometric state's search_key() ({type(geometry).__name__}) "
-                                f"{raised_text(error)}") from error
+    return _state_code(geometry, "search_key()", key_of) if callable(key_of) else geometry
 
 
 def entity_mapper(geometry: Any) -> Callable[[str], str | None] | None:
-    """The state's map from problem objects to its entity names (``entity_of``), if it has
-    one; the package's errors in it end the run as an attachment failure."""
+    """The state's map from problem objects to its entity names (``entity_of``), if it has one."""
     entity_of = getattr(geometry, "entity_of", None)
     if not callable(entity_of):
         return None
-
-    def mapped(name: str) -> str | None:
-        try:
-            return entity_of(name)
-        except PASSED_THROUGH:
-            raise
-        except BaseException as error:
-            raise AttachmentFailure(f"the geometric state's entity_of({name!r}) ({type(geometry).__name__}) "
-                                    f"{raised_text(error)}") from error
-
-    return mapped
+    return lambda name: _state_code(geometry, f"entity_of({name!r})", lambda: entity_of(name))
 
 
 @dataclass

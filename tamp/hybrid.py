@@ -66,6 +66,10 @@ class HybridSpace:
         self.initial_state = HybridState(task.init, initial_geometry)
         # The entities that the failures of the last `realize` blamed (`blamed_entities`).
         self.last_blamed: frozenset[str] = frozenset()
+        # Why the last `deepen` asked for another search (progress messages), and how many
+        # episodes had been cut before the pass it ended.
+        self.deepened_because = ""
+        self._cut_before_pass = 0
 
     def _build_geometry(self) -> None:
         self.geometry_of = [self._operator_geometry(op) for op in self.task.operators]
@@ -92,13 +96,17 @@ class HybridSpace:
         First a cut backtracking episode gets a larger budget; then, with ``--resolution
         auto``, the resolutions double until they reach their maxima.
         """
+        cut = self.statistics.episodes_cut - self._cut_before_pass
+        self._cut_before_pass = self.statistics.episodes_cut
         deepen = getattr(self.backtracker, "deepen", None)
         if deepen is not None and deepen():
+            self.deepened_because = f"{cut} backtracking episodes stopped at their budget"
             self.statistics.passes += 1
             return True
         if self.level is not None and self._below_maxima():
             self.level += 1
             self._build_geometry()
+            self.deepened_because = "the resolution was below its maximum"
             self.statistics.passes += 1
             return True
         return False
@@ -114,12 +122,6 @@ class HybridSpace:
         if resolutions:
             parts.append("resolution " + "/".join(str(r) for r in resolutions))
         return ", ".join(parts) or "the same effort"
-
-    def effort_cut(self) -> str:
-        """What the last search left unexplored, for progress messages."""
-        if self.statistics.episodes_cut:
-            return f"{self.statistics.episodes_cut} backtracking episodes so far stopped at their budget"
-        return "the resolution was below its maximum"
 
     def _below_maxima(self) -> bool:
         return any(2 ** self.level < self._maximum(attachment, predicate)

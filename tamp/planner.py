@@ -255,7 +255,7 @@ def solve(domain: str | Path, problem: str | Path, search: str | None = None,
             while result.status == UNSOLVABLE and hybrid and space.deepen():
                 if progress is not None:  # a long run says why it starts again
                     progress(f"[{time.perf_counter() - limit_start:7.1f} s] no plan in pass "
-                             f"{space.statistics.passes - 1}, a search in which {space.effort_cut()}: "
+                             f"{space.statistics.passes - 1}, in which {space.deepened_because}: "
                              f"searching again with {space.effort()}")
                 result = run_engine(search, space, estimator, deadline, stats, weight)
     except SearchTimeout:

@@ -305,7 +305,7 @@ class Episode:
         blamed ``blamed``: remember where that sample led."""
         merged = self.blamed[target]
         self.blamed[target] = None if merged is None or blamed is None else merged | blamed
-        if blamed is None or target == self.chain.last:
+        if blamed is None:
             return
         names = tuple(sorted(blamed))
         key = self._outcome_key(target, names)
