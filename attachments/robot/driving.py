@@ -30,13 +30,14 @@ import numpy as np
 
 from attachments.robot.benchmark_import import BASE_RADIUS
 from attachments.robot.collision import _convex_geometry, fcl_transform
+from attachments.robot.drive_sweep import Body, DriveSweeps, MovingShape, Placed, bounding_shape, placed_body
 from attachments.robot.link_geometry import convex_hull
 from attachments.robot.mesh_collision import fcl_shape
 from attachments.robot.meshes import scene_mesh
 from attachments.robot.pose import Pose, UprightPose, yaw_of_quaternion
 from attachments.robot.primitives import apply_move_hand_away, check_go_home
 from attachments.robot.robot_state import BASE_ENTITY
-from attachments.robot.scene import Scene, StationSpec
+from attachments.robot.scene import MeshBodySpec, Scene, StationSpec
 from attachments.robot.state import GeometricState, HeldPlacement
 from attachments.robot.witnesses import BasePose, DriveWitness, PrimitiveStats
 from attachments.robot.workcell import Workcell
@@ -46,7 +47,6 @@ BACK_OFF = 0.4  # metres: straight back from a station's supports before turning
 DRIVE_STEP = 0.02  # metres of base travel between checked poses
 TURN_STEP = 0.05  # radians of base turn between checked poses
 PEDESTAL_SIDES = 12
-CORRIDOR_MEMO_SIZE = 4096
 
 
 def base_pose(station: StationSpec) -> BasePose:
@@ -105,12 +105,7 @@ def check_drive(cell: Workcell, state: GeometricState, end: int,
     The base's corridor is checked now; the arms' paths home are deferred."""
     scene = cell.scene
     path = base_path(scene, state.station, end)
-    key = (state.station, end, state.objects)
-    if key not in cell.drive_corridors:
-        if len(cell.drive_corridors) >= CORRIDOR_MEMO_SIZE:
-            cell.drive_corridors.clear()
-        cell.drive_corridors[key] = _first_obstacle(cell, home_state(cell, state), path)
-    blocked = cell.drive_corridors[key]
+    blocked = _first_obstacle(cell, home_state(cell, state), end, path)
     if blocked is not None:
         held = {name for name, placement in state.objects if isinstance(placement, HeldPlacement)}
         culprits = {BASE_ENTITY} | held | ({blocked} if blocked in _movable(scene) else set())
@@ -223,34 +218,55 @@ def _movable(scene: Scene) -> set[str]:
     return {obj.name for obj in scene.objects}
 
 
-def _first_obstacle(cell: Workcell, state: GeometricState, path: tuple[BasePose, ...]) -> str | None:
-    """The first body the moving robot meets along `path`, or None."""
-    scene = cell.scene
-    frame = base_frame(base_pose(scene.stations[state.station]))
-    upper = fcl.CollisionObject(_convex_geometry(convex_hull(_body_points(cell, state, frame))))
-    columns = [fcl.CollisionObject(_column(arm.base, frame)) for arm in scene.robot.arms]
-    fixed, tables = _obstacles(scene, state)
-    against = [(upper, fixed, _manager(fixed))] + [(column, tables, _manager(tables)) for column in columns]
-    for pose in checked_poses(path):
-        transform = fcl_transform(base_frame(pose))
-        for moving, named, manager in against:
-            moving.setTransform(transform)
-            data = fcl.CollisionData(request=fcl.CollisionRequest())
-            manager.collide(moving, data, fcl.defaultCollisionCallback)
-            if data.result.is_collision:  # which one: only now, one by one
-                return next(name for name, obstacle in named if _collide(moving, obstacle))
-    return None
+def _first_obstacle(cell: Workcell, state: GeometricState, end: int, path: tuple[BasePose, ...]) -> str | None:
+    """The first body the moving robot meets along `path`, or None (`drive_sweep`: each
+    body swept alone, and kept while neither it nor the robot's load changes)."""
+    scene, sweeps = cell.scene, cell.drive_sweeps
+    carried = tuple((name, placement) for name, placement in state.objects if isinstance(placement, HeldPlacement))
+    drive = (state.station, end, carried)
+    poses, transforms = sweeps.kept(("path", state.station, end), lambda: _path_transforms(path))
+    shapes = sweeps.kept(("robot", state.station, carried), lambda: _moving_shapes(cell, state))
+    served = {owner for station in scene.stations for owner in station.serves}
+    bodies: list[Placed] = [
+        (body.name, None, body.name in served, functools.partial(_fixed_body, sweeps, body))
+        for body in scene.fixed_meshes]
+    for name, placement in state.resting_objects():
+        assert isinstance(placement, UprightPose)
+        bodies.append((name, placement, False, functools.partial(_resting_body, sweeps, scene, name, placement)))
+    return sweeps.first_hit(drive, poses, transforms, shapes, bodies)
 
 
-def _manager(named: list[tuple[str, fcl.CollisionObject]]) -> fcl.DynamicAABBTreeCollisionManager:
-    manager = fcl.DynamicAABBTreeCollisionManager()
-    manager.registerObjects([obstacle for _, obstacle in named])
-    manager.setup()
-    return manager
+def _path_transforms(path: tuple[BasePose, ...]) -> tuple[np.ndarray, list[fcl.Transform]]:
+    poses = checked_poses(path)
+    return np.array(poses, dtype=float), [fcl_transform(base_frame(pose)) for pose in poses]
 
 
-def _collide(a: fcl.CollisionObject, b: fcl.CollisionObject) -> bool:
-    return fcl.collide(a, b, fcl.CollisionRequest(), fcl.CollisionResult()) > 0
+def _moving_shapes(cell: Workcell, state: GeometricState) -> tuple[MovingShape, ...]:
+    """The hull of the arms at home and what they hold, then each arm's base column, in
+    the base's frame."""
+    frame = base_frame(base_pose(cell.scene.stations[state.station]))
+    points = _body_points(cell, state, frame)
+    shapes = [bounding_shape(points, _convex_geometry(convex_hull(points)))]
+    for arm in cell.scene.robot.arms:
+        ring = _column_points(arm.base, frame)
+        centre = (float(ring[:, 0].mean()), float(ring[:, 1].mean()))
+        shapes.append(bounding_shape(ring, _convex_geometry(convex_hull(ring)), centre))
+    return tuple(shapes)
+
+
+def _fixed_body(sweeps: DriveSweeps, body: MeshBodySpec) -> Body:
+    return sweeps.kept(("fixed", body.name), lambda: _placed_mesh(body.name, body.mesh_path, body.pose))
+
+
+def _resting_body(sweeps: DriveSweeps, scene: Scene, name: str, placement: UprightPose) -> Body:
+    return sweeps.kept(("resting", name, placement),
+                       lambda: _placed_mesh(name, scene.object(name).mesh_path, placement.to_pose()))
+
+
+def _placed_mesh(name: str, mesh_path: Path, pose: Pose) -> Body:
+    vertices = scene_mesh(mesh_path).vertices
+    world = vertices @ pose.rotation_matrix().T + np.array(pose.position)
+    return placed_body(name, _mesh_shape(mesh_path), fcl_transform(pose), world)
 
 
 def _body_points(cell: Workcell, state: GeometricState, frame: Pose) -> np.ndarray:
@@ -280,32 +296,14 @@ def _object_vertices(scene: Scene, name: str) -> np.ndarray:
     return scene_mesh(spec.mesh_path).vertices
 
 
-def _column(arm_base: Pose, frame: Pose) -> fcl.Convex:
+def _column_points(arm_base: Pose, frame: Pose) -> np.ndarray:
     """An arm's base column, BASE_RADIUS round its axis from its base down to far below
-    the floor, in the base's frame."""
+    the floor, in the base's frame: its corner points."""
     local = frame.inverse() * arm_base
     x, y, top = local.position
     ring = [(x + BASE_RADIUS * math.cos(a), y + BASE_RADIUS * math.sin(a))
             for a in np.linspace(0.0, math.tau, PEDESTAL_SIDES, endpoint=False)]
-    points = np.array([(px, py, z) for px, py in ring for z in (top, top - 100.0)])
-    return _convex_geometry(convex_hull(points))
-
-
-def _obstacles(scene: Scene, state: GeometricState) -> tuple[list[tuple[str, fcl.CollisionObject]],
-                                                             list[tuple[str, fcl.CollisionObject]]]:
-    """Every fixed body and resting object; and the fixed bodies the stations serve."""
-    served = {owner for station in scene.stations for owner in station.serves}
-    fixed, tables = [], []
-    for body in scene.fixed_meshes:
-        obj = fcl.CollisionObject(_mesh_shape(body.mesh_path), fcl_transform(body.pose))
-        fixed.append((body.name, obj))
-        if body.name in served:
-            tables.append((body.name, obj))
-    for name, placement in state.resting_objects():
-        assert isinstance(placement, UprightPose)
-        shape = _mesh_shape(scene.object(name).mesh_path)
-        fixed.append((name, fcl.CollisionObject(shape, fcl_transform(placement.to_pose()))))
-    return fixed, tables
+    return np.array([(px, py, z) for px, py in ring for z in (top, top - 100.0)])
 
 
 @functools.lru_cache(maxsize=256)  # FCL shapes in their own frames: shared by every drive check

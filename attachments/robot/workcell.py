@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from attachments.robot.collision import CollisionChecker
+from attachments.robot.drive_sweep import DriveSweeps
 from attachments.robot.finger_screen import FingerScreen
 from attachments.robot.mesh_collision import MeshCollisionChecker
 from attachments.robot.meshes import is_solid_of_revolution, scene_mesh
@@ -61,11 +62,10 @@ class Workcell:
         # The workcells of the scene's other stations (`Scene.stations`), shared by all of them.
         self._stations = stations if stations is not None else {}
         self._stations[station] = self
-        # Which body blocks the drive between two stations, by where the objects are
-        # (`driving`): asked for every sample of an action that drives, so kept, and shared.
+        # Which bodies block the drives between stations (`driving`, `drive_sweep`): asked
+        # for every sample of an action that drives, so kept per body, and shared.
         first = self._stations[min(self._stations)]
-        self.drive_corridors: dict[tuple[int, int, tuple[object, ...]], str | None] = (
-            first.drive_corridors if first is not self else {})
+        self.drive_sweeps: DriveSweeps = first.drive_sweeps if first is not self else DriveSweeps()
 
     @functools.cached_property
     def turn_free(self) -> frozenset[str]:

@@ -40,8 +40,8 @@ CUBE = ("<grasps><gc type='top'><template>0 0 -1 0  0 -1 0 0  -1 0 0 0.03</templ
         "</grasps><sop><template>1 0 0 0 1 0 0 0 1</template><axis>0 0 1</axis><distance>0</distance></sop>")
 
 
-def write_two_tables(folder: Path, pillar: bool = False, second_y: float = 3.0) -> Path:
-    """Tables at (1.5, 0) and (1.5, second_y), a cube on the first; the robot looks along +x."""
+def write_two_tables(folder: Path, pillar: bool = False, second_y: float = 3.0, cubes: int = 1) -> Path:
+    """Tables at (1.5, 0) and (1.5, second_y), `cubes` cubes on the first; the robot looks along +x."""
     meshes = folder / "meshes"
     meshes.mkdir(parents=True, exist_ok=True)
     (meshes / "table.obj").write_text(box_obj((-0.25, 0.25), (-0.35, 0.35), (0.0, TABLE_TOP)))
@@ -51,11 +51,13 @@ def write_two_tables(folder: Path, pillar: bool = False, second_y: float = 3.0) 
                     "</attachments>"),
                _obj("table_b", 1.5, second_y, 0.0, "table.obj", extra=TABLE_SUPPORT),
                _obj("cube", 1.45, 0.1, TABLE_TOP, "cube.obj", moveable=True, extra=CUBE)]
+    objects += [_obj(f"cube{k}", 1.45, 0.1 - 0.06 * k, TABLE_TOP, "cube.obj", moveable=True, extra=CUBE)
+                for k in range(2, cubes + 1)]
     if pillar:
         objects.append(_obj("pillar", 0.9, 1.5, 0.0, "pillar.obj"))
     scenes = folder / "scene_xml"
     scenes.mkdir(parents=True, exist_ok=True)
-    path = scenes / f"{'pillar' if pillar else 'tables'}-{second_y}.xml"
+    path = scenes / f"{'pillar' if pillar else 'tables'}-{second_y}-{cubes}.xml"
     path.write_text("<problem>\n<objects>\n" + "\n".join(objects) + "\n</objects>\n</problem>\n")
     return path
 
@@ -145,3 +147,74 @@ def test_a_drive_leaves_a_straight_corridor_of_checked_poses(scene_file: Path) -
     for a, b in zip(poses, poses[1:]):
         assert math.dist(a[:2], b[:2]) <= DRIVE_STEP + 1e-9
         assert abs(math.remainder(b[2] - a[2], math.tau)) <= TURN_STEP + 1e-9
+
+
+def _scene_wide_first_obstacle(cell: Workcell, state, end: int) -> str | None:
+    """The drive's first obstacle found as the whole scene at once: at each checked pose,
+    the robot's hull against every body, then each column against the tables (FCL's
+    broad phase over all of them), the first body in the scene's order that collides."""
+    import fcl
+
+    from attachments.robot.collision import _convex_geometry, fcl_transform
+    from attachments.robot.driving import _body_points, _column_points, _mesh_shape, base_frame, base_pose, checked_poses, home_state
+    from attachments.robot.link_geometry import convex_hull
+
+    scene = cell.scene
+    state = home_state(cell, state)
+    frame = base_frame(base_pose(scene.stations[state.station]))
+    points = _body_points(cell, state, frame)
+    moving = [fcl.CollisionObject(_convex_geometry(convex_hull(points)))]
+    moving += [fcl.CollisionObject(_convex_geometry(convex_hull(_column_points(arm.base, frame))))
+               for arm in scene.robot.arms]
+    served = {owner for station in scene.stations for owner in station.serves}
+    bodies = [(body.name, fcl.CollisionObject(_mesh_shape(body.mesh_path), fcl_transform(body.pose)))
+              for body in scene.fixed_meshes]
+    tables = [(name, obj) for name, obj in bodies if name in served]
+    bodies += [(name, fcl.CollisionObject(_mesh_shape(scene.object(name).mesh_path), fcl_transform(p.to_pose())))
+               for name, p in state.resting_objects()]
+    groups = [(moving[0], bodies)] + [(column, tables) for column in moving[1:]]
+    for pose in checked_poses(base_path(scene, state.station, end)):
+        transform = fcl_transform(base_frame(pose))
+        for shape, named in groups:
+            shape.setTransform(transform)
+            manager = fcl.DynamicAABBTreeCollisionManager()
+            manager.registerObjects([obj for _, obj in named])
+            manager.setup()
+            data = fcl.CollisionData(request=fcl.CollisionRequest())
+            manager.collide(shape, data, fcl.defaultCollisionCallback)
+            if data.result.is_collision:
+                return next(name for name, obj in named
+                            if fcl.collide(shape, obj, fcl.CollisionRequest(), fcl.CollisionResult()) > 0)
+    return None
+
+
+def test_the_per_body_sweep_finds_the_obstacle_the_scene_wide_sweep_finds(tmp_path: Path) -> None:
+    """Random placements of five cubes about the corridor (at any height: the hull of the
+    arms is above the floor), with and without a cube held, asked twice (the second time
+    from what was kept): the same first obstacle as sweeping the whole scene at each pose."""
+    import random
+    from dataclasses import replace
+
+    from attachments.robot.driving import _first_obstacle, home_state
+    from attachments.robot.pose import UprightPose
+
+    generator = random.Random(7)
+    scene_file = write_two_tables(tmp_path, cubes=5)
+    with Workcell(load_benchmark_as_scene(scene_file)) as cell:
+        start = cell.initial_state()
+        held = apply_pick_up(cell, start, eager(check_pick_up(cell, start, "cube", (0.0, 0.5)), start))
+        answers = []
+        for trial in range(40):
+            state = held if trial % 2 else start
+            objects = tuple((name, UprightPose(generator.uniform(0.2, 1.3), generator.uniform(-0.6, 3.6),
+                                               generator.uniform(0.0, 1.2),
+                                               generator.uniform(-3.1, 3.1)))
+                            if isinstance(placement, UprightPose) and generator.random() < 0.6 else (name, placement)
+                            for name, placement in state.objects)
+            state = replace(state, objects=objects)
+            path = base_path(cell.scene, 0, 1)
+            expected = _scene_wide_first_obstacle(cell, state, 1)
+            assert _first_obstacle(cell, home_state(cell, state), 1, path) == expected
+            assert _first_obstacle(cell, home_state(cell, state), 1, path) == expected
+            answers.append(expected)
+    assert None in answers and len(set(answers)) >= 3  # free drives and several cubes met first
