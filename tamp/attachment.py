@@ -44,7 +44,9 @@ the more an attachment says about its geometry; all of it is optional:
   positions whose entities it sets to the argument positions whose old entities the new value
   is computed from (beside the action's own sample), or to ``None`` when the new value may
   depend on anything in the state.  Without a declaration the planner compares
-  ``entities()`` before and after; without either, an effect may change everything;
+  ``entities()`` before and after; without either, an effect may change everything.  An
+  effect whose changes are seen that way may still say what each new value is computed
+  from (``@package.reads(predicate)``); otherwise a seen change may depend on anything;
 * a checker may have a *preference* (``@package.preference(predicate)``): the order in which
   informed backtracking tries its samples, e.g. spots that leave the most room first;
 * a checker may return ``Deferred(witness, finish)`` after its cheap tests: the costly part
@@ -83,6 +85,8 @@ class Attachment:
     changes: "tuple[tuple[int, tuple[int, ...] | None], ...] | None" = None
     # Checkers: preference(state, args, cursors) -> one rating per cursor, lower tried first (informed).
     preference: "Callable[[Any, tuple[str, ...], Any], Any] | None" = field(default=None, compare=False)
+    # Effects: reads(before, after, args, changed) -> {entity: entities read, or None} (``AttachmentPackage.reads``).
+    reads: "Callable[[Any, Any, tuple[str, ...], frozenset[str]], Any] | None" = field(default=None, compare=False)
 
     @property
     def summary(self) -> str:
@@ -258,15 +262,29 @@ class AttachmentPackage:
         cursor order (the paper's odometer).  Declare it after its checker.
         """
         def register(function: Callable[..., Any]) -> Callable[..., Any]:
+            self._refine(f"{self.name}.{predicate}", CHECKER, "preference", "condition checker", preference=function)
+            return function
+        return register
+
+    def reads(self, predicate: str) -> Callable[[Callable[..., Any]], Callable[..., Any]]:
+        """Register what the new values of an effect's seen changes are computed from.
+
+        An effect without ``changes`` (the set of entities it sets depends on its sample:
+        which arm picked) is compared before and after, and each entity it changed may then
+        depend on anything, so every earlier choice is a suspect of a failure it is blamed
+        for.  ``reads(before, after, args, changed) -> {entity: entities, or None}`` says,
+        for the entities in ``changed`` (names as in ``entities()``), which entities of
+        ``before`` each new value is computed from, beside the action's own sample: ``()``
+        for none (an arm sent home), ``None`` for anything (an arm's configuration from IK
+        seeded where it was).  An entity it leaves out may depend on anything.  It must be
+        sound: an earlier choice that can change a new value must change one of the
+        entities named for it.  Declare it after its effect.
+        """
+        def register(function: Callable[..., Any]) -> Callable[..., Any]:
             name = f"{self.name}.{predicate}"
-            checker = self.attachments.get(name)
-            if checker is None or checker.kind != CHECKER:
-                raise ValueError(f"preference {name}: declare the condition checker {name} first")
-            self.attachments[name] = updated = replace(checker, preference=function)
-            try:
-                checker.function.tamp_attachment = updated  # type: ignore[attr-defined]
-            except AttributeError:
-                pass
+            if name in self.attachments and self.attachments[name].changes is not None:
+                raise ValueError(f"reads {name}: the effect declares its changes already")
+            self._refine(name, EFFECT, "reads", "effect", reads=function)
             return function
         return register
 
@@ -303,6 +321,17 @@ class AttachmentPackage:
         """Register how the package's figures read in the statistics block: ``text(figures) -> [lines]``."""
         self.statistics_text_hook = function
         return function
+
+    def _refine(self, name: str, kind: str, hook: str, shown: str, **fields: Any) -> None:
+        """Add a hook (``fields``) to the declared attachment ``name`` of kind ``kind``."""
+        attachment = self.attachments.get(name)
+        if attachment is None or attachment.kind != kind:
+            raise ValueError(f"{hook} {name}: declare the {shown} {name} first")
+        self.attachments[name] = updated = replace(attachment, **fields)
+        try:
+            attachment.function.tamp_attachment = updated  # type: ignore[attr-defined]
+        except AttributeError:
+            pass
 
     def _add(self, attachment: Attachment) -> None:
         if attachment.name in self.attachments:

@@ -497,6 +497,27 @@ class GeometricCalls:
                 raise _unhashable(attachment, error, f"effect applier {attachment.name}") from None
         return geometry
 
+    def seen_reads(self, spec: StepGeometry, before: Any, after: Any,
+                   changed: frozenset[str]) -> dict[str, frozenset[str] | None]:
+        """What each entity the step was seen to change is computed from: what its effects'
+        ``reads`` hooks say (``AttachmentPackage.reads``), None (anything) where an effect
+        has none or leaves the entity out.  With several effects each must name it."""
+        found: dict[str, frozenset[str] | None] = {}
+        answers = []
+        for call in spec.effects:
+            hook = call.attachment.reads
+            if hook is None:
+                return {name: None for name in changed}
+            answers.append(self._package_code(lambda: hook(before, after, call.arguments, changed),
+                                              f"effect reads {call.attachment.name}{_call_text(call.arguments)}"))
+        for name in changed:
+            reads: frozenset[str] | None = frozenset()
+            for answer in answers:
+                named = answer.get(name) if name in answer else None
+                reads = None if reads is None or named is None else reads | frozenset(named)
+            found[name] = reads
+        return found
+
     def _package_code(self, run: Callable[[], Any], who: str, where: str = "") -> Any:
         """``run()``, the package's own code, timed as attachment time; anything it raises
         (SystemExit too: an attachment may not end the run) is the package's error, naming ``who``."""

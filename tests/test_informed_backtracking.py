@@ -225,6 +225,54 @@ def test_undeclared_effects_are_compared_through_the_entities(tmp_path: Path) ->
                 object.__setattr__(call.attachment, "changes", ((0, ()),))
 
 
+def test_a_reads_hook_narrows_what_a_seen_change_is_computed_from(tmp_path: Path) -> None:
+    from tamp.attachment import Failure
+
+    from tamp.backtracking.informed import Episode
+
+    declared = _hand_episode(tmp_path)
+    asked = []
+
+    def sample_alone(before, after, args, changed):
+        asked.append((args, changed))
+        return {name: () for name in changed}
+
+    def hooks(reads) -> None:
+        for spec in declared.chain.specs:
+            for call in spec.effects:
+                object.__setattr__(call.attachment, "changes", None)
+                object.__setattr__(call.attachment, "reads", reads)
+    try:
+        hooks(sample_alone)
+        episode = Episode(declared.calls, declared.chain)
+        # Place d2 changed d2 from its sample alone, as the hook says: only place d2 can help.
+        assert episode._explain(5, Failure("disc-overlap", frozenset({"d2"}))) == {3}
+        assert (("d2", "t1"), frozenset({"d2"})) in asked
+        hooks(lambda before, after, args, changed: {})  # says nothing of d2: anything
+        assert Episode(declared.calls, declared.chain)._explain(5, Failure("o", frozenset({"d2"}))) == {1, 3}
+        hooks(lambda before, after, args, changed: {name: ("d1",) for name in changed})
+        assert Episode(declared.calls, declared.chain)._explain(5, Failure("o", frozenset({"d2"}))) == {1, 3}
+    finally:
+        for spec in declared.chain.specs:
+            for call in spec.effects:
+                object.__setattr__(call.attachment, "changes", ((0, ()),))
+                object.__setattr__(call.attachment, "reads", None)
+
+
+def test_a_reads_hook_needs_its_effect_and_no_declared_changes() -> None:
+    from tamp.attachment import AttachmentPackage
+
+    package = AttachmentPackage("p")
+    with pytest.raises(ValueError, match="declare the effect p.moved first"):
+        package.reads("moved")(lambda *args: {})
+    package.effect("placed", arity=1, changes={0: ()})(lambda state, args, witness: state)
+    with pytest.raises(ValueError, match="declares its changes already"):
+        package.reads("placed")(lambda *args: {})
+    package.effect("moved", arity=1)(lambda state, args, witness: state)
+    package.reads("moved")(hook := lambda *args: {})
+    assert package.attachments["p.moved"].reads is hook
+
+
 # --- the goal's checkers, several checkers, misuse ------------------------------------------
 
 @pytest.mark.parametrize("backtracking", ["informed", "chronological"])

@@ -445,6 +445,16 @@ def is_moved(state: RobotState, args: tuple[str, ...], witness: object) -> Robot
     return state.with_geometry(apply_move(state.geometry, witness))
 
 
+@robot.reads("is-moved")
+def moved_reads(before: RobotState, after: RobotState, args: tuple[str, ...], changed: frozenset[str]):
+    """The disc moved reads the support it now stands on (`effect_reads`)."""
+    from attachments.robot.effect_reads import put_on_reads as reads
+
+    scene = before.cell.scene
+    obj, owner = (scene_name(scene, arg) for arg in args)
+    return reads(before, after, obj, owner, changed)
+
+
 # --- pick up and put on, apart (the RA-L 2018 blocksworld) ---------------------------------
 
 @robot.checker("can-pick-up", arity=1, dimensions=2, resolution=PICK_UP_RESOLUTION)
@@ -484,6 +494,14 @@ def is_picked_up(state: RobotState, args: tuple[str, ...], witness: "PickWitness
     return state.with_geometry(apply_pick_up(state.cell, state.geometry, witness))
 
 
+@robot.reads("is-picked-up")
+def picked_up_reads(before: RobotState, after: RobotState, args: tuple[str, ...], changed: frozenset[str]):
+    """The object held reads where it rested and which hands were empty (`effect_reads`)."""
+    from attachments.robot.effect_reads import picked_up_reads as reads
+
+    return reads(before, after, scene_name(before.cell.scene, args[0]), changed)
+
+
 @robot.checker("can-put-on", arity=2, dimensions=PUT_ON_DIMENSIONS, resolution=PUT_ON_RESOLUTION)
 def can_put_on(state: RobotState, args: tuple[str, ...], cursor: Cursor) -> "Failure | Deferred":
     """The arm holding ?ob can put it on the support point or region of ?support (angle
@@ -513,6 +531,16 @@ def is_put_on(state: RobotState, args: tuple[str, ...], witness: "PutWitness") -
     from attachments.robot.support_moves import apply_put_on
 
     return state.with_geometry(apply_put_on(state.cell, state.geometry, witness))
+
+
+@robot.reads("is-put-on")
+def put_on_reads(before: RobotState, after: RobotState, args: tuple[str, ...], changed: frozenset[str]):
+    """The object put reads the support it stands on (`effect_reads`)."""
+    from attachments.robot.effect_reads import put_on_reads as reads
+
+    scene = before.cell.scene
+    obj, owner = (scene_name(scene, arg) for arg in args)
+    return reads(before, after, obj, owner, changed)
 
 
 # --- what the scene shows at the start (observed fluents) -----------------------------------

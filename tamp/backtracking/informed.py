@@ -369,7 +369,8 @@ class Episode:
         return set()
 
     def _changes(self, k: int) -> Changes | None:
-        """What step k's effects change: declared, else seen in the entities, else unknown (None)."""
+        """What step k's effects change: declared, else seen in the entities (each new value
+        reading what the effects' ``reads`` say, anything without), else unknown (None)."""
         declared = self.declared[k]
         if declared is not None:
             return declared
@@ -380,8 +381,9 @@ class Episode:
         if seen is not None and seen[0] is states[0] and seen[1] is states[1]:
             return seen[2]
         before, after = _entities(self.calls, states[0]), _entities(self.calls, states[1])
-        changes = None if before is None or after is None else \
-            {name: None for name in set(before) | set(after) if before.get(name) != after.get(name)}
+        changes = None if before is None or after is None else self.calls.seen_reads(
+            self.chain.specs[k], states[0], states[1],
+            frozenset(name for name in set(before) | set(after) if before.get(name) != after.get(name)))
         self.seen_changes[k] = (states[0], states[1], changes)
         return changes
 

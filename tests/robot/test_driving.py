@@ -218,3 +218,32 @@ def test_the_per_body_sweep_finds_the_obstacle_the_scene_wide_sweep_finds(tmp_pa
             assert _first_obstacle(cell, home_state(cell, state), 1, path) == expected
             answers.append(expected)
     assert None in answers and len(set(answers)) >= 3  # free drives and several cubes met first
+
+
+def test_what_a_pick_up_and_a_put_on_read_follows_the_witnesses(cell: Workcell) -> None:
+    """`effect_reads` on real witnesses: the cube picked at the first table reads itself,
+    the arm at its grasp anything; put on the second table (a drive there first, the arms
+    sent home) the cube reads nothing (a fixed table), the arms nothing, the base the cube's."""
+    from attachments.robot.effect_reads import picked_up_reads, put_on_reads
+    from attachments.robot.robot_state import RobotState
+    from attachments.robot.support_moves import apply_put_on, check_put_on
+
+    start = cell.initial_state()
+    picked = apply_pick_up(cell, start, eager(check_pick_up(cell, start, "cube", (0.0, 0.5)), start))
+    hand = next(h for h in cell.scene.robot.hands if picked.held_object(h) == "cube")
+    before, after = RobotState(cell, start), RobotState(cell, picked)
+    changed = {name for name, value in after.entities().items() if before.entities().get(name) != value}
+    assert changed == {"cube", hand}
+    assert picked_up_reads(before, after, "cube", changed) == {"cube": ("cube",), hand: None}
+    witness = None
+    for k in range(1, 40):  # a spot on the second table that the put reaches
+        witness = eager(check_put_on(cell, picked, "cube", "table_b", (k / 40, 0.5, 0.5)), picked)
+        if witness is not None:
+            break
+    assert witness is not None
+    put = apply_put_on(cell, picked, witness)
+    before, after = after, RobotState(cell, put)
+    changed = {name for name, value in after.entities().items() if before.entities().get(name) != value}
+    assert {"cube", hand, BASE_ENTITY} <= changed
+    reads = put_on_reads(before, after, "cube", "table_b", changed)
+    assert reads["cube"] == () and reads[hand] == () and reads[BASE_ENTITY] == ()
