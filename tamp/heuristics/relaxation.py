@@ -49,7 +49,10 @@ class _Relaxation:
         self.op_costs = op_costs
         self.owners = owners
         self.pre_counts = [len(pre) for pre in pre_lists]
-        self.base_costs = [0] * len(pre_lists)
+        # hadd's counters (`_additive_costs`): unreached preconditions in the low bits.
+        self.shift = max(self.pre_counts, default=0).bit_length()
+        self.low_mask = (1 << self.shift) - 1
+        self.counters = self.pre_counts[:]
         self.watchers: list[list[int]] = [[] for _ in range(self.num_facts)]
         for relaxed, pre in enumerate(pre_lists):
             for fact in pre:
@@ -73,9 +76,7 @@ class _Relaxation:
                 is_goal_fact[fact] = 1
         cost = self.infinite_costs[:]
         supporter = self.no_supporters[:]
-        remaining = self.pre_counts[:]
-        accumulated = self.base_costs[:]
-        watchers, add_lists, op_costs = self.watchers, self.add_lists, self.op_costs
+        add_lists, op_costs = self.add_lists, self.op_costs
         true_facts = bits(state)
         # A bucket queue: costs are integers, and first-in first-out order within a cost
         # decides between supporters of equal cost (as in Fast Downward), which matters for
@@ -91,32 +92,43 @@ class _Relaxation:
                     cost[effect] = new_cost
                     supporter[effect] = relaxed
                     buckets.setdefault(new_cost, []).append(effect)
+        if self.combine_max:
+            self._max_costs(cost, supporter, buckets, goal_facts, is_goal_fact)
+        else:
+            self._additive_costs(cost, supporter, buckets, goal_facts, is_goal_fact)
+        for fact in goal_facts:
+            is_goal_fact[fact] = 1
+        return cost, supporter, true_facts
+
+    def _additive_costs(self, cost: list[float], supporter: list[int], buckets: dict[int, list[int]],
+                        goal_facts: tuple[int, ...], is_goal_fact: bytearray) -> None:
+        """The Dijkstra of hadd, in place.  The inner loop is most of a search's time, so an
+        operator's two counters share one integer: the sum of its preconditions' costs
+        above `shift` bits and the number of preconditions not reached yet below them
+        (`counters`), and reaching a precondition at cost `level` is one addition of
+        ``(level << shift) - 1``; the operator fires when the low bits become 0."""
+        counters = self.counters[:]
+        shift, low = self.shift, self.low_mask
+        watchers, add_lists, op_costs = self.watchers, self.add_lists, self.op_costs
         goals_left = len(goal_facts)  # distinct facts: the task's goal, or a heuristic's targets
-        combine_max = self.combine_max
         while buckets and goals_left:
             level = min(buckets)
             bucket = buckets.pop(level)
-            position = 0
-            while position < len(bucket):  # the bucket may grow through zero-cost operators
-                fact = bucket[position]
-                position += 1
+            step = (level << shift) - 1
+            for fact in bucket:  # the bucket may grow (zero-cost operators) while it is read
                 if cost[fact] != level:
                     continue  # a stale entry: the fact was reached more cheaply
                 if is_goal_fact[fact]:
                     goals_left -= 1
                     if not goals_left:
-                        break
-                    is_goal_fact[fact] = 0  # count each goal fact once; restored below
+                        return
+                    is_goal_fact[fact] = 0  # count each goal fact once; restored by explore
                 for relaxed in watchers[fact]:
-                    if combine_max:
-                        if level > accumulated[relaxed]:
-                            accumulated[relaxed] = level
-                    else:
-                        accumulated[relaxed] += level
-                    remaining[relaxed] -= 1
-                    if remaining[relaxed]:
+                    value = counters[relaxed] + step
+                    counters[relaxed] = value
+                    if value & low:
                         continue
-                    new_cost = accumulated[relaxed] + op_costs[relaxed]
+                    new_cost = (value >> shift) + op_costs[relaxed]
                     for effect in add_lists[relaxed]:
                         if new_cost < cost[effect]:
                             cost[effect] = new_cost
@@ -129,9 +141,38 @@ class _Relaxation:
                                     buckets[new_cost] = [effect]
                                 else:
                                     target.append(effect)
-        for fact in goal_facts:
-            is_goal_fact[fact] = 1
-        return cost, supporter, true_facts
+
+    def _max_costs(self, cost: list[float], supporter: list[int], buckets: dict[int, list[int]],
+                   goal_facts: tuple[int, ...], is_goal_fact: bytearray) -> None:
+        """The Dijkstra of hmax, in place: as `_additive_costs` with the maximum of the
+        preconditions' costs (reached in increasing order, so the last one's) for their sum."""
+        remaining = self.pre_counts[:]
+        watchers, add_lists, op_costs = self.watchers, self.add_lists, self.op_costs
+        goals_left = len(goal_facts)
+        while buckets and goals_left:
+            level = min(buckets)
+            bucket = buckets.pop(level)
+            for fact in bucket:
+                if cost[fact] != level:
+                    continue
+                if is_goal_fact[fact]:
+                    goals_left -= 1
+                    if not goals_left:
+                        return
+                    is_goal_fact[fact] = 0
+                for relaxed in watchers[fact]:
+                    remaining[relaxed] -= 1
+                    if remaining[relaxed]:
+                        continue
+                    new_cost = level + op_costs[relaxed]
+                    for effect in add_lists[relaxed]:
+                        if new_cost < cost[effect]:
+                            cost[effect] = new_cost
+                            supporter[effect] = relaxed
+                            if new_cost == level:
+                                bucket.append(effect)
+                            else:
+                                buckets.setdefault(new_cost, []).append(effect)
 
     def goal_value(self, cost: list[float]) -> float:
         if self.combine_max:
