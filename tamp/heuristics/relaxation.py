@@ -16,6 +16,11 @@ from tamp.task import Operator, Task, bits
 
 INF = math.inf
 
+# From this many relaxed operators on, hadd and hFF explore with numpy (``vectorized``), if
+# no operator costs 0.  Measured on 2026-12-25 (scripts/relaxation_speed.py): numpy is
+# slower on depot's 858 operators and visitall's 2 000, faster on tidybot's 30 000.
+VECTORIZED_MIN_OPERATORS = 5000
+
 
 class _Relaxation:
     admissible = False
@@ -64,6 +69,15 @@ class _Relaxation:
             self.is_goal_fact[fact] = 1
         self.infinite_costs = [INF] * self.num_facts
         self.no_supporters = [-1] * self.num_facts
+        self.vectorized = None
+        if not self.combine_max and len(pre_lists) >= VECTORIZED_MIN_OPERATORS and min(op_costs) > 0:
+            from tamp.heuristics import vectorized  # numpy: only for large tasks
+
+            if vectorized.worth_it(pre_lists, add_lists):
+                self.vectorized = vectorized.VectorizedAdditive(self.num_facts, pre_lists, add_lists, op_costs,
+                                                                self.watchers)
+                self.free_effects = [(effect, op_costs[r], r) for r in self.free_operators
+                                     for effect in add_lists[r]]
 
     def explore(self, state: int, goal_facts: tuple[int, ...] | None = None) -> tuple[list[float], list[int], list[int]]:
         """Relaxed costs of facts, their best supporting relaxed operators, and the true facts
@@ -74,6 +88,8 @@ class _Relaxation:
             is_goal_fact = bytearray(self.num_facts)
             for fact in goal_facts:
                 is_goal_fact[fact] = 1
+        if self.vectorized is not None:
+            return self._explore_vectorized(state, goal_facts)
         cost = self.infinite_costs[:]
         supporter = self.no_supporters[:]
         add_lists, op_costs = self.add_lists, self.op_costs
@@ -99,6 +115,18 @@ class _Relaxation:
         for fact in goal_facts:
             is_goal_fact[fact] = 1
         return cost, supporter, true_facts
+
+    def _explore_vectorized(self, state: int, goal_facts: tuple[int, ...]
+                            ) -> tuple[list[float], list[int], list[int]]:
+        """`explore` of a large task, with numpy: the same costs and supporters."""
+        from tamp.heuristics.vectorized import UNREACHED
+
+        true_facts = bits(state)
+        costs, supporters = self.vectorized.explore(true_facts, self.free_effects, goal_facts)
+        cost = costs.tolist()
+        for fact in (costs >= UNREACHED).nonzero()[0].tolist():
+            cost[fact] = INF
+        return cost, supporters.tolist(), true_facts
 
     def _additive_costs(self, cost: list[float], supporter: list[int], buckets: dict[int, list[int]],
                         goal_facts: tuple[int, ...], is_goal_fact: bytearray) -> None:
