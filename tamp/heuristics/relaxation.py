@@ -20,6 +20,9 @@ INF = math.inf
 # no operator costs 0.  Measured on 2026-12-25 (scripts/relaxation_speed.py): numpy is
 # slower on depot's 858 operators and visitall's 2 000, faster on tidybot's 30 000.
 VECTORIZED_MIN_OPERATORS = 5000
+# The first level of hadd's exploration is done in bulk (`_Relaxation._first_level`) when
+# its byte vectors, one per fact over the relaxed operators, take at most this many bytes.
+FIRST_LEVEL_MAX_BYTES = 32 << 20
 
 
 class _Relaxation:
@@ -69,6 +72,10 @@ class _Relaxation:
             self.is_goal_fact[fact] = 1
         self.infinite_costs = [INF] * self.num_facts
         self.no_supporters = [-1] * self.num_facts
+        self.first_level = None
+        if (not self.combine_max and max(self.pre_counts, default=0) < 256
+                and self.num_facts * len(pre_lists) <= FIRST_LEVEL_MAX_BYTES):
+            self.first_level = _FirstLevel(self.pre_counts, self.watchers)
         self.vectorized = None
         if not self.combine_max and len(pre_lists) >= VECTORIZED_MIN_OPERATORS and min(op_costs) > 0:
             from tamp.heuristics import vectorized  # numpy: only for large tasks
@@ -97,10 +104,11 @@ class _Relaxation:
         # A bucket queue: costs are integers, and first-in first-out order within a cost
         # decides between supporters of equal cost (as in Fast Downward), which matters for
         # the relaxed plans hFF reads off.
-        first: list[int] = list(true_facts)
         for fact in true_facts:
             cost[fact] = 0
-        buckets: dict[int, list[int]] = {0: first}
+        # hadd reads the true facts in bulk (`_FirstLevel`); else they open the first bucket.
+        in_bulk = self.first_level is not None
+        buckets: dict[int, list[int]] = {} if in_bulk else {0: list(true_facts)}
         for relaxed in self.free_operators:
             new_cost = op_costs[relaxed]
             for effect in add_lists[relaxed]:
@@ -111,7 +119,7 @@ class _Relaxation:
         if self.combine_max:
             self._max_costs(cost, supporter, buckets, goal_facts, is_goal_fact)
         else:
-            self._additive_costs(cost, supporter, buckets, goal_facts, is_goal_fact)
+            self._additive_costs(cost, supporter, buckets, goal_facts, is_goal_fact, true_facts if in_bulk else None)
         for fact in goal_facts:
             is_goal_fact[fact] = 1
         return cost, supporter, true_facts
@@ -129,16 +137,40 @@ class _Relaxation:
         return cost, supporters.tolist(), true_facts
 
     def _additive_costs(self, cost: list[float], supporter: list[int], buckets: dict[int, list[int]],
-                        goal_facts: tuple[int, ...], is_goal_fact: bytearray) -> None:
+                        goal_facts: tuple[int, ...], is_goal_fact: bytearray, true_facts: list[int] | None) -> None:
         """The Dijkstra of hadd, in place.  The inner loop is most of a search's time, so an
         operator's two counters share one integer: the sum of its preconditions' costs
         above `shift` bits and the number of preconditions not reached yet below them
         (`counters`), and reaching a precondition at cost `level` is one addition of
-        ``(level << shift) - 1``; the operator fires when the low bits become 0."""
-        counters = self.counters[:]
+        ``(level << shift) - 1``; the operator fires when the low bits become 0.
+
+        With `true_facts`, the state's facts are not in `buckets`: they are read here in bulk
+        first (`_FirstLevel`), and the operators they complete fire in the order the loop
+        would have fired them."""
         shift, low = self.shift, self.low_mask
         watchers, add_lists, op_costs = self.watchers, self.add_lists, self.op_costs
         goals_left = len(goal_facts)  # distinct facts: the task's goal, or a heuristic's targets
+        if true_facts is None:
+            counters = self.counters[:]
+        else:
+            for fact in true_facts:
+                if is_goal_fact[fact]:
+                    goals_left -= 1
+                    is_goal_fact[fact] = 0
+            if not goals_left:
+                return
+            counters, fired = self.first_level.read(true_facts)
+            for relaxed in fired:  # as below, at level 0
+                new_cost = op_costs[relaxed]
+                for effect in add_lists[relaxed]:
+                    if new_cost < cost[effect]:
+                        cost[effect] = new_cost
+                        supporter[effect] = relaxed
+                        target = buckets.get(new_cost)
+                        if target is None:
+                            buckets[new_cost] = [effect]
+                        else:
+                            target.append(effect)
         while buckets and goals_left:
             level = min(buckets)
             bucket = buckets.pop(level)
@@ -276,3 +308,47 @@ class FFWithoutPreferredHeuristic(FFHeuristic):
     def __call__(self, state: int) -> tuple[float, list[Operator] | None]:
         value, _ = self.towards(state, self.goal_facts)
         return value, None
+
+
+class _FirstLevel:
+    """hadd's first level, the state's own facts, read in bulk.
+
+    Reading a true fact only counts down its watching operators' unreached preconditions
+    (its cost, 0, adds nothing): in the loop that is about half of an evaluation's
+    (fact, operator) steps on depot.  Here the counters of all operators are the bytes of
+    one integer, and each fact has the integer of its watchers' bytes (one per
+    precondition), so reading all true facts is one subtraction per fact, done by CPython
+    on the whole integer.  The operators whose counter reaches 0 are the ones the loop
+    fires at level 0, in the order it fires them: by their last precondition in fact order
+    (the order the true facts are read), then by index.  An operator without preconditions
+    is never watched and fires before (`explore`); its byte stays at 1, never 0.
+    """
+
+    def __init__(self, pre_counts: list[int], watchers: list[list[int]]) -> None:
+        count = len(pre_counts)
+        self.count = count
+        self.start = int.from_bytes(bytes(max(1, n) for n in pre_counts), "little")
+        self.vectors = []
+        last = [-1] * count
+        for fact, watching in enumerate(watchers):
+            vector = bytearray(count)
+            for relaxed in watching:
+                vector[relaxed] += 1
+                last[relaxed] = fact
+            self.vectors.append(int.from_bytes(vector, "little"))
+        self.firing_key = [fact * count + relaxed for relaxed, fact in enumerate(last)]
+
+    def read(self, true_facts: list[int]) -> tuple[list[int], list[int]]:
+        """The counters after reading `true_facts`, and the operators that fired, in order."""
+        value = self.start
+        vectors = self.vectors
+        for fact in true_facts:
+            value -= vectors[fact]
+        raw = value.to_bytes(self.count, "little")
+        fired = []
+        position = raw.find(0)
+        while position >= 0:
+            fired.append(position)
+            position = raw.find(0, position + 1)
+        fired.sort(key=self.firing_key.__getitem__)
+        return list(raw), fired
