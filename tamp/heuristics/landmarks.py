@@ -114,9 +114,11 @@ class LandmarkCountHeuristic:
         self.preferred_operators = preferred_operators
         self.graph = zhu_givan_landmarks(task)
         self.accepted: dict[int, int] = {}  # state -> landmarks accepted on the way to it
-        self._relaxed = FFHeuristic(task)
+        # hFF towards the landmarks due, for preferred operators: made when first needed, as
+        # LAMA asks for none (on tidybot's 30 000 operators it takes 40-60 ms to build).
+        self._relaxed: FFHeuristic | None = None
         self._achievers: dict[int, list[Operator]] = {}
-        if self.graph is not None:
+        if self.graph is not None and preferred_operators:
             for operator in task.operators:
                 for fact in bits(operator.add & self.graph.landmarks):
                     self._achievers.setdefault(fact, []).append(operator)
@@ -173,5 +175,7 @@ class LandmarkCountHeuristic:
             return [chosen[index] for index in sorted(chosen)]
         if not leaves:
             return None
+        if self._relaxed is None:
+            self._relaxed = FFHeuristic(self.task)
         _, preferred = self._relaxed.towards(state, tuple(leaves))
         return preferred
