@@ -165,3 +165,21 @@ def test_small_tasks_do_not_import_numpy_for_the_relaxation() -> None:
     result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
                             cwd=helpers.REPO)
     assert result.stdout.strip() == "False"
+
+
+def test_the_speed_script_times_both_explorations_and_finds_them_equal(capsys: pytest.CaptureFixture[str]) -> None:
+    import importlib.util
+    import sys
+
+    spec = importlib.util.spec_from_file_location("relaxation_speed", helpers.REPO / "scripts" / "relaxation_speed.py")
+    script = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(script)
+    domain, problem = SHIPPED[1]
+    saved = sys.argv
+    sys.argv = ["relaxation_speed.py", str(domain), str(problem), "--states", "20", "--rounds", "1"]
+    try:
+        script.main()
+    finally:
+        sys.argv = saved
+    row = capsys.readouterr().out.splitlines()[-1]
+    assert row.startswith("gripper/p03") and row.endswith("yes")

@@ -1,11 +1,18 @@
 """Delete-relaxation heuristics: hmax, hadd and hFF over unary operators.
 
 Every operator (and each of its conditional effects) becomes one relaxed operator.  An
-evaluation is a generalised Dijkstra over facts (with a bucket queue) with a counter of unreached preconditions
-per relaxed operator, as in Fast Downward's relaxation heuristics; it stops as
-soon as every goal fact has its final cost.  Arrays are flat Python lists copied from
-templates, which is the cheapest reset Python has.  Negative preconditions and negative
-goals are ignored by the relaxation.
+evaluation is a generalised Dijkstra over facts (with a bucket queue) with a counter of
+unreached preconditions per relaxed operator, as in Fast Downward's relaxation heuristics;
+it stops as soon as every goal fact has its final cost.  Arrays are flat Python lists
+copied from templates, which is the cheapest reset Python has.  Negative preconditions and
+negative goals are ignored by the relaxation.
+
+An evaluation is most of a search's time (on depot, 85 % of it), so the loop is written
+for CPython: an operator's two counters share one integer (`_Relaxation._costs`), the
+state's own facts are read in bulk by integer arithmetic (`_FirstLevel`), and a task with
+thousands of operators is explored by numpy, level by level (``vectorized``).  All three
+give the costs and supporters of the plain loop, ties included (tests/test_relaxation.py
+checks them against a heap-based Dijkstra).
 """
 
 from __future__ import annotations
@@ -17,10 +24,11 @@ from tamp.task import Operator, Task, bits
 INF = math.inf
 
 # From this many relaxed operators on, hadd and hFF explore with numpy (``vectorized``), if
-# no operator costs 0.  Measured on 2026-12-25 (scripts/relaxation_speed.py): numpy is
-# slower on depot's 858 operators and visitall's 2 000, faster on tidybot's 30 000.
+# no operator costs 0.  Measured on 2026-12-25 (scripts/relaxation_speed.py): numpy was
+# slower on the dev set's tasks (up to visitall's 3 500 operators), as fast on satellite's
+# 1 900, 4-5 times faster on tidybot's 30 000.
 VECTORIZED_MIN_OPERATORS = 5000
-# The first level of hadd's exploration is done in bulk (`_Relaxation._first_level`) when
+# The first level of the exploration is done in bulk (`_FirstLevel`) when
 # its byte vectors, one per fact over the relaxed operators, take at most this many bytes.
 FIRST_LEVEL_MAX_BYTES = 32 << 20
 
@@ -57,7 +65,7 @@ class _Relaxation:
         self.op_costs = op_costs
         self.owners = owners
         self.pre_counts = [len(pre) for pre in pre_lists]
-        # hadd's counters (`_additive_costs`): unreached preconditions in the low bits.
+        # The exploration's counters (`_costs`): unreached preconditions in the low bits.
         self.shift = max(self.pre_counts, default=0).bit_length()
         self.low_mask = (1 << self.shift) - 1
         self.counters = self.pre_counts[:]
@@ -72,10 +80,6 @@ class _Relaxation:
             self.is_goal_fact[fact] = 1
         self.infinite_costs = [INF] * self.num_facts
         self.no_supporters = [-1] * self.num_facts
-        self.first_level = None
-        if (not self.combine_max and max(self.pre_counts, default=0) < 256
-                and self.num_facts * len(pre_lists) <= FIRST_LEVEL_MAX_BYTES):
-            self.first_level = _FirstLevel(self.pre_counts, self.watchers)
         self.vectorized = None
         if not self.combine_max and len(pre_lists) >= VECTORIZED_MIN_OPERATORS and min(op_costs) > 0:
             from tamp.heuristics import vectorized  # numpy: only for large tasks
@@ -85,6 +89,10 @@ class _Relaxation:
                                                                 self.watchers)
                 self.free_effects = [(effect, op_costs[r], r) for r in self.free_operators
                                      for effect in add_lists[r]]
+        self.first_level = None
+        if (self.vectorized is None and max(self.pre_counts, default=0) < 256
+                and self.num_facts * len(pre_lists) <= FIRST_LEVEL_MAX_BYTES):
+            self.first_level = _FirstLevel(self.pre_counts, self.watchers)
 
     def explore(self, state: int, goal_facts: tuple[int, ...] | None = None) -> tuple[list[float], list[int], list[int]]:
         """Relaxed costs of facts, their best supporting relaxed operators, and the true facts
@@ -106,7 +114,7 @@ class _Relaxation:
         # the relaxed plans hFF reads off.
         for fact in true_facts:
             cost[fact] = 0
-        # hadd reads the true facts in bulk (`_FirstLevel`); else they open the first bucket.
+        # The true facts are read in bulk (`_FirstLevel`), or else they open the first bucket.
         in_bulk = self.first_level is not None
         buckets: dict[int, list[int]] = {} if in_bulk else {0: list(true_facts)}
         for relaxed in self.free_operators:
@@ -116,10 +124,7 @@ class _Relaxation:
                     cost[effect] = new_cost
                     supporter[effect] = relaxed
                     buckets.setdefault(new_cost, []).append(effect)
-        if self.combine_max:
-            self._max_costs(cost, supporter, buckets, goal_facts, is_goal_fact)
-        else:
-            self._additive_costs(cost, supporter, buckets, goal_facts, is_goal_fact, true_facts if in_bulk else None)
+        self._costs(cost, supporter, buckets, goal_facts, is_goal_fact, true_facts if in_bulk else None)
         for fact in goal_facts:
             is_goal_fact[fact] = 1
         return cost, supporter, true_facts
@@ -136,18 +141,20 @@ class _Relaxation:
             cost[fact] = INF
         return cost, supporters.tolist(), true_facts
 
-    def _additive_costs(self, cost: list[float], supporter: list[int], buckets: dict[int, list[int]],
-                        goal_facts: tuple[int, ...], is_goal_fact: bytearray, true_facts: list[int] | None) -> None:
-        """The Dijkstra of hadd, in place.  The inner loop is most of a search's time, so an
-        operator's two counters share one integer: the sum of its preconditions' costs
-        above `shift` bits and the number of preconditions not reached yet below them
+    def _costs(self, cost: list[float], supporter: list[int], buckets: dict[int, list[int]],
+               goal_facts: tuple[int, ...], is_goal_fact: bytearray, true_facts: list[int] | None) -> None:
+        """The Dijkstra of hadd (or hmax), in place.  The inner loop is most of a search's
+        time, so an operator's two counters share one integer: the sum of its preconditions'
+        costs above `shift` bits and the number of preconditions not reached yet below them
         (`counters`), and reaching a precondition at cost `level` is one addition of
-        ``(level << shift) - 1``; the operator fires when the low bits become 0.
+        ``(level << shift) - 1``; the operator fires when the low bits become 0.  hmax only
+        counts (its maximum is the level of the last precondition, read last).
 
         With `true_facts`, the state's facts are not in `buckets`: they are read here in bulk
         first (`_FirstLevel`), and the operators they complete fire in the order the loop
         would have fired them."""
         shift, low = self.shift, self.low_mask
+        combine_max = self.combine_max
         watchers, add_lists, op_costs = self.watchers, self.add_lists, self.op_costs
         goals_left = len(goal_facts)  # distinct facts: the task's goal, or a heuristic's targets
         if true_facts is None:
@@ -174,7 +181,7 @@ class _Relaxation:
         while buckets and goals_left:
             level = min(buckets)
             bucket = buckets.pop(level)
-            step = (level << shift) - 1
+            step, offset = (-1, level) if combine_max else ((level << shift) - 1, 0)
             for fact in bucket:  # the bucket may grow (zero-cost operators) while it is read
                 if cost[fact] != level:
                     continue  # a stale entry: the fact was reached more cheaply
@@ -188,7 +195,7 @@ class _Relaxation:
                     counters[relaxed] = value
                     if value & low:
                         continue
-                    new_cost = (value >> shift) + op_costs[relaxed]
+                    new_cost = (value >> shift) + offset + op_costs[relaxed]
                     for effect in add_lists[relaxed]:
                         if new_cost < cost[effect]:
                             cost[effect] = new_cost
@@ -201,38 +208,6 @@ class _Relaxation:
                                     buckets[new_cost] = [effect]
                                 else:
                                     target.append(effect)
-
-    def _max_costs(self, cost: list[float], supporter: list[int], buckets: dict[int, list[int]],
-                   goal_facts: tuple[int, ...], is_goal_fact: bytearray) -> None:
-        """The Dijkstra of hmax, in place: as `_additive_costs` with the maximum of the
-        preconditions' costs (reached in increasing order, so the last one's) for their sum."""
-        remaining = self.pre_counts[:]
-        watchers, add_lists, op_costs = self.watchers, self.add_lists, self.op_costs
-        goals_left = len(goal_facts)
-        while buckets and goals_left:
-            level = min(buckets)
-            bucket = buckets.pop(level)
-            for fact in bucket:
-                if cost[fact] != level:
-                    continue
-                if is_goal_fact[fact]:
-                    goals_left -= 1
-                    if not goals_left:
-                        return
-                    is_goal_fact[fact] = 0
-                for relaxed in watchers[fact]:
-                    remaining[relaxed] -= 1
-                    if remaining[relaxed]:
-                        continue
-                    new_cost = level + op_costs[relaxed]
-                    for effect in add_lists[relaxed]:
-                        if new_cost < cost[effect]:
-                            cost[effect] = new_cost
-                            supporter[effect] = relaxed
-                            if new_cost == level:
-                                bucket.append(effect)
-                            else:
-                                buckets.setdefault(new_cost, []).append(effect)
 
     def goal_value(self, cost: list[float]) -> float:
         if self.combine_max:

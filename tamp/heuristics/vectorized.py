@@ -1,6 +1,6 @@
 """hadd's exploration with numpy, level by level, for tasks with many relaxed operators.
 
-The pure-Python Dijkstra (``relaxation._Relaxation._additive_costs``) spends about 100 ns
+The pure-Python Dijkstra (``relaxation._Relaxation._costs``) spends about 100 ns
 per (fact, watching operator) pair; on tidybot's 30 000 operators that is 8-20 ms a state.
 Here one cost level at a time is done with array operations: the facts of the level, the
 operators they complete, those operators' effects.  A numpy call costs a few microseconds
@@ -22,6 +22,8 @@ cost 0 would add facts to the level being read; tasks with them keep the Python 
 
 from __future__ import annotations
 
+from itertools import chain
+
 import numpy as np
 
 # Above any cost an exploration reaches: the marker of an unreached fact.
@@ -29,10 +31,13 @@ UNREACHED = np.iinfo(np.int64).max // 4
 
 
 def _padded(rows: list[tuple[int, ...]], width: int, filler: int) -> np.ndarray:
-    """The rows as a matrix of `width` columns, short rows filled with `filler`."""
+    """The rows as a matrix of `width` columns, short rows filled with `filler` (built with
+    array operations: a Python loop over tidybot's 30 000 rows takes a tenth of a second)."""
+    lengths = np.fromiter(map(len, rows), dtype=np.int64, count=len(rows))
+    flat = np.fromiter(chain.from_iterable(rows), dtype=np.int64, count=int(lengths.sum()))
+    starts = np.cumsum(lengths) - lengths
     matrix = np.full((len(rows), width), filler, dtype=np.int64)
-    for index, row in enumerate(rows):
-        matrix[index, :len(row)] = row
+    matrix[np.repeat(np.arange(len(rows)), lengths), np.arange(len(flat)) - np.repeat(starts, lengths)] = flat
     return matrix
 
 
