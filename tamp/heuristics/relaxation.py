@@ -269,7 +269,7 @@ class FFHeuristic(_Relaxation):
         for index in sorted(chosen):
             operator = operators[index]
             value += operator.cost
-            if state & operator.pre == operator.pre and not state & operator.neg:
+            if operator.applicable(state):
                 preferred.append(operator)
         return float(value), preferred
 
