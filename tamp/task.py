@@ -148,13 +148,31 @@ class Task(Record):
         return [self.facts[f] for f in bits(state)]
 
 
+# The set bits of each byte value, for `bits`.
+_BYTE_BITS = [tuple(bit for bit in range(8) if byte >> bit & 1) for byte in range(256)]
+
+
 def bits(value: int) -> list[int]:
-    """The indices of the set bits of ``value``, lowest first."""
+    """The indices of the set bits of ``value``, lowest first.
+
+    Taking the lowest bit off costs a pass over the whole integer, so a state with many
+    true facts (visitall's visited cells: 900 of 1 800 bits) reads its bytes instead, each
+    byte's bits from a table: 4 times faster there, and faster from about 30 facts on."""
+    if value.bit_count() * 32 < value.bit_length():
+        result = []
+        while value:
+            low = value & -value
+            result.append(low.bit_length() - 1)
+            value ^= low
+        return result
     result = []
-    while value:
-        low = value & -value
-        result.append(low.bit_length() - 1)
-        value ^= low
+    append = result.append
+    base = 0
+    for byte in value.to_bytes((value.bit_length() + 7) >> 3, "little"):
+        if byte:
+            for bit in _BYTE_BITS[byte]:
+                append(base + bit)
+        base += 8
     return result
 
 
