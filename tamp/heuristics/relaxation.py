@@ -28,8 +28,8 @@ INF = math.inf
 # slower on the dev set's tasks (up to visitall's 3 500 operators), as fast on satellite's
 # 1 900, 4-5 times faster on tidybot's 30 000.
 VECTORIZED_MIN_OPERATORS = 5000
-# The first level of the exploration is done in bulk (`_FirstLevel`) when
-# its byte vectors, one per fact over the relaxed operators, take at most this many bytes.
+# The first level of the exploration is done in bulk (`_FirstLevel`) when its byte
+# vectors, one per much-watched fact over the relaxed operators, take at most this many bytes.
 FIRST_LEVEL_MAX_BYTES = 32 << 20
 
 
@@ -48,19 +48,25 @@ class _Relaxation:
         add_lists: list[tuple[int, ...]] = []
         op_costs: list[int] = []
         owners: list[int] = []
+        # 1 for the relaxed operators of conditional effects (their preconditions include
+        # the effect's conditions): hFF's preferred operators test them whatever holds.
+        self.conditional = bytearray()
         for operator in task.operators:
             if operator.add_facts:
                 pre_lists.append(operator.pre_facts)
                 add_lists.append(operator.add_facts)
                 op_costs.append(operator.cost)
                 owners.append(operator.index)
+                self.conditional.append(0)
             for conditional in operator.conditional:
                 if conditional.add_facts:
                     pre_lists.append(tuple(sorted(set(operator.pre_facts) | set(conditional.pre_facts))))
                     add_lists.append(conditional.add_facts)
                     op_costs.append(operator.cost)
                     owners.append(operator.index)
+                    self.conditional.append(1)
         self.pre_lists = pre_lists
+        self.operator_costs = [operator.cost for operator in task.operators]
         self.add_lists = add_lists
         self.op_costs = op_costs
         self.owners = owners
@@ -91,7 +97,7 @@ class _Relaxation:
                                      for effect in add_lists[r]]
         self.first_level = None
         if (self.vectorized is None and max(self.pre_counts, default=0) < 256
-                and self.num_facts * len(pre_lists) <= FIRST_LEVEL_MAX_BYTES):
+                and _FirstLevel.size(self.num_facts, self.watchers, len(pre_lists)) <= FIRST_LEVEL_MAX_BYTES):
             self.first_level = _FirstLevel(self.pre_counts, self.watchers)
 
     def explore(self, state: int, goal_facts: tuple[int, ...] | None = None) -> tuple[list[float], list[int], list[int]]:
@@ -249,8 +255,16 @@ class FFHeuristic(_Relaxation):
         is_true = bytearray(self.num_facts)
         for fact in true_facts:
             is_true[fact] = 1
+        # The relaxed plan: the supporters of the goal facts not true, then of their
+        # preconditions not true, and so on.  A relaxed operator is expanded once, however
+        # many of its facts the plan needs.  Its operator applies only if its preconditions
+        # hold, so only those whose relaxed operator's do (or whose relaxed operator is a
+        # conditional effect's, with the effect's conditions among them) are tested.
         marked = bytearray(self.num_facts)
+        expanded = bytearray(len(self.pre_lists))
+        conditional = self.conditional
         chosen: set[int] = set()
+        candidates: set[int] = set()
         stack = [f for f in goal_facts if not is_true[f]]
         pre_lists, owners = self.pre_lists, self.owners
         while stack:
@@ -259,18 +273,22 @@ class FFHeuristic(_Relaxation):
                 continue
             marked[fact] = 1
             relaxed = supporter[fact]
-            chosen.add(owners[relaxed])
+            if expanded[relaxed]:
+                continue
+            expanded[relaxed] = 1
+            owner = owners[relaxed]
+            chosen.add(owner)
+            holds = True
             for pre in pre_lists[relaxed]:
-                if not is_true[pre] and not marked[pre]:
-                    stack.append(pre)
+                if not is_true[pre]:
+                    holds = False
+                    if not marked[pre]:
+                        stack.append(pre)
+            if holds or conditional[relaxed]:
+                candidates.add(owner)
         operators = self.task.operators
-        value = 0
-        preferred = []
-        for index in sorted(chosen):
-            operator = operators[index]
-            value += operator.cost
-            if operator.applicable(state):
-                preferred.append(operator)
+        value = sum(map(self.operator_costs.__getitem__, chosen))
+        preferred = [operators[index] for index in sorted(candidates) if operators[index].applicable(state)]
         return float(value), preferred
 
 
@@ -286,44 +304,77 @@ class FFWithoutPreferredHeuristic(FFHeuristic):
 
 
 class _FirstLevel:
-    """hadd's first level, the state's own facts, read in bulk.
+    """The exploration's first level, the state's own facts, read in bulk.
 
     Reading a true fact only counts down its watching operators' unreached preconditions
     (its cost, 0, adds nothing): in the loop that is about half of an evaluation's
     (fact, operator) steps on depot.  Here the counters of all operators are the bytes of
-    one integer, and each fact has the integer of its watchers' bytes (one per
-    precondition), so reading all true facts is one subtraction per fact, done by CPython
-    on the whole integer.  The operators whose counter reaches 0 are the ones the loop
-    fires at level 0, in the order it fires them: by their last precondition in fact order
-    (the order the true facts are read), then by index.  An operator without preconditions
-    is never watched and fires before (`explore`); its byte stays at 1, never 0.
+    one integer, and a fact watched by many operators has the integer of its watchers'
+    bytes (one per precondition), so reading it is one subtraction, done by CPython on the
+    whole integer.  That costs about a nanosecond per 4 operators of the task, so a fact
+    with few watchers is read as in the loop, on the counters taken out of the integer
+    (`HEAVY_SHARE`; on visitall, whose visited cells are true and watched by nothing,
+    subtracting for every true fact was slower than the loop).  The operators whose
+    counter reaches 0 are the ones the loop fires at level 0, in the order it fires them:
+    by their last precondition in fact order (the order the true facts are read), then by
+    index.  An operator without preconditions is never watched and fires before
+    (`explore`); its byte stays at 1, never 0.
     """
+
+    # A fact is read by subtraction when it has at least this share of the operators as
+    # watchers (and at least 4): below, the loop's ~50 ns per watcher is cheaper.
+    HEAVY_SHARE = 1 / 160
 
     def __init__(self, pre_counts: list[int], watchers: list[list[int]]) -> None:
         count = len(pre_counts)
         self.count = count
+        self.watchers = watchers
         self.start = int.from_bytes(bytes(max(1, n) for n in pre_counts), "little")
-        self.vectors = []
+        heavy = max(4, int(count * self.HEAVY_SHARE))
+        self.vectors: list[int | None] = []
         last = [-1] * count
         for fact, watching in enumerate(watchers):
+            for relaxed in watching:
+                last[relaxed] = fact
+            if len(watching) < heavy:
+                self.vectors.append(None)
+                continue
             vector = bytearray(count)
             for relaxed in watching:
                 vector[relaxed] += 1
-                last[relaxed] = fact
             self.vectors.append(int.from_bytes(vector, "little"))
         self.firing_key = [fact * count + relaxed for relaxed, fact in enumerate(last)]
+
+    @staticmethod
+    def size(num_facts: int, watchers: list[list[int]], count: int) -> int:
+        """The bytes the vectors of the heavy facts take."""
+        heavy = max(4, int(count * _FirstLevel.HEAVY_SHARE))
+        return count * sum(1 for watching in watchers if len(watching) >= heavy)
 
     def read(self, true_facts: list[int]) -> tuple[list[int], list[int]]:
         """The counters after reading `true_facts`, and the operators that fired, in order."""
         value = self.start
         vectors = self.vectors
+        light = []
         for fact in true_facts:
-            value -= vectors[fact]
+            vector = vectors[fact]
+            if vector is None:
+                light.append(fact)
+            else:
+                value -= vector
         raw = value.to_bytes(self.count, "little")
         fired = []
         position = raw.find(0)
         while position >= 0:
             fired.append(position)
             position = raw.find(0, position + 1)
+        counters = list(raw)
+        watchers = self.watchers
+        for fact in light:
+            for relaxed in watchers[fact]:
+                left = counters[relaxed] - 1
+                counters[relaxed] = left
+                if not left:
+                    fired.append(relaxed)
         fired.sort(key=self.firing_key.__getitem__)
-        return list(raw), fired
+        return counters, fired
