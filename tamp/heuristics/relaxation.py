@@ -24,9 +24,10 @@ from tamp.task import Operator, Task, bits
 INF = math.inf
 
 # From this many relaxed operators on, hadd and hFF explore with numpy (``vectorized``), if
-# no operator costs 0.  Measured on 2026-12-25 (scripts/relaxation_speed.py): numpy was
-# slower on the dev set's tasks (up to visitall's 3 500 operators), as fast on satellite's
-# 1 900, 4-5 times faster on tidybot's 30 000.
+# no operator costs 0.  Measured on 2026-12-25 (scripts/relaxation_speed.py, time per
+# state): numpy took 3 times as long on depot p05's 858 operators, 2.5 times on visitall
+# problem30's 3 500 (many levels), 1.1 times on satellite p10's 1 900; a fifth on tidybot
+# p02's 30 000.
 VECTORIZED_MIN_OPERATORS = 5000
 # The first level of the exploration is done in bulk (`_FirstLevel`) when its byte
 # vectors, one per much-watched fact over the relaxed operators, take at most this many bytes.
