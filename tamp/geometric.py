@@ -502,7 +502,6 @@ class GeometricCalls:
         """What each entity the step was seen to change is computed from: what its effects'
         ``reads`` hooks say (``AttachmentPackage.reads``), None (anything) where an effect
         has none or leaves the entity out.  With several effects each must name it."""
-        found: dict[str, frozenset[str] | None] = {}
         answers = []
         for call in spec.effects:
             hook = call.attachment.reads
@@ -510,12 +509,10 @@ class GeometricCalls:
                 return {name: None for name in changed}
             answers.append(self._package_code(lambda: hook(before, after, call.arguments, changed),
                                               f"effect reads {call.attachment.name}{_call_text(call.arguments)}"))
+        found: dict[str, frozenset[str] | None] = {}
         for name in changed:
-            reads: frozenset[str] | None = frozenset()
-            for answer in answers:
-                named = answer.get(name) if name in answer else None
-                reads = None if reads is None or named is None else reads | frozenset(named)
-            found[name] = reads
+            named = [answer.get(name) for answer in answers]
+            found[name] = None if any(reads is None for reads in named) else frozenset().union(*named)
         return found
 
     def _package_code(self, run: Callable[[], Any], who: str, where: str = "") -> Any:

@@ -5,7 +5,7 @@ of the arms at home and what they hold against every fixed body and resting obje
 each arm's base column against the tables.  The search asks this for every sample of
 every action that drives, in states that mostly differ in one object.  Sweeping the whole
 scene at once (one FCL manager per state, as before) redid the work for the bodies that
-had not moved: on the RA-L problem 4, 1687 sweeps of 27 ms each, 12 % of the run.
+had not moved: on the RA-L problem 4, 1687 sweeps of 27 ms each, 12 % of a profiled run.
 
 So each body is swept alone, and its first hits are kept by what decides them: the
 drive's two stations, what the robot carries, and the body and its pose.  A box test

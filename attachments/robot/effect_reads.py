@@ -4,8 +4,7 @@ A pick-up, a put-on and a disc's move choose their arm by the sample, so they ca
 declare which entities they set, and the planner sees it by comparing the entities.  Each
 changed entity then read "anything", so a failure that blamed a carried stick had every
 earlier action as a suspect (on the RA-L problem 4, the put of a stick that one pick
-before had taken from its pad: all nine earlier actions), and geometric backtracking
-re-sampled them one by one, none of them able to help.  What each new value reads:
+before had taken from its pad: all nine earlier actions).  What each new value reads:
 
 * the object picked: held by the hand and at the grasp its sample chose, among the empty
   hands, from where it rested: it reads itself and the objects held before (which hands

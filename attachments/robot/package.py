@@ -446,8 +446,8 @@ def is_moved(state: RobotState, args: tuple[str, ...], witness: object) -> Robot
 
 
 @robot.reads("is-moved")
-def moved_reads(before: RobotState, after: RobotState, args: tuple[str, ...], changed: frozenset[str]):
-    """The disc moved reads the support it now stands on (`effect_reads`)."""
+def support_reads(before: RobotState, after: RobotState, args: tuple[str, ...], changed: frozenset[str]):
+    """The object moved or put (?ob, ?support) reads the support it now stands on (`effect_reads`)."""
     from attachments.robot.effect_reads import put_on_reads as reads
 
     scene = before.cell.scene
@@ -533,14 +533,7 @@ def is_put_on(state: RobotState, args: tuple[str, ...], witness: "PutWitness") -
     return state.with_geometry(apply_put_on(state.cell, state.geometry, witness))
 
 
-@robot.reads("is-put-on")
-def put_on_reads(before: RobotState, after: RobotState, args: tuple[str, ...], changed: frozenset[str]):
-    """The object put reads the support it stands on (`effect_reads`)."""
-    from attachments.robot.effect_reads import put_on_reads as reads
-
-    scene = before.cell.scene
-    obj, owner = (scene_name(scene, arg) for arg in args)
-    return reads(before, after, obj, owner, changed)
+robot.reads("is-put-on")(support_reads)
 
 
 # --- what the scene shows at the start (observed fluents) -----------------------------------
